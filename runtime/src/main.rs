@@ -1,0 +1,3 @@
+//! `stewart`: check, evaluate and (later) simulate scenes.
+
+fn main() {}
