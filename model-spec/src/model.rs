@@ -28,8 +28,9 @@ pub struct Body {
     pub orientation: Vector4<f64>,
 }
 
-/// The joint types of the spec; each is a fixed list of [`Primitive`]s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The joint types of the spec (`type = "spherical"`, …); each is a fixed list of [`Primitive`]s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum JointKind {
     /// Spherical: 3 equations.
     Spherical,
@@ -242,7 +243,14 @@ pub struct Scene {
 /// `Settings::default()`.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[non_exhaustive]
-pub struct Settings {}
+pub struct Settings {
+    /// Named simulation runs (`[[runs]]`), in file order.
+    pub runs: Vec<crate::settings::Run>,
+    /// Wind on a body (`[wind]`), if any.
+    pub wind: Option<crate::settings::Wind>,
+    /// The platform controller (`[controller]`), if any.
+    pub controller: Option<crate::settings::Controller>,
+}
 
 impl Scene {
     /// Number of generalized coordinates (7 per moving body).
@@ -262,7 +270,8 @@ impl Scene {
 
     /// Degrees of freedom for a constraint set of full rank.
     pub fn degrees_of_freedom(&self) -> usize {
-        self.coordinates().saturating_sub(self.constraint_equations())
+        self.coordinates()
+            .saturating_sub(self.constraint_equations())
     }
 
     /// Names of the coordinates, `base.x`, `base.e0`, …

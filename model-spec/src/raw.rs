@@ -1,0 +1,301 @@
+//! The scene file format: what a `.toml` scene says, before names are resolved and joints expanded.
+//!
+//! Units are SI (m, kg, s, N); angles in degrees where the key says `_deg`. Vectors are arrays.
+//! Body-fixed points and axes are in the body frame (centre of mass, principal axes); for the
+//! implicit fixed body `ground` they are world points. Every key is checked: an unknown key is an
+//! error with its line and column.
+//!
+//! ```toml
+//! name = "pendulum"              # optional, default: the file stem
+//! gravity = [0, 0, -9.81]        # optional, m/s², default this
+//!
+//! [[bodies]]
+//! name = "bob"                   # `ground` is reserved for the fixed world
+//! mass = 2.0                     # kg, > 0
+//! inertia = [0.1, 0.1, 0.02]     # principal moments Jx Jy Jz, kg m² (or inertia_matrix = [[..],[..],[..]])
+//! position = [0, 0, -1]          # centre of mass, world, m (default origin)
+//! # orientation, at most one of (default identity):
+//! #   euler = [e0, e1, e2, e3]                      unit within 1e-9
+//! #   axis_angle = { axis = [0, 0, 1], angle_deg = 30 }
+//! #   z_along = [0, 1, 1]                           minimal rotation turning world z onto it
+//!
+//! [[joints]]
+//! name = "hinge"
+//! type = "revolute"              # spherical universal cylindrical revolute translational fixed distance
+//! body_i = "ground"
+//! body_j = "bob"
+//! point_i = [0, 0, 0]            # on body_i, m
+//! point_j = [0, 0, 1]            # on body_j, m; must coincide with point_i at the initial pose
+//! axis_i = [1, 0, 0]             # universal: the two cross axes; cylindrical, revolute,
+//! # axis_j = [1, 0, 0]           # translational: the joint axis (axis_j defaults to axis_i carried
+//!                                # into body_j at the initial pose); length only for distance
+//!
+//! [[springs]]                    # force k (l − l0) + c l̇, pulling the points together
+//! name = "cable1"
+//! body_i = "ground"
+//! point_i = [3, 0, 0]            # world anchor on the ground
+//! body_j = "bob"
+//! point_j = [0, 0, 0]
+//! stiffness = 100.0              # N/m
+//! damping = 1.0                  # N s/m
+//! rest_length = 2.5              # m
+//! tension_only = true            # a cable (default false)
+//!
+//! [[actuators]]                  # a force u along the line of the points, positive pushes apart
+//! name = "push"
+//! body_i = "ground"
+//! point_i = [0, 0, 0]
+//! body_j = "bob"
+//! point_j = [0, 0, 0]
+//!
+//! [[loads]]                      # constant; either force (world, N) at point (body, m) or torque
+//! name = "weight2"
+//! body = "bob"
+//! force = [0, 0, -5]
+//! point = [0, 0, 0]              # default the centre of mass
+//!
+//! [[runs]]
+//! name = "swing"
+//! t_end = 10.0                   # s
+//! actuators = "free"             # "held": static forces; "free": zero
+//! initial_velocity = [{ body = "bob", linear = [0, 1, 0], angular = [1, 0, 0] }]  # world, m/s, rad/s
+//! ```
+//!
+//! A `[hexapod]` section expands a whole Gough–Stewart platform with UCS legs (see
+//! [`RawHexapod`] and `scenes/fast-cabin.toml`); `[wind]` and `[controller]` hold the settings of
+//! SCENE.md (see [`RawWind`] and [`crate::settings::Controller`]).
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A name as written, with its location for error messages.
+pub type Name = Spanned<String>;
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    /// Scene name; default the file stem.
+    pub name: Option<String>,
+    /// Gravity, world, m/s²; default `[0, 0, -9.81]`.
+    pub gravity: Option<[f64; 3]>,
+    /// Moving bodies, in coordinate order (hexapod bodies follow).
+    #[serde(default)]
+    pub bodies: Vec<RawBody>,
+    /// Joints, in row order (hexapod joints follow).
+    #[serde(default)]
+    pub joints: Vec<RawJoint>,
+    /// Spring-dampers and cables.
+    #[serde(default)]
+    pub springs: Vec<RawPointPair>,
+    /// Linear actuators (hexapod legs follow).
+    #[serde(default)]
+    pub actuators: Vec<RawPointPair>,
+    /// Constant loads.
+    #[serde(default)]
+    pub loads: Vec<RawLoad>,
+    /// A Gough–Stewart platform to expand.
+    pub hexapod: Option<RawHexapod>,
+    /// Named simulation runs.
+    #[serde(default)]
+    pub runs: Vec<RawRun>,
+    /// Wind on a body (SCENE.md, Wind).
+    pub wind: Option<RawWind>,
+    /// The platform controller (SCENE.md, Controller).
+    pub controller: Option<crate::settings::Controller>,
+}
+
+/// A `[[bodies]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    /// Unique name.
+    pub name: Name,
+    /// kg.
+    pub mass: f64,
+    /// Principal moments, kg m².
+    pub inertia: Option<[f64; 3]>,
+    /// Full symmetric inertia tensor, kg m².
+    pub inertia_matrix: Option<[[f64; 3]; 3]>,
+    /// Centre of mass, world, m; default the origin.
+    #[serde(default)]
+    pub position: [f64; 3],
+    /// Unit Euler parameters.
+    pub euler: Option<[f64; 4]>,
+    /// Rotation about an axis.
+    pub axis_angle: Option<RawAxisAngle>,
+    /// Minimal rotation turning world z onto this vector.
+    pub z_along: Option<[f64; 3]>,
+}
+
+/// `{ axis = [..], angle_deg = .. }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAxisAngle {
+    /// Axis (normalized on read, not zero).
+    pub axis: [f64; 3],
+    /// Angle, degrees.
+    pub angle_deg: f64,
+}
+
+/// A `[[joints]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawJoint {
+    /// Unique name.
+    pub name: Name,
+    /// Joint type.
+    #[serde(rename = "type")]
+    pub kind: crate::model::JointKind,
+    /// First body (`ground` allowed).
+    pub body_i: Name,
+    /// Second body.
+    pub body_j: Name,
+    /// Joint point on body i, m.
+    pub point_i: [f64; 3],
+    /// Joint point on body j, m.
+    pub point_j: [f64; 3],
+    /// Axis on body i (universal: cross axis 1; cylindrical, revolute, translational: joint axis).
+    pub axis_i: Option<Spanned<[f64; 3]>>,
+    /// Axis on body j (universal: cross axis 2; else optional, default axis_i carried into body j).
+    pub axis_j: Option<Spanned<[f64; 3]>>,
+    /// Distance joint: rod length, m; default the initial distance.
+    pub length: Option<Spanned<f64>>,
+}
+
+/// A `[[springs]]` or `[[actuators]]` entry: two body points, plus the spring's constants.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPointPair {
+    /// Unique name.
+    pub name: Name,
+    /// First body.
+    pub body_i: Name,
+    /// Point on body i (a world anchor on the ground), m.
+    pub point_i: [f64; 3],
+    /// Second body.
+    pub body_j: Name,
+    /// Point on body j, m.
+    pub point_j: [f64; 3],
+    /// Spring only: N/m.
+    pub stiffness: Option<f64>,
+    /// Spring only: N s/m.
+    pub damping: Option<f64>,
+    /// Spring only: m.
+    pub rest_length: Option<f64>,
+    /// Spring only: no compression (default false).
+    pub tension_only: Option<bool>,
+}
+
+/// A `[[loads]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLoad {
+    /// Unique name.
+    pub name: Name,
+    /// The loaded body.
+    pub body: Name,
+    /// Force, world, N.
+    pub force: Option<[f64; 3]>,
+    /// Point of the force, body frame, m; default the centre of mass.
+    pub point: Option<[f64; 3]>,
+    /// Torque, world, N m.
+    pub torque: Option<[f64; 3]>,
+}
+
+/// The `[hexapod]` section: a Gough–Stewart platform with `N` UCS legs, `N` = the number of angles.
+///
+/// Expands into bodies `upper1, lower1, upper2, …` (after the listed bodies), joints `U1..UN`,
+/// `C1..CN`, `S1..SN` (type by type, after the listed joints) and actuators `leg1..legN`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawHexapod {
+    /// Body holding the U joints (`ground` allowed: the base points are then world points).
+    pub base: Name,
+    /// Body holding the S joints.
+    pub platform: Name,
+    /// Radius of the base joint circle, m.
+    pub base_radius: f64,
+    /// Angles of the base joints about the base z axis, degrees.
+    pub base_angles_deg: Vec<f64>,
+    /// Height of the base joint circle in the base frame, m (default 0).
+    #[serde(default)]
+    pub base_z: f64,
+    /// Radius of the platform joint circle, m.
+    pub platform_radius: f64,
+    /// Angles of the platform joints, degrees (same count as the base's).
+    pub platform_angles_deg: Vec<f64>,
+    /// Height of the platform joint circle in the platform frame, m (default 0).
+    #[serde(default)]
+    pub platform_z: f64,
+    /// Leg length limits `[min, max]`, m; the nominal lengths must lie inside.
+    pub stroke: [f64; 2],
+    /// The upper leg part (at the base); `com_offset` from the base joint along the leg.
+    pub upper: RawLegPart,
+    /// The lower leg part (at the platform); `com_offset` from the platform joint along the leg.
+    pub lower: RawLegPart,
+}
+
+/// One part of a hexapod leg.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLegPart {
+    /// kg.
+    pub mass: f64,
+    /// Principal moments `[Jx, Jy, Jz]`, z along the leg, kg m².
+    pub inertia: [f64; 3],
+    /// Distance of the centre of mass from the part's outer joint, m.
+    pub com_offset: f64,
+}
+
+/// A `[[runs]]` entry.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRun {
+    /// Unique name.
+    pub name: Name,
+    /// End time, s (> 0).
+    pub t_end: f64,
+    /// Actuator forces.
+    pub actuators: crate::settings::ActuatorMode,
+    /// Initial velocities (others at rest).
+    #[serde(default)]
+    pub initial_velocity: Vec<RawInitialVelocity>,
+    /// Extra constant loads during this run.
+    #[serde(default)]
+    pub loads: Vec<RawLoad>,
+}
+
+/// `{ body = .., linear = [..], angular = [..] }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInitialVelocity {
+    /// The body.
+    pub body: Name,
+    /// Velocity of the centre of mass, world, m/s (default 0).
+    #[serde(default)]
+    pub linear: [f64; 3],
+    /// Angular velocity, world, rad/s (default 0).
+    #[serde(default)]
+    pub angular: [f64; 3],
+}
+
+/// The `[wind]` section.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawWind {
+    /// Body whose centre of mass the force acts at.
+    pub body: Name,
+    /// Random seed of the phases.
+    pub seed: u64,
+    /// Mean force per world component, N.
+    pub mean: [f64; 3],
+    /// Standard deviation of the fluctuation per component, N.
+    pub std: [f64; 3],
+    /// Mean wind speed at 10 m, m/s (Davenport spectrum).
+    pub u10: f64,
+    /// Number of harmonics.
+    pub frequencies: usize,
+    /// Lowest and highest harmonic, Hz.
+    pub frequency_range: [f64; 2],
+}

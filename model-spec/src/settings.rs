@@ -1,0 +1,122 @@
+//! Run-time settings of a scene beyond the mechanism: runs, wind and controller (SCENE.md). Typed
+//! data only; the runtime gives them their behaviour.
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+use crate::model::Load;
+
+/// A named simulation run (`[[runs]]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// Unique name, e.g. `held`.
+    pub name: String,
+    /// End time, s (> 0); runs start at 0.
+    pub t_end: f64,
+    /// What the actuators do.
+    pub actuators: ActuatorMode,
+    /// Initial velocities of some bodies; the others start at rest.
+    pub initial_velocity: Vec<InitialVelocity>,
+    /// Extra constant loads during this run, beside the scene's.
+    pub loads: Vec<Load>,
+}
+
+/// Actuator forces of a run without a controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActuatorMode {
+    /// Constant: the static forces that hold the initial pose.
+    Held,
+    /// Zero.
+    Free,
+}
+
+/// The initial velocity of one body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InitialVelocity {
+    /// Index into [`crate::Scene::bodies`].
+    pub body: usize,
+    /// Velocity of the centre of mass, world frame, m/s.
+    pub linear: Vector3<f64>,
+    /// Angular velocity, world frame, rad/s.
+    pub angular: Vector3<f64>,
+}
+
+/// Wind force on a body's centre of mass (SCENE.md, Wind): per world component a mean plus a
+/// Davenport-spectrum fluctuation synthesised by harmonic superposition with random phases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Wind {
+    /// Index into [`crate::Scene::bodies`] of the body it acts on.
+    pub body: usize,
+    /// Seed of the random phases (a run is repeatable).
+    pub seed: u64,
+    /// Mean force per world component, N.
+    pub mean: Vector3<f64>,
+    /// Standard deviation of the fluctuation per component, N.
+    pub std: Vector3<f64>,
+    /// Mean wind speed at 10 m height, m/s (`x = 1200 f / U10`).
+    pub u10: f64,
+    /// Number of harmonics.
+    pub frequencies: usize,
+    /// Lowest and highest harmonic frequency, Hz.
+    pub frequency_range: [f64; 2],
+}
+
+/// The sampled platform controller (`[controller]`; SCENE.md, Controller).
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Controller {
+    /// Sampling period `T`, s.
+    pub period: f64,
+    /// Lag from a sample to the moment its result takes effect, s.
+    pub lag: f64,
+    /// Proportional gain `Kp`, N/m.
+    pub kp: f64,
+    /// Velocity gain `Kv`, N s/m.
+    pub kv: f64,
+    /// Standard deviation of the base-pose measurement noise, m (default 0: exact).
+    #[serde(default)]
+    pub measurement_noise: f64,
+    /// Reference between updates (default `extrapolate`).
+    #[serde(default)]
+    pub reference: Reference,
+    /// Where the PD law is evaluated (default `continuous`).
+    #[serde(default)]
+    pub servo: Servo,
+    /// Feedforward force (default `static`).
+    #[serde(default)]
+    pub feedforward: Feedforward,
+}
+
+/// The controller's reference between updates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reference {
+    /// Follow the prediction polynomial of Eq. (16) between updates.
+    #[default]
+    Extrapolate,
+    /// Hold `l̄`, `l̄̇` constant until the next update.
+    Hold,
+}
+
+/// Where the PD part of the law is evaluated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Servo {
+    /// With the actual leg length and rate at every instant.
+    #[default]
+    Continuous,
+    /// Only at the updates, then held (Eq. (23) read literally).
+    Sampled,
+}
+
+/// The controller's feedforward force.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedforward {
+    /// The constant static forces at the ideal pose with the base at rest (the paper's law).
+    #[default]
+    Static,
+    /// The static forces recomputed for the current reference.
+    Model,
+}
