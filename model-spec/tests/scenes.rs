@@ -1,0 +1,154 @@
+//! The shipped scenes: counts, the SCENE.md leg table, the hexapod's naming and order.
+
+use model_spec::kinematics::rotation;
+use model_spec::validate::initial_rank;
+use model_spec::{constraint_residuals, find_scene, scenes_dir, BodyRef, Primitive, Scene};
+use nalgebra::Vector3;
+
+fn shipped(name: &str) -> Scene {
+    let path = find_scene(name).unwrap_or_else(|e| panic!("{e}"));
+    Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// bodies, coordinates, constraints, dof; the initial residual (≤ 1e-9) and the rank (full).
+fn check_counts(name: &str, bodies: usize, coordinates: usize, constraints: usize, dof: usize) {
+    let scene = shipped(name);
+    assert_eq!(scene.name, name);
+    assert_eq!(scene.bodies.len(), bodies, "{name}: bodies");
+    assert_eq!(scene.coordinates(), coordinates, "{name}: coordinates");
+    assert_eq!(
+        scene.constraint_equations(),
+        constraints,
+        "{name}: constraints"
+    );
+    assert_eq!(scene.constraint_names().len(), constraints, "{name}: names");
+    assert_eq!(scene.degrees_of_freedom(), dof, "{name}: dof");
+    let phi = constraint_residuals(&scene, &scene.initial_coordinates());
+    assert_eq!(phi.len(), constraints);
+    let worst = phi.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    assert!(worst <= 1e-9, "{name}: initial residual {worst}");
+    assert_eq!(initial_rank(&scene).0, constraints, "{name}: rank");
+}
+
+#[test]
+fn fast_cabin_counts() {
+    check_counts("fast-cabin", 14, 98, 80, 18);
+    let scene = shipped("fast-cabin");
+    assert_eq!(scene.springs.len(), 12);
+    assert!(scene
+        .springs
+        .iter()
+        .all(|s| s.tension_only && s.body_i == BodyRef::Ground));
+    assert_eq!(scene.actuators.len(), 6);
+    assert_eq!(scene.settings.runs.len(), 2);
+    assert!(scene.settings.wind.is_some() && scene.settings.controller.is_some());
+}
+
+#[test]
+fn rigid_base_counts() {
+    check_counts("rigid-base", 13, 91, 79, 12);
+    let scene = shipped("rigid-base");
+    assert_eq!(
+        scene.hexapod.as_ref().map(|h| h.base),
+        Some(BodyRef::Ground)
+    );
+    assert!(scene.springs.is_empty());
+}
+
+#[test]
+fn fast_cabin_wide_counts() {
+    check_counts("fast-cabin-wide", 14, 98, 80, 18);
+    let hex = shipped("fast-cabin-wide").hexapod.expect("hexapod");
+    assert!((hex.platform_points[0].norm() - 2.5).abs() < 1e-12);
+    let angle = hex.base_points[1]
+        .y
+        .atan2(hex.base_points[1].x)
+        .to_degrees();
+    assert!((angle - 20.0).abs() < 1e-12, "base angle 2 = {angle}");
+}
+
+#[test]
+fn pendulum_example_loads() {
+    check_counts("pendulum", 1, 7, 6, 1);
+}
+
+/// SCENE.md's leg table: a_i (4 decimals), b_i world (4), d_i and h1 (5), as printed.
+#[test]
+fn fast_cabin_reproduces_the_leg_table() {
+    #[rustfmt::skip]
+    let table: [([f64; 3], [f64; 3], [f64; 3], [f64; 3]); 6] = [
+        ([4.7330, -1.2682, 0.0], [1.2728, -1.2728, -7.0], [0.44314, 0.00059, 0.89645], [-0.00132, 1.00000, 0.0]),
+        ([4.7330, 1.2682, 0.0], [1.2728, 1.2728, -7.0], [0.44314, -0.00059, 0.89645], [0.00132, 1.00000, 0.0]),
+        ([-1.2682, 4.7330, 0.0], [0.4659, 1.7387, -7.0], [-0.22208, 0.38347, 0.89645], [-0.86536, -0.50115, 0.0]),
+        ([-3.4648, 3.4648, 0.0], [-1.7387, 0.4659, -7.0], [-0.22106, 0.38406, 0.89645], [-0.86669, -0.49885, 0.0]),
+        ([-3.4648, -3.4648, 0.0], [-1.7387, -0.4659, -7.0], [-0.22106, -0.38406, 0.89645], [0.86669, -0.49885, 0.0]),
+        ([-1.2682, -4.7330, 0.0], [0.4659, -1.7387, -7.0], [-0.22208, -0.38347, 0.89645], [0.86536, -0.50115, 0.0]),
+    ];
+    let scene = shipped("fast-cabin");
+    let hex = scene.hexapod.as_ref().expect("hexapod");
+    let platform = &scene.bodies[hex.platform];
+    let close = |got: &Vector3<f64>, want: &[f64; 3], tol: f64, what: &str| {
+        let err = (got - Vector3::from(*want)).amax();
+        assert!(err <= tol, "{what}: got {got:?}, table {want:?}");
+    };
+    for (k, (a, b, d, h1)) in table.iter().enumerate() {
+        let leg = k + 1;
+        close(&hex.base_points[k], a, 0.5e-4 + 1e-12, &format!("a_{leg}"));
+        let b_world = platform.position + rotation(&platform.orientation) * hex.platform_points[k];
+        close(&b_world, b, 0.5e-4 + 1e-12, &format!("b_{leg}"));
+        let (upper, lower) = hex.legs[k];
+        let z_upper = rotation(&scene.bodies[upper].orientation) * Vector3::z();
+        let z_lower = rotation(&scene.bodies[lower].orientation) * Vector3::z();
+        close(&z_upper, d, 0.5e-5 + 1e-12, &format!("d_{leg} (upper z)"));
+        close(&z_lower, d, 0.5e-5 + 1e-12, &format!("d_{leg} (lower z)"));
+        let u = &scene.joints[k];
+        assert_eq!(u.name, format!("U{leg}"));
+        let Primitive::Dot1 { a_i: h1_base, .. } = &u.primitives[1] else {
+            panic!("U{leg}: second primitive is not a dot-1");
+        };
+        close(h1_base, h1, 0.5e-5 + 1e-12, &format!("h1 of U{leg}"));
+    }
+    // Nominal leg length, SCENE.md: 7.8085 m.
+    let a_world = hex.base_points[0];
+    let b_world = platform.position + hex.platform_points[0];
+    assert!(((a_world - b_world).norm() - 7.8085).abs() < 0.5e-4);
+}
+
+#[test]
+fn hexapod_names_and_order() {
+    let scene = shipped("fast-cabin");
+    let names: Vec<&str> = scene.bodies.iter().map(|b| b.name.as_str()).collect();
+    assert_eq!(&names[..4], ["base", "platform", "upper1", "lower1"]);
+    assert_eq!(names[13], "lower6");
+    let joints: Vec<&str> = scene.joints.iter().map(|j| j.name.as_str()).collect();
+    let expected: Vec<String> = ["U", "C", "S"]
+        .iter()
+        .flat_map(|t| (1..=6).map(move |i| format!("{t}{i}")))
+        .collect();
+    assert_eq!(joints, expected);
+    let hex = scene.hexapod.as_ref().expect("hexapod");
+    assert_eq!(hex.legs[2], (6, 7));
+    for (k, &a) in hex.actuators.iter().enumerate() {
+        let act = &scene.actuators[a];
+        assert_eq!(act.name, format!("leg{}", k + 1));
+        assert_eq!(act.body_i, BodyRef::Body(hex.legs[k].0));
+        assert_eq!(act.body_j, BodyRef::Body(hex.legs[k].1));
+    }
+    assert_eq!(
+        &scene.constraint_names()[..4],
+        ["U1.sph.x", "U1.sph.y", "U1.sph.z", "U1.dot1"]
+    );
+}
+
+#[test]
+fn find_scene_by_name_path_and_error() {
+    let by_name = find_scene("rigid-base").expect("by name");
+    assert_eq!(by_name, scenes_dir().join("rigid-base.toml"));
+    let by_path = find_scene(by_name.to_str().expect("utf-8 path")).expect("by path");
+    assert_eq!(by_path, by_name);
+    let message = find_scene("no-such-scene")
+        .expect_err("missing")
+        .to_string();
+    assert!(message.starts_with("no-such-scene: "), "{message}");
+    assert!(message.contains("fast-cabin, fast-cabin-wide"), "{message}");
+}
