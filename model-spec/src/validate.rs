@@ -115,7 +115,7 @@ pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
         });
         if worst.is_nan() || worst > INITIAL_RESIDUAL_TOLERANCE {
             errors.push(format!(
-                "joint \"{}\": violated at the initial pose, residual {worst:e} (> {INITIAL_RESIDUAL_TOLERANCE:e})",
+                "joint \"{}\": violated at the initial pose, residual {worst:.3e} (> {INITIAL_RESIDUAL_TOLERANCE:e})",
                 joint.name
             ));
         }

@@ -152,3 +152,38 @@ fn find_scene_by_name_path_and_error() {
     assert!(message.starts_with("no-such-scene: "), "{message}");
     assert!(message.contains("fast-cabin, fast-cabin-wide"), "{message}");
 }
+
+/// Φ by hand for the pendulum example: shifting the bob by 0.1 m in x opens the hinge's spherical
+/// rows by exactly that; scaling its Euler parameters shows in its normalization row only.
+#[test]
+fn constraint_residuals_follow_the_definitions() {
+    let scene = shipped("pendulum");
+    assert_eq!(
+        scene.constraint_names(),
+        [
+            "hinge.sph.x",
+            "hinge.sph.y",
+            "hinge.sph.z",
+            "hinge.dot1",
+            "hinge.dot1",
+            "bob.norm"
+        ]
+    );
+    let mut q = scene.initial_coordinates();
+    q[0] += 0.1;
+    let phi = constraint_residuals(&scene, &q);
+    let expected = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0];
+    for (row, (got, want)) in phi.iter().zip(expected).enumerate() {
+        assert!((got - want).abs() < 1e-15, "row {row}: {got} vs {want}");
+    }
+    let mut q = scene.initial_coordinates();
+    q[3..7].iter_mut().for_each(|e| *e *= 1.1);
+    let phi = constraint_residuals(&scene, &q);
+    assert!(
+        (phi[5] - (1.21 - 1.0)).abs() < 1e-14,
+        "normalization {}",
+        phi[5]
+    );
+    // A = E Gᵀ scales by pᵀp off the sphere: the hinge point moves, the dot-1 rows stay 0.
+    assert!(phi[3].abs() < 1e-15 && phi[4].abs() < 1e-15);
+}

@@ -1,0 +1,338 @@
+//! Bad specs: every error is reported, each with its file, location or element, and value.
+
+use std::path::Path;
+
+use model_spec::kinematics::rotation;
+use model_spec::Scene;
+
+/// The rendered errors of `text` read as `t.toml` (panics if it is accepted).
+fn errors(text: &str) -> Vec<String> {
+    match Scene::from_toml_str(text, Path::new("t.toml")) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => {
+            let lines: Vec<String> = e.to_string().lines().map(str::to_string).collect();
+            assert_eq!(lines.len(), e.errors.len(), "one line per error");
+            lines
+        }
+    }
+}
+
+fn ok(text: &str) -> Scene {
+    Scene::from_toml_str(text, Path::new("t.toml")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// One body `b` of unit mass at the origin, then `rest`.
+fn with_body(rest: &str) -> String {
+    format!("[[bodies]]\nname = \"b\"\nmass = 1.0\ninertia = [1, 1, 1]\n{rest}")
+}
+
+#[track_caller]
+fn assert_single(text: &str, expected: &str) {
+    assert_eq!(errors(text), [expected.to_string()]);
+}
+
+#[test]
+fn unknown_body_names_its_location() {
+    let text = with_body(
+        "\n[[joints]]\nname = \"U3\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"bse\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n",
+    );
+    assert_single(&text, "t.toml:10:10: joint \"U3\": unknown body \"bse\"");
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_location() {
+    let text = with_body("colour = \"red\"\n");
+    let e = errors(&text);
+    assert_eq!(e.len(), 1);
+    assert!(
+        e[0].starts_with("t.toml:5:1: unknown field `colour`"),
+        "{}",
+        e[0]
+    );
+}
+
+#[test]
+fn syntax_and_type_errors_have_locations() {
+    let e = errors("[[bodies]]\nname = \"b\"\nmass = \"heavy\"\ninertia = [1, 1, 1]\n");
+    assert_eq!(e.len(), 1);
+    assert!(e[0].starts_with("t.toml:3:8: "), "{}", e[0]);
+    let e = errors("gravity = [0, 0,\n");
+    assert!(e[0].starts_with("t.toml:"), "{}", e[0]);
+    let e = errors(&with_body("\n[[joints]]\nname = \"j\"\ntype = \"hinge\"\n"));
+    assert!(
+        e[0].starts_with("t.toml:8:8: unknown variant `hinge`"),
+        "{}",
+        e[0]
+    );
+}
+
+#[test]
+fn mass_must_be_positive() {
+    let text = "[[bodies]]\nname = \"upper2\"\nmass = -3\ninertia = [1, 1, 1]\n";
+    assert_single(text, "t.toml: body \"upper2\": mass must be > 0, got -3");
+}
+
+#[test]
+fn inertia_checks() {
+    let body = |inertia: &str| format!("[[bodies]]\nname = \"b\"\nmass = 1.0\n{inertia}\n");
+    let e = errors(&body(
+        "inertia_matrix = [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]",
+    ));
+    assert_eq!(e.len(), 1);
+    assert!(
+        e[0].starts_with("t.toml: body \"b\": inertia matrix must be symmetric"),
+        "{}",
+        e[0]
+    );
+    let e = errors(&body("inertia = [1, -1, 1]"));
+    assert!(
+        e[0].starts_with(
+            "t.toml: body \"b\": inertia must be positive definite, smallest principal moment -1"
+        ),
+        "{}",
+        e[0]
+    );
+    let e = errors(&body("inertia = [1, 1, 3]"));
+    assert!(
+        e[0].contains(
+            "body \"b\": principal moments [1.0, 1.0, 3.0] violate the triangle inequality"
+        ),
+        "{}",
+        e[0]
+    );
+    // A flat plate is the limit: J1 + J2 = J3 is allowed; a full matrix is diagonalized first.
+    ok(&body("inertia = [1, 2, 3]"));
+    ok(&body(
+        "inertia_matrix = [[2, 0.5, 0], [0.5, 2, 0], [0, 0, 3]]",
+    ));
+    let e = errors(&body(
+        "inertia = [1, 1, 1]\ninertia_matrix = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]",
+    ));
+    assert!(
+        e[0].starts_with("t.toml:2:8: body \"b\": give exactly one of inertia, inertia_matrix"),
+        "{}",
+        e[0]
+    );
+}
+
+#[test]
+fn duplicate_and_reserved_names() {
+    let text = format!("{}{}", with_body(""), with_body(""));
+    assert_single(&text, "t.toml:6:8: body \"b\": duplicate name");
+    let text = "[[bodies]]\nname = \"ground\"\nmass = 1.0\ninertia = [1, 1, 1]\n";
+    assert_single(
+        text,
+        "t.toml:2:8: body \"ground\": the name is reserved for the fixed world",
+    );
+    let joint = "\n[[joints]]\nname = \"j\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n";
+    let e = errors(&with_body(&format!("{joint}{joint}")));
+    assert!(
+        e.contains(&"t.toml: joint \"j\": duplicate name".to_string()),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn zero_axis_and_self_joint() {
+    let joint = |body_j: &str, axis: &str| {
+        with_body(&format!(
+            "\n[[joints]]\nname = \"h\"\ntype = \"revolute\"\nbody_i = \"b\"\nbody_j = \"{body_j}\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\naxis_i = {axis}\n"
+        ))
+    };
+    assert_single(
+        &joint("ground", "[0, 0, 0]"),
+        "t.toml: joint \"h\": axis_i must be a nonzero finite vector, got [0.0, 0.0, 0.0]",
+    );
+    assert_single(
+        &joint("b", "[1, 0, 0]"),
+        "t.toml:10:10: joint \"h\": joins body \"b\" to itself",
+    );
+    let spring = with_body(
+        "\n[[springs]]\nname = \"s\"\nbody_i = \"b\"\npoint_i = [0, 0, 0]\nbody_j = \"b\"\npoint_j = [1, 0, 0]\nstiffness = 1\ndamping = 0\nrest_length = 1\n",
+    );
+    assert_single(
+        &spring,
+        "t.toml:10:10: spring \"s\": connects body \"b\" to itself",
+    );
+}
+
+#[test]
+fn axis_requirements_of_joint_types() {
+    let joint = |kind: &str, axes: &str| {
+        with_body(&format!(
+            "\n[[joints]]\nname = \"j\"\ntype = \"{kind}\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n{axes}"
+        ))
+    };
+    assert_single(
+        &joint("cylindrical", ""),
+        "t.toml:7:8: joint \"j\": a cylindrical joint needs axis_i",
+    );
+    assert_single(
+        &joint("universal", "axis_i = [1, 0, 0]\n"),
+        "t.toml:7:8: joint \"j\": a universal joint needs axis_j",
+    );
+    assert_single(
+        &joint("spherical", "axis_i = [1, 0, 0]\n"),
+        "t.toml:7:8: joint \"j\": a spherical joint takes no axis_i or axis_j",
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    let e = errors(
+        "[[bodies]]\nname = \"b\"\nmass = 1.0\ninertia = [1, 1, 1]\nposition = [0, nan, 0]\n",
+    );
+    assert_eq!(e, ["t.toml: body \"b\": numbers must be finite, got [NaN]"]);
+    let e = errors("[[bodies]]\nname = \"b\"\nmass = inf\ninertia = [1, 1, 1]\n");
+    assert_eq!(
+        e,
+        ["t.toml: body \"b\": mass and inertia must be finite numbers"]
+    );
+}
+
+#[test]
+fn euler_parameters_must_be_unit() {
+    let e = errors(&with_body("euler = [1, 0, 0, 1e-4]\n"));
+    assert_eq!(e.len(), 1);
+    assert!(e[0].starts_with("t.toml: body \"b\": euler parameters must be of unit length within 1e-9, got length 1.000000005"), "{}", e[0]);
+    let e = errors(&with_body("euler = [1, 0, 0, 0]\nz_along = [0, 0, 1]\n"));
+    assert_eq!(
+        e,
+        ["t.toml:2:8: body \"b\": give at most one of euler, axis_angle, z_along"]
+    );
+}
+
+#[test]
+fn orientation_forms_agree() {
+    // A quarter turn about x turns z onto −y.
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let forms = [
+        format!("euler = [{h}, {h}, 0, 0]"),
+        "axis_angle = { axis = [2, 0, 0], angle_deg = 90 }".to_string(),
+        "z_along = [0, -3, 0]".to_string(),
+    ];
+    let a: Vec<_> = forms
+        .iter()
+        .map(|f| rotation(&ok(&with_body(&format!("{f}\n"))).bodies[0].orientation))
+        .collect();
+    for (k, ak) in a.iter().enumerate() {
+        assert!((ak - a[0]).amax() < 1e-15, "form {k}: {ak} vs {}", a[0]);
+    }
+    assert!((a[0] * nalgebra::Vector3::z() + nalgebra::Vector3::y()).amax() < 1e-15);
+}
+
+#[test]
+fn initial_pose_must_satisfy_the_joints() {
+    let text = with_body(
+        "position = [0, 0, -1]\n\n[[joints]]\nname = \"ball\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0.9]\n",
+    );
+    let e = errors(&text);
+    assert_eq!(e.len(), 1);
+    assert!(
+        e[0].starts_with(
+            "t.toml: joint \"ball\": violated at the initial pose, residual 1.000e-1 (> 1e-9)"
+        ),
+        "{}",
+        e[0]
+    );
+}
+
+#[test]
+fn redundant_constraints_name_the_joints() {
+    // Two revolute hinges about the same axis: 10 equations, rank 5 + 1 normalization.
+    let hinge = |name: &str, x: f64| {
+        format!("\n[[joints]]\nname = \"{name}\"\ntype = \"revolute\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [{x}, 0, 0]\npoint_j = [{x}, 0, 0]\naxis_i = [1, 0, 0]\n")
+    };
+    let text = with_body(&format!("{}{}{}", hinge("h1", 0.0), hinge("h2", 1.0), ""));
+    let e = errors(&text);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].starts_with(
+            "t.toml: constraints are redundant at the initial pose: rank 6 of 11 equations"
+        ),
+        "{}",
+        e[0]
+    );
+    assert!(e[0].contains("joint \"h1\", joint \"h2\""), "{}", e[0]);
+    // One hinge alone is fine.
+    assert_eq!(ok(&with_body(&hinge("h1", 0.0))).degrees_of_freedom(), 1);
+}
+
+#[test]
+fn hexapod_stroke_names_the_leg() {
+    let text = std::fs::read_to_string(model_spec::scenes_dir().join("rigid-base.toml"))
+        .expect("shipped scene")
+        .replace("stroke = [7.1, 8.6]", "stroke = [7.9, 8.6]");
+    let e = errors(&text);
+    assert_eq!(e.len(), 6, "{e:?}");
+    assert_eq!(
+        e[0],
+        "t.toml: hexapod leg 1: nominal length 7.808541 m outside the stroke [7.9, 8.6]"
+    );
+}
+
+#[test]
+fn all_errors_at_once() {
+    let text = "[[bodies]]\nname = \"a\"\nmass = 0\ninertia = [1, 1, 1]\n\n\
+                [[bodies]]\nname = \"c\"\nmass = 1\ninertia = [1, 1, 5]\n\n\
+                [[loads]]\nname = \"push\"\nbody = \"nobody\"\nforce = [1, 0, 0]\n";
+    let e = errors(text);
+    assert_eq!(e.len(), 3, "{e:?}");
+    assert_eq!(e[0], "t.toml: body \"a\": mass must be > 0, got 0");
+    assert!(
+        e[1].starts_with("t.toml: body \"c\": principal moments"),
+        "{}",
+        e[1]
+    );
+    assert_eq!(e[2], "t.toml:13:8: load \"push\": unknown body \"nobody\"");
+}
+
+#[test]
+fn joint_types_expand_to_full_rank_sets_that_hold() {
+    // Each type between a tilted body and the ground: its equations hold at the initial pose, and
+    // the set has full rank (validation would reject it otherwise), so dof = 6 − equations.
+    let cases = [
+        ("spherical", "", 3),
+        ("universal", "axis_i = [1, 0, 0]\naxis_j = [0, 1, 0]\n", 4),
+        ("cylindrical", "axis_i = [1, 1, 0]\n", 4),
+        ("revolute", "axis_i = [0, 1, 1]\n", 5),
+        ("translational", "axis_i = [0, 0, 1]\n", 5),
+        ("fixed", "", 6),
+        ("distance", "length = 2.0\n", 1),
+    ];
+    for (kind, axes, equations) in cases {
+        // The distance joint starts with its points apart (at its length 2 or, without a length,
+        // the initial distance); the others with coinciding points.
+        let point_i = if kind == "distance" {
+            "[0.3, -0.2, 2.1]"
+        } else {
+            "[0.3, -0.2, 0.1]"
+        };
+        let text = format!(
+            "[[bodies]]\nname = \"b\"\nmass = 1.0\ninertia = [1, 2, 2.5]\nposition = [0.3, -0.2, 0.1]\n\
+             axis_angle = {{ axis = [1, 0, 0], angle_deg = 40 }}\n\n\
+             [[joints]]\nname = \"j\"\ntype = \"{kind}\"\nbody_i = \"ground\"\nbody_j = \"b\"\n\
+             point_i = {point_i}\npoint_j = [0, 0, 0]\n{axes}"
+        );
+        let scene = ok(&text);
+        assert_eq!(scene.joint_equations(), equations, "{kind}");
+        assert_eq!(scene.degrees_of_freedom(), 6 - equations, "{kind}");
+    }
+    // Without a length the rod keeps the initial distance; a wrong length is a violated joint.
+    let rod = |length: &str| {
+        with_body(&format!(
+            "\n[[joints]]\nname = \"rod\"\ntype = \"distance\"\nbody_i = \"ground\"\nbody_j = \"b\"\n\
+             point_i = [0, 0, 3]\npoint_j = [0, 0, 0]\n{length}"
+        ))
+    };
+    let scene = ok(&rod(""));
+    assert!(
+        matches!(scene.joints[0].primitives[0], model_spec::Primitive::Distance { length, .. } if length == 3.0)
+    );
+    let e = errors(&rod("length = 2.5\n"));
+    assert!(
+        e[0].starts_with("t.toml: joint \"rod\": violated at the initial pose, residual 2.750e0"),
+        "{}",
+        e[0]
+    );
+}
