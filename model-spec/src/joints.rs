@@ -92,10 +92,11 @@ pub(crate) fn primitives(
     Ok(match kind {
         JointKind::Spherical => vec![spherical],
         JointKind::Universal => {
-            let a_j = g
-                .axis_j
-                .ok_or_else(|| format!("a {name} joint needs axis_j"))?;
-            let (a_i, _) = axes()?;
+            let need = |axis: Option<Vector3<f64>>, key: &str| {
+                axis.ok_or_else(|| format!("a {name} joint needs {key}"))
+            };
+            let a_i = need(g.axis_i, "axis_i")?;
+            let a_j = need(g.axis_j, "axis_j")?;
             vec![spherical, Primitive::Dot1 { a_i, a_j }]
         }
         JointKind::Revolute => {

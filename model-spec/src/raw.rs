@@ -61,9 +61,32 @@
 //! initial_velocity = [{ body = "bob", linear = [0, 1, 0], angular = [1, 0, 0] }]  # world, m/s, rad/s
 //! ```
 //!
-//! A `[hexapod]` section expands a whole Gough–Stewart platform with UCS legs (see
-//! [`RawHexapod`] and `scenes/fast-cabin.toml`); `[wind]` and `[controller]` hold the settings of
-//! SCENE.md (see [`RawWind`] and [`crate::settings::Controller`]).
+//! A `[hexapod]` section expands a whole Gough–Stewart platform with UCS legs between two bodies
+//! already listed (see [`RawHexapod`] and `scenes/fast-cabin.toml`):
+//!
+//! ```toml
+//! [hexapod]
+//! base = "base"                  # or "ground": the base points are then world points
+//! platform = "platform"
+//! base_radius = 4.9              # m, joint circle in the base frame at base_z (default 0)
+//! base_angles_deg = [-15, 15, 105, 135, 225, 255]   # one leg per angle
+//! platform_radius = 1.8          # m, at platform_z (default 0)
+//! platform_angles_deg = [-45, 45, 75, 165, 195, 285]
+//! stroke = [7.1, 8.6]            # m; the nominal leg lengths must lie inside
+//! [hexapod.upper]                # bodies upper1..N, U joints at the base
+//! mass = 500.0
+//! inertia = [625.0, 625.0, 2.5]  # z along the leg
+//! com_offset = 2.0               # m from the base joint
+//! [hexapod.lower]                # bodies lower1..N, S joints at the platform
+//! mass = 20.0
+//! inertia = [5.0, 5.0, 0.5]
+//! com_offset = 0.2               # m from the platform joint
+//! ```
+//!
+//! It adds the bodies `upper1, lower1, upper2, …` after the listed bodies, the joints `U1..UN,
+//! C1..CN, S1..SN` (type by type) after the listed joints, and the actuators `leg1..legN`.
+//! `[wind]` and `[controller]` hold the settings of SCENE.md (see [`RawWind`] and
+//! [`crate::settings::Controller`]).
 
 use serde::Deserialize;
 use toml::Spanned;

@@ -336,3 +336,40 @@ fn joint_types_expand_to_full_rank_sets_that_hold() {
         e[0]
     );
 }
+
+#[test]
+fn load_reports_io_errors_with_the_file() {
+    let e = Scene::load(Path::new("/nonexistent/x.toml")).expect_err("missing file");
+    assert_eq!(e.errors.len(), 1);
+    assert!(
+        e.to_string()
+            .starts_with("/nonexistent/x.toml: cannot read: "),
+        "{e}"
+    );
+}
+
+#[test]
+fn runs_wind_and_controller_are_typed() {
+    let text = with_body(
+        "\n[[runs]]\nname = \"go\"\nt_end = 2.0\nactuators = \"held\"\n\
+         initial_velocity = [{ body = \"b\", linear = [1, 0, 0] }]\n\
+         loads = [{ name = \"kick\", body = \"b\", torque = [0, 0, 1] }]\n\n\
+         [controller]\nperiod = 0.1\nlag = 0.02\nkp = 2e5\nkv = 24500\nservo = \"sampled\"\n",
+    );
+    let scene = ok(&text);
+    let run = &scene.settings.runs[0];
+    assert_eq!(run.actuators, model_spec::settings::ActuatorMode::Held);
+    assert_eq!(run.initial_velocity[0].body, 0);
+    assert_eq!(run.loads.len(), 1);
+    let ctl = scene.settings.controller.as_ref().expect("controller");
+    assert_eq!(ctl.servo, model_spec::settings::Servo::Sampled);
+    assert_eq!(ctl.reference, model_spec::settings::Reference::Extrapolate);
+    let e = errors(&text.replace("servo = \"sampled\"", "servo = \"fast\""));
+    assert!(
+        e[0].starts_with("t.toml:18:9: unknown variant `fast`"),
+        "{}",
+        e[0]
+    );
+    let e = errors(&text.replace("t_end = 2.0", "t_end = -1.0"));
+    assert_eq!(e, ["t.toml: run \"go\": t_end must be > 0, got -1"]);
+}
