@@ -136,15 +136,16 @@ impl Resolver<'_, '_> {
                 scene.joints.push(j);
             }
         }
+        let generated = hexapod_joints.iter().map(|j| (j.name.as_str(), None));
+        self.unique("joint", spanned(&raw.joints, |j| &j.name).chain(generated));
         scene.joints.extend(hexapod_joints);
-        self.unique("joint", scene.joints.iter().map(|j| j.name.as_str()));
 
         for spring in &raw.springs {
             if let Some(s) = self.spring(spring) {
                 scene.springs.push(s);
             }
         }
-        self.unique("spring", scene.springs.iter().map(|s| s.name.as_str()));
+        self.unique("spring", spanned(&raw.springs, |s| &s.name));
         for actuator in &raw.actuators {
             if let Some((body_i, body_j)) = self.pair("actuator", actuator) {
                 self.no_spring_constants(actuator);
@@ -157,8 +158,12 @@ impl Resolver<'_, '_> {
                 });
             }
         }
+        let generated = hexapod_actuators.iter().map(|a| (a.name.as_str(), None));
+        self.unique(
+            "actuator",
+            spanned(&raw.actuators, |a| &a.name).chain(generated),
+        );
         scene.actuators.extend(hexapod_actuators);
-        self.unique("actuator", scene.actuators.iter().map(|a| a.name.as_str()));
         scene.loads = self.loads(&raw.loads, "load");
         scene.settings = self.settings(&raw);
         scene
@@ -192,7 +197,7 @@ impl Resolver<'_, '_> {
                 loads,
             });
         }
-        self.unique("run", raw.runs.iter().map(|r| r.name.get_ref().as_str()));
+        self.unique("run", spanned(&raw.runs, |r| &r.name));
         if let Some(w) = &raw.wind {
             self.finite("wind", &[w.mean, w.std].concat());
             let [f_lo, f_hi] = w.frequency_range;
@@ -267,14 +272,19 @@ impl Resolver<'_, '_> {
         }
     }
 
-    /// Reports names given more than once among `names` (one kind of element).
-    fn unique<'n>(&mut self, kind: &str, names: impl Iterator<Item = &'n str>) {
+    /// Reports names given more than once among `names` (one kind of element), at the repeat
+    /// when it was written in the file (generated names have no span).
+    fn unique<'n>(&mut self, kind: &str, names: impl Iterator<Item = (&'n str, Option<Span>)>) {
         let mut seen = HashMap::new();
-        for name in names {
+        for (name, span) in names {
             let count = seen.entry(name).or_insert(0);
             *count += 1;
             if *count == 2 {
-                self.c.error(format!("{kind} \"{name}\": duplicate name"));
+                let message = format!("{kind} \"{name}\": duplicate name");
+                match span {
+                    Some(span) => self.c.at(span, message),
+                    None => self.c.error(message),
+                }
             }
         }
     }
@@ -538,14 +548,23 @@ impl Resolver<'_, '_> {
                 ),
             }
         }
-        self.unique(
-            kind,
-            loads.iter().map(|l| match l {
-                Load::Force { name, .. } | Load::Torque { name, .. } => name.as_str(),
-            }),
-        );
+        self.unique(kind, spanned(raws, |l| &l.name));
         loads
     }
+}
+
+/// A byte range of the source.
+type Span = std::ops::Range<usize>;
+
+/// The names of `items` with their spans.
+fn spanned<'n, T>(
+    items: &'n [T],
+    name: impl Fn(&'n T) -> &'n Name + 'n,
+) -> impl Iterator<Item = (&'n str, Option<Span>)> + 'n {
+    items.iter().map(move |item| {
+        let n = name(item);
+        (n.get_ref().as_str(), Some(n.span()))
+    })
 }
 
 /// The initial frame of `body`.

@@ -125,11 +125,15 @@ fn duplicate_and_reserved_names() {
         "t.toml:2:8: body \"ground\": the name is reserved for the fixed world",
     );
     let joint = "\n[[joints]]\nname = \"j\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n";
-    let e = errors(&with_body(&format!("{joint}{joint}")));
-    assert!(
-        e.contains(&"t.toml: joint \"j\": duplicate name".to_string()),
-        "{e:?}"
+    assert_single(
+        &with_body(&format!("{joint}{joint}")),
+        "t.toml:15:8: joint \"j\": duplicate name",
     );
+    // A listed joint may not take a name the hexapod generates.
+    let text = std::fs::read_to_string(model_spec::scenes_dir().join("rigid-base.toml"))
+        .expect("shipped scene")
+        + "\n[[joints]]\nname = \"S2\"\ntype = \"distance\"\nbody_i = \"ground\"\nbody_j = \"platform\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n";
+    assert_single(&text, "t.toml: joint \"S2\": duplicate name");
 }
 
 #[test]
