@@ -6,6 +6,13 @@
 
 #![forbid(unsafe_code)]
 
+pub mod forces;
 pub mod model;
+pub mod reactions;
+pub mod reference;
+pub mod statics;
 
 pub use model::{Layout, Model, ModelError};
+pub use reactions::{joint_reactions, JointReaction};
+pub use reference::ReferenceModel;
+pub use statics::{static_actuator_forces, StaticSolution};

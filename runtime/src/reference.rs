@@ -1,0 +1,529 @@
+//! The run-time reference assembler: [`ReferenceModel`] implements [`Model`] for any resolved scene
+//! from the textbook closed forms of Haug's primitives (Vol. 1, ch. 9 and 11; Euler parameters), with
+//! dense nalgebra. It is the second, independent derivation the generated kernels are checked against,
+//! so it never differentiates expressions: every Jacobian and γ below is written out by hand.
+//!
+//! The one identity everything rests on: for `A(p) = E(p) G(p)ᵀ` (a quadratic form in `p`, also off
+//! the unit sphere) and a body-fixed vector `a′`,
+//! `∂(A a′)/∂p = B(p, a′) = 2 [(e0 I + ẽ) a′, e a′ᵀ − (e0 I + ẽ) ã′]` (3×4, linear in `p`), hence
+//! `d(A a′)/dt = B(p, a′) ṗ` and `d²(A a′)/dt² = B(p, a′) p̈ + B(ṗ, a′) ṗ`.
+//! With `d = r_j + A_j s_j − r_i − A_i s_i` and `a_i = A_i a′_i`, `a_j = A_j a′_j`:
+//!
+//! | primitive | Φ | Φ_q (body i; body j) | γ |
+//! |---|---|---|---|
+//! | dot-1 | `a_iᵀ a_j` | `a_jᵀ [0, B_i(a′_i)]`; `a_iᵀ [0, B_j(a′_j)]` | `−a_jᵀ B(ṗ_i, a′_i) ṗ_i − a_iᵀ B(ṗ_j, a′_j) ṗ_j − 2 ȧ_iᵀ ȧ_j` |
+//! | dot-2 | `a_iᵀ d` | `dᵀ [0, B_i(a′_i)] − a_iᵀ [I, B_i(s_i)]`; `a_iᵀ [I, B_j(s_j)]` | `−dᵀ B(ṗ_i, a′_i) ṗ_i − 2 ȧ_iᵀ ḋ − a_iᵀ (B(ṗ_j, s_j) ṗ_j − B(ṗ_i, s_i) ṗ_i)` |
+//! | spherical | `d` | `−[I, B_i(s_i)]`; `[I, B_j(s_j)]` | `−B(ṗ_j, s_j) ṗ_j + B(ṗ_i, s_i) ṗ_i` |
+//! | distance | `dᵀd − L²` | `−2 dᵀ [I, B_i(s_i)]`; `2 dᵀ [I, B_j(s_j)]` | `−2 ḋᵀḋ − 2 dᵀ (B(ṗ_j, s_j) ṗ_j − B(ṗ_i, s_i) ṗ_i)` |
+//!
+//! The ground has `A = I`, no coordinates and no velocity. The joints are time-independent, so
+//! `Φ_t = 0` and γ has no time terms.
+
+use model_spec::kinematics::{g_matrix, rotation, skew};
+use model_spec::{BodyRef, Joint, Load, Primitive, Scene};
+use nalgebra::{
+    DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, RowSVector, SMatrix, Vector3, Vector4,
+};
+
+use crate::forces::{add_point_force, add_torque};
+use crate::model::{Layout, Model, ModelError};
+
+/// `B(p, a′) = ∂(A(p) a′)/∂p` (3×4), Haug's closed form; exact for any `p` (unit or not) because
+/// `A = E Gᵀ` is quadratic in `p`, and linear in `p`, so `B(ṗ, a′) ṗ` is the quadratic part of the
+/// acceleration of `A a′`.
+pub fn b_matrix(p: &Vector4<f64>, a: &Vector3<f64>) -> Matrix3x4<f64> {
+    let e = Vector3::new(p[1], p[2], p[3]);
+    let e0_plus_e = Matrix3::identity() * p[0] + skew(&e);
+    let mut b = Matrix3x4::zeros();
+    b.set_column(0, &(e0_plus_e * a));
+    b.fixed_view_mut::<3, 3>(0, 1)
+        .copy_from(&(e * a.transpose() - e0_plus_e * skew(a)));
+    2.0 * b
+}
+
+/// Position `r` of body `body`'s centre of mass in `q` (world, m).
+pub fn body_position(q: &[f64], body: usize) -> Vector3<f64> {
+    Vector3::from_column_slice(&q[7 * body..7 * body + 3])
+}
+
+/// Euler parameters `p` of body `body` in `q` (not normalized).
+pub fn body_parameters(q: &[f64], body: usize) -> Vector4<f64> {
+    Vector4::from_column_slice(&q[7 * body + 3..7 * body + 7])
+}
+
+/// One side (body i or j) of a joint or force element at a state: ground, or a body's coordinates
+/// and velocities.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Side {
+    body: Option<usize>,
+    r: Vector3<f64>,
+    p: Vector4<f64>,
+    rd: Vector3<f64>,
+    pd: Vector4<f64>,
+}
+
+/// A world vector attached to a [`Side`] and its derivatives.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Kinematics {
+    /// The world vector (`A a′`, or `r + A s′` for a point).
+    pub value: Vector3<f64>,
+    /// Its derivative with respect to the side's 7 coordinates (zero for the ground).
+    pub jacobian: SMatrix<f64, 3, 7>,
+    /// Its time derivative.
+    pub rate: Vector3<f64>,
+    /// The quadratic-velocity part of its second derivative, `B(ṗ, a′) ṗ`.
+    pub quadratic: Vector3<f64>,
+}
+
+impl Side {
+    /// The side `body` at `q` with velocities `qd` (`None`: at rest).
+    pub(crate) fn new(body: BodyRef, q: &[f64], qd: Option<&[f64]>) -> Self {
+        match body {
+            BodyRef::Ground => Side {
+                body: None,
+                r: Vector3::zeros(),
+                p: Vector4::new(1.0, 0.0, 0.0, 0.0),
+                rd: Vector3::zeros(),
+                pd: Vector4::zeros(),
+            },
+            BodyRef::Body(k) => Side {
+                body: Some(k),
+                r: body_position(q, k),
+                p: body_parameters(q, k),
+                rd: qd.map_or(Vector3::zeros(), |v| body_position(v, k)),
+                pd: qd.map_or(Vector4::zeros(), |v| body_parameters(v, k)),
+            },
+        }
+    }
+
+    /// The body-fixed direction `a′` in the world: `A a′`.
+    pub(crate) fn vector(&self, a: &Vector3<f64>) -> Kinematics {
+        let mut kin = Kinematics {
+            value: *a,
+            jacobian: SMatrix::zeros(),
+            rate: Vector3::zeros(),
+            quadratic: Vector3::zeros(),
+        };
+        if self.body.is_some() {
+            let b = b_matrix(&self.p, a);
+            kin.value = rotation(&self.p) * a;
+            kin.jacobian.fixed_view_mut::<3, 4>(0, 3).copy_from(&b);
+            kin.rate = b * self.pd;
+            kin.quadratic = b_matrix(&self.pd, a) * self.pd;
+        }
+        kin
+    }
+
+    /// The body-fixed point `s′` in the world: `r + A s′`.
+    pub(crate) fn point(&self, s: &Vector3<f64>) -> Kinematics {
+        let mut kin = self.vector(s);
+        if self.body.is_some() {
+            kin.value += self.r;
+            kin.jacobian
+                .fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&Matrix3::identity());
+            kin.rate += self.rd;
+        }
+        kin
+    }
+}
+
+/// One scalar constraint row of a primitive: Φ, its Jacobian blocks on the 7 coordinates of body i
+/// and of body j, and γ.
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    value: f64,
+    jac_i: RowSVector<f64, 7>,
+    jac_j: RowSVector<f64, 7>,
+    gamma: f64,
+}
+
+/// The rows of one primitive between `side_i` and `side_j`, in row order, given to `emit`.
+fn primitive_rows(prim: &Primitive, side_i: &Side, side_j: &Side, emit: &mut impl FnMut(Row)) {
+    // d = P_j − P_i and its derivatives.
+    let separation = |s_i: &Vector3<f64>, s_j: &Vector3<f64>| {
+        let (pi, pj) = (side_i.point(s_i), side_j.point(s_j));
+        (
+            pi,
+            pj,
+            pj.value - pi.value,
+            pj.rate - pi.rate,
+            pj.quadratic - pi.quadratic,
+        )
+    };
+    match prim {
+        Primitive::Dot1 { a_i, a_j } => {
+            let (ai, aj) = (side_i.vector(a_i), side_j.vector(a_j));
+            emit(Row {
+                value: ai.value.dot(&aj.value),
+                jac_i: aj.value.transpose() * ai.jacobian,
+                jac_j: ai.value.transpose() * aj.jacobian,
+                gamma: -aj.value.dot(&ai.quadratic)
+                    - ai.value.dot(&aj.quadratic)
+                    - 2.0 * ai.rate.dot(&aj.rate),
+            });
+        }
+        Primitive::Dot2 { a_i, s_i, s_j } => {
+            let ai = side_i.vector(a_i);
+            let (pi, pj, d, d_rate, d_quad) = separation(s_i, s_j);
+            emit(Row {
+                value: ai.value.dot(&d),
+                jac_i: d.transpose() * ai.jacobian - ai.value.transpose() * pi.jacobian,
+                jac_j: ai.value.transpose() * pj.jacobian,
+                gamma: -d.dot(&ai.quadratic) - 2.0 * ai.rate.dot(&d_rate) - ai.value.dot(&d_quad),
+            });
+        }
+        Primitive::Spherical { s_i, s_j } => {
+            let (pi, pj, d, _, d_quad) = separation(s_i, s_j);
+            for axis in 0..3 {
+                emit(Row {
+                    value: d[axis],
+                    jac_i: -pi.jacobian.row(axis),
+                    jac_j: pj.jacobian.row(axis).into_owned(),
+                    gamma: -d_quad[axis],
+                });
+            }
+        }
+        Primitive::Distance { s_i, s_j, length } => {
+            let (pi, pj, d, d_rate, d_quad) = separation(s_i, s_j);
+            emit(Row {
+                value: d.dot(&d) - length * length,
+                jac_i: -2.0 * d.transpose() * pi.jacobian,
+                jac_j: 2.0 * d.transpose() * pj.jacobian,
+                gamma: -2.0 * d_rate.dot(&d_rate) - 2.0 * d.dot(&d_quad),
+            });
+        }
+    }
+}
+
+/// The generic assembler of Eq. (3) for one scene (see the module documentation for the formulas).
+#[derive(Clone, Debug)]
+pub struct ReferenceModel {
+    scene: Scene,
+    layout: Layout,
+    pattern: Vec<(usize, usize)>,
+}
+
+impl ReferenceModel {
+    /// The reference model of a resolved (validated) scene.
+    pub fn new(scene: &Scene) -> Self {
+        let layout = Layout::of_scene(scene);
+        let mut pattern = Vec::new();
+        let mut row = 0;
+        for joint in &scene.joints {
+            for _ in 0..joint.equations() {
+                for body in [joint.body_i, joint.body_j] {
+                    if let BodyRef::Body(k) = body {
+                        pattern.extend((0..7).map(|c| (row, 7 * k + c)));
+                    }
+                }
+                row += 1;
+            }
+        }
+        for k in 0..scene.bodies.len() {
+            pattern.extend((3..7).map(|c| (row + k, 7 * k + c)));
+        }
+        ReferenceModel {
+            scene: scene.clone(),
+            layout,
+            pattern,
+        }
+    }
+
+    /// The scene this model was built from.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Every joint row in row order, with its joint, evaluated at `q` and `qd` (`None`: at rest).
+    fn for_each_joint_row(
+        &self,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        mut visit: impl FnMut(usize, &Joint, Row),
+    ) {
+        let mut row = 0;
+        for joint in &self.scene.joints {
+            let side_i = Side::new(joint.body_i, q, qd);
+            let side_j = Side::new(joint.body_j, q, qd);
+            for prim in &joint.primitives {
+                primitive_rows(prim, &side_i, &side_j, &mut |r| {
+                    visit(row, joint, r);
+                    row += 1;
+                });
+            }
+        }
+    }
+
+    /// The dense KKT matrix of Eq. (3), `[[M, Φ_qᵀ], [Φ_q, 0]]`, `(n + m)` square.
+    fn kkt_matrix(&self, q: &[f64], t: f64) -> DMatrix<f64> {
+        let (n, m) = (self.layout.coordinates(), self.layout.constraints());
+        let mut kkt = DMatrix::zeros(n + m, n + m);
+        let mut blocks = vec![0.0; 16 * self.layout.bodies()];
+        self.mass_blocks(q, &mut blocks);
+        for (k, body) in self.scene.bodies.iter().enumerate() {
+            for a in 0..3 {
+                kkt[(7 * k + a, 7 * k + a)] = body.mass;
+            }
+            for a in 0..4 {
+                for b in 0..4 {
+                    kkt[(7 * k + 3 + a, 7 * k + 3 + b)] = blocks[16 * k + 4 * a + b];
+                }
+            }
+        }
+        let jac = self.jacobian_dense(q, t);
+        kkt.view_mut((n, 0), (m, n)).copy_from(&jac);
+        kkt.view_mut((0, n), (n, m)).copy_from(&jac.transpose());
+        kkt
+    }
+}
+
+/// Fails with [`ModelError::Size`] unless `got == expected`.
+pub(crate) fn check_size(
+    what: &'static str,
+    got: usize,
+    expected: usize,
+) -> Result<(), ModelError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(ModelError::Size {
+            what,
+            got,
+            expected,
+        })
+    }
+}
+
+/// Solves the square system `a x = b` by dense LU with partial pivoting after a symmetric
+/// equilibration (`D a D`, with `D` from a few Ruiz sweeps so that every row and column has a largest
+/// entry near 1: the masses of fast-cabin span 20 kg to 46 t). The system counts as singular when a
+/// row is zero or when a pivot of the equilibrated matrix is below `dim · ε`; `row_name` names rows in
+/// the error.
+pub(crate) fn solve_equilibrated(
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    t: f64,
+    row_name: impl Fn(usize) -> String,
+) -> Result<DVector<f64>, ModelError> {
+    let dim = a.nrows();
+    let mut a = a;
+    let mut scale = DVector::from_element(dim, 1.0);
+    for _ in 0..6 {
+        let row_max: Vec<f64> = (0..dim).map(|i| a.row(i).amax()).collect();
+        if let Some(i) = row_max.iter().position(|&r| r == 0.0 || !r.is_finite()) {
+            return Err(ModelError::Singular {
+                t,
+                detail: format!(
+                    "row `{}` of the system matrix is zero or not finite",
+                    row_name(i)
+                ),
+            });
+        }
+        let s: Vec<f64> = row_max.iter().map(|r| 1.0 / r.sqrt()).collect();
+        for i in 0..dim {
+            scale[i] *= s[i];
+            for j in 0..dim {
+                a[(i, j)] *= s[i] * s[j];
+            }
+        }
+    }
+    let lu = a.lu();
+    let tolerance = dim as f64 * f64::EPSILON;
+    let u = lu.u();
+    let (pivot_row, pivot) =
+        (0..dim)
+            .map(|i| (i, u[(i, i)].abs()))
+            .fold(
+                (0, f64::INFINITY),
+                |best, c| if c.1 < best.1 { c } else { best },
+            );
+    if dim > 0 && pivot <= tolerance {
+        return Err(ModelError::Singular {
+            t,
+            detail: format!(
+                "pivot {pivot:.3e} (tolerance {tolerance:.1e}) at step {pivot_row} of the \
+                 equilibrated {dim}×{dim} system"
+            ),
+        });
+    }
+    let rhs = b.component_mul(&scale);
+    let y = lu.solve(&rhs).ok_or_else(|| ModelError::Singular {
+        t,
+        detail: format!("LU of the {dim}×{dim} system failed"),
+    })?;
+    let x = y.component_mul(&scale);
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(ModelError::Singular {
+            t,
+            detail: "the solution is not finite (non-finite state or forces?)".to_string(),
+        })
+    }
+}
+
+impl Model for ReferenceModel {
+    fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn constraints(&self, q: &[f64], _t: f64, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.layout.constraints());
+        self.for_each_joint_row(q, None, |row, _, r| out[row] = r.value);
+        let first = self.layout.joint_constraints();
+        for k in 0..self.layout.bodies() {
+            let p = body_parameters(q, k);
+            out[first + k] = p.dot(&p) - 1.0;
+        }
+    }
+
+    fn jacobian_pattern(&self) -> &[(usize, usize)] {
+        &self.pattern
+    }
+
+    fn jacobian_values(&self, q: &[f64], _t: f64, values: &mut [f64]) {
+        debug_assert_eq!(values.len(), self.pattern.len());
+        let mut next = 0;
+        self.for_each_joint_row(q, None, |_, joint, r| {
+            for (body, block) in [(joint.body_i, &r.jac_i), (joint.body_j, &r.jac_j)] {
+                if let BodyRef::Body(_) = body {
+                    values[next..next + 7].copy_from_slice(block.as_slice());
+                    next += 7;
+                }
+            }
+        });
+        for k in 0..self.layout.bodies() {
+            let p = body_parameters(q, k);
+            for c in 0..4 {
+                values[next + c] = 2.0 * p[c];
+            }
+            next += 4;
+        }
+    }
+
+    fn gamma(&self, q: &[f64], qd: &[f64], _t: f64, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.layout.constraints());
+        self.for_each_joint_row(q, Some(qd), |row, _, r| out[row] = r.gamma);
+        let first = self.layout.joint_constraints();
+        for k in 0..self.layout.bodies() {
+            let pd = body_parameters(qd, k);
+            out[first + k] = -2.0 * pd.dot(&pd);
+        }
+    }
+
+    fn mass_blocks(&self, q: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(out.len(), 16 * self.layout.bodies());
+        for (k, body) in self.scene.bodies.iter().enumerate() {
+            let g = g_matrix(&body_parameters(q, k));
+            let block: Matrix4<f64> = 4.0 * g.transpose() * body.inertia * g;
+            for a in 0..4 {
+                for b in 0..4 {
+                    out[16 * k + 4 * a + b] = block[(a, b)];
+                }
+            }
+        }
+    }
+
+    fn velocity_terms(&self, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(out.len(), 4 * self.layout.bodies());
+        for (k, body) in self.scene.bodies.iter().enumerate() {
+            let g_dot = g_matrix(&body_parameters(qd, k));
+            let terms = 8.0 * g_dot.transpose() * body.inertia * g_dot * body_parameters(q, k);
+            out[4 * k..4 * k + 4].copy_from_slice(terms.as_slice());
+        }
+    }
+
+    fn applied_forces(&self, q: &[f64], qd: &[f64], _t: f64, u: &[f64], out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.layout.coordinates());
+        debug_assert_eq!(u.len(), self.layout.actuators());
+        out.fill(0.0);
+        for (k, body) in self.scene.bodies.iter().enumerate() {
+            let weight = body.mass * self.scene.gravity;
+            for a in 0..3 {
+                out[7 * k + a] += weight[a];
+            }
+        }
+        for spring in &self.scene.springs {
+            let pi = Side::new(spring.body_i, q, Some(qd)).point(&spring.point_i);
+            let pj = Side::new(spring.body_j, q, Some(qd)).point(&spring.point_j);
+            let d = pj.value - pi.value;
+            let length = d.norm();
+            if length <= 0.0 {
+                continue; // coincident points: no line of action
+            }
+            // Eq. (11) with the sign restored: l̇ = (d/l)ᵀ (ṙ_j + Ȧ_j s_j − ṙ_i − Ȧ_i s_i).
+            let rate = d.dot(&(pj.rate - pi.rate)) / length;
+            let mut tension =
+                spring.stiffness * (length - spring.rest_length) + spring.damping * rate;
+            if spring.tension_only {
+                tension = tension.max(0.0);
+            }
+            let on_i = d * (tension / length);
+            add_point_force(q, spring.body_i, &spring.point_i, &on_i, out);
+            add_point_force(q, spring.body_j, &spring.point_j, &-on_i, out);
+        }
+        for (actuator, &force) in self.scene.actuators.iter().zip(u) {
+            let pi = Side::new(actuator.body_i, q, None).point(&actuator.point_i);
+            let pj = Side::new(actuator.body_j, q, None).point(&actuator.point_j);
+            let d = pi.value - pj.value;
+            let length = d.norm();
+            if length <= 0.0 {
+                continue;
+            }
+            let on_i = d * (force / length);
+            add_point_force(q, actuator.body_i, &actuator.point_i, &on_i, out);
+            add_point_force(q, actuator.body_j, &actuator.point_j, &-on_i, out);
+        }
+        for load in &self.scene.loads {
+            match load {
+                Load::Force {
+                    body, point, force, ..
+                } => add_point_force(q, BodyRef::Body(*body), point, force, out),
+                Load::Torque { body, torque, .. } => {
+                    add_torque(q, BodyRef::Body(*body), torque, out)
+                }
+            }
+        }
+    }
+
+    fn accelerations(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        t: f64,
+        forces: &[f64],
+        qdd: &mut [f64],
+        lambda: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let (n, m) = (self.layout.coordinates(), self.layout.constraints());
+        check_size("q", q.len(), n)?;
+        check_size("q̇", qd.len(), n)?;
+        check_size("forces", forces.len(), n)?;
+        check_size("q̈", qdd.len(), n)?;
+        check_size("λ", lambda.len(), m)?;
+        let mut rhs = DVector::zeros(n + m);
+        rhs.rows_mut(0, n).copy_from_slice(forces);
+        let mut terms = vec![0.0; 4 * self.layout.bodies()];
+        self.velocity_terms(q, qd, &mut terms);
+        for k in 0..self.layout.bodies() {
+            for a in 0..4 {
+                rhs[7 * k + 3 + a] += terms[4 * k + a];
+            }
+        }
+        let mut gamma = vec![0.0; m];
+        self.gamma(q, qd, t, &mut gamma);
+        rhs.rows_mut(n, m).copy_from_slice(&gamma);
+        let layout = &self.layout;
+        let x = solve_equilibrated(self.kkt_matrix(q, t), rhs, t, |i| {
+            if i < n {
+                layout.coordinate_names[i].clone()
+            } else {
+                layout.constraint_names[i - n].clone()
+            }
+        })?;
+        qdd.copy_from_slice(x.rows(0, n).as_slice());
+        lambda.copy_from_slice(x.rows(n, m).as_slice());
+        Ok(())
+    }
+}

@@ -1,0 +1,101 @@
+//! Static actuator forces: the forces `u` that hold a scene at rest at a given pose. At rest
+//! (`q̇ = 0`) the accelerations of Eq. (3) are affine in `u` (the velocity terms and γ vanish, `Q` is
+//! affine in `u`), `q̈(u) = q̈(0) + B u`; `B` is built column by column from unit actuator forces and
+//! `u` minimizes the weighted accelerations in the least-squares sense (SVD, minimum norm when the
+//! actuators are redundant).
+//!
+//! Weighting: per body, the centre-of-mass acceleration `r̈` (m/s²) and the body-frame angular
+//! acceleration `ω̇′ = 2 G p̈` (rad/s², exact at rest and for unit `p`) with equal weights, i.e. an
+//! angular acceleration counts as the linear acceleration of a point 1 m from the centre of mass.
+//! Euler-parameter rows are never compared directly (their `p`-component is the normalization's).
+
+use model_spec::kinematics::g_matrix;
+use nalgebra::{DMatrix, DVector};
+
+use crate::model::{Model, ModelError};
+use crate::reference::{body_parameters, body_position, check_size};
+
+/// The result of [`static_actuator_forces`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticSolution {
+    /// Actuator forces `u`, N, in actuator order (positive pushes the points apart).
+    pub forces: Vec<f64>,
+    /// Largest remaining acceleration component with these forces: m/s² for centres of mass,
+    /// rad/s² for body angular accelerations (0 when the pose is a reachable equilibrium).
+    pub residual: f64,
+    /// The accelerations `q̈` (n entries) at rest with these forces.
+    pub accelerations: Vec<f64>,
+    /// The multipliers `λ, λᵖ` (m entries) at rest with these forces (for the joint reactions).
+    pub multipliers: Vec<f64>,
+}
+
+/// Accelerations and multipliers at rest at `q` with actuator forces `u`.
+fn at_rest<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+    u: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let rest = vec![0.0; n];
+    let mut forces = vec![0.0; n];
+    model.applied_forces(q, &rest, t, u, &mut forces);
+    let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
+    model.accelerations(q, &rest, t, &forces, &mut qdd, &mut lambda)?;
+    Ok((qdd, lambda))
+}
+
+/// Per body `[r̈; ω̇′ = 2 G p̈]`: the accelerations the static solve weighs (6 per body).
+fn weighted(q: &[f64], qdd: &[f64]) -> DVector<f64> {
+    let bodies = q.len() / 7;
+    let mut out = DVector::zeros(6 * bodies);
+    for k in 0..bodies {
+        let angular = 2.0 * g_matrix(&body_parameters(q, k)) * body_parameters(qdd, k);
+        out.fixed_rows_mut::<3>(6 * k)
+            .copy_from(&body_position(qdd, k));
+        out.fixed_rows_mut::<3>(6 * k + 3).copy_from(&angular);
+    }
+    out
+}
+
+/// The actuator forces that hold the scene of `model` at rest at `q` (time `t`), in the least-squares
+/// sense of the module documentation.
+pub fn static_actuator_forces<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+) -> Result<StaticSolution, ModelError> {
+    let layout = model.layout();
+    check_size("q", q.len(), layout.coordinates())?;
+    let actuators = layout.actuators();
+    let mut u = vec![0.0; actuators];
+    let free = weighted(q, &at_rest(model, q, t, &u)?.0);
+    let mut forces = vec![0.0; actuators];
+    if actuators > 0 {
+        let mut response = DMatrix::zeros(free.len(), actuators);
+        for k in 0..actuators {
+            u[k] = 1.0;
+            let column = weighted(q, &at_rest(model, q, t, &u)?.0) - &free;
+            response.set_column(k, &column);
+            u[k] = 0.0;
+        }
+        let svd = response.svd(true, true);
+        let tolerance = svd.singular_values.max() * 1e-12;
+        let solution = svd
+            .solve(&(-&free), tolerance)
+            .map_err(|e| ModelError::Singular {
+                t,
+                detail: format!("least squares for the static actuator forces: {e}"),
+            })?;
+        forces.copy_from_slice(solution.as_slice());
+    }
+    let (accelerations, multipliers) = at_rest(model, q, t, &forces)?;
+    let residual = weighted(q, &accelerations).amax();
+    Ok(StaticSolution {
+        forces,
+        residual,
+        accelerations,
+        multipliers,
+    })
+}
