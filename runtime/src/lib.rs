@@ -11,6 +11,8 @@ pub mod model;
 pub mod reactions;
 pub mod reference;
 pub mod statics;
+#[cfg(test)]
+mod test_scenes;
 
 pub use model::{Layout, Model, ModelError};
 pub use reactions::{joint_reactions, JointReaction};

@@ -527,3 +527,437 @@ impl Model for ReferenceModel {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_scenes::{body, chain_scene, joint, random_state, scene, Rng, TestJoint};
+    use crate::test_scenes::{local_point, ALL_JOINTS};
+    use model_spec::kinematics::{e_matrix, from_axis_angle};
+    use model_spec::{Actuator, JointKind, Spring};
+
+    /// Largest entry of `a − b` relative to the largest of `a` (at least 1).
+    fn relative_error(a: &[f64], b: &[f64]) -> f64 {
+        let largest = a.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+        a.iter()
+            .zip(b)
+            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+            / largest
+    }
+
+    fn constraints_at(model: &ReferenceModel, q: &[f64]) -> DVector<f64> {
+        let mut out = DVector::zeros(model.layout().constraints());
+        model.constraints(q, 0.0, out.as_mut_slice());
+        out
+    }
+
+    /// Central differences of `f` along `direction` at `q`, step `h`.
+    fn directional<T>(q: &[f64], direction: &[f64], h: f64, f: impl Fn(&[f64]) -> T) -> T
+    where
+        T: std::ops::Sub<Output = T> + std::ops::Div<f64, Output = T>,
+    {
+        let shifted =
+            |s: f64| -> Vec<f64> { q.iter().zip(direction).map(|(x, d)| x + s * d).collect() };
+        (f(&shifted(h)) - f(&shifted(-h))) / (2.0 * h)
+    }
+
+    /// Tolerance of the finite-difference checks (relative; the central-difference error with
+    /// h = 1e-5 on these polynomials of degree ≤ 4 is about 1e-10).
+    const FD_TOLERANCE: f64 = 1e-7;
+
+    #[test]
+    fn jacobian_matches_central_differences_of_constraints() {
+        let mut rng = Rng::new(1);
+        for what in ALL_JOINTS {
+            let model = ReferenceModel::new(&chain_scene(what));
+            for _ in 0..5 {
+                let (q, _) = random_state(model.scene(), &mut rng);
+                let jac = model.jacobian_dense(&q, 0.0);
+                let mut fd = DMatrix::zeros(jac.nrows(), jac.ncols());
+                for c in 0..q.len() {
+                    let mut e = vec![0.0; q.len()];
+                    e[c] = 1.0;
+                    fd.set_column(c, &directional(&q, &e, 1e-5, |x| constraints_at(&model, x)));
+                }
+                let err = relative_error(jac.as_slice(), fd.as_slice());
+                assert!(err < FD_TOLERANCE, "{what:?}: Φ_q off by {err:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_matches_central_differences_of_jacobian_times_velocity() {
+        let mut rng = Rng::new(2);
+        for what in ALL_JOINTS {
+            let model = ReferenceModel::new(&chain_scene(what));
+            for _ in 0..5 {
+                let (q, qd) = random_state(model.scene(), &mut rng);
+                let velocity = DVector::from_column_slice(&qd);
+                let rate = |x: &[f64]| model.jacobian_dense(x, 0.0) * &velocity;
+                let expected = -directional(&q, &qd, 1e-5, rate);
+                let mut gamma = DVector::zeros(model.layout().constraints());
+                model.gamma(&q, &qd, 0.0, gamma.as_mut_slice());
+                let err = relative_error(gamma.as_slice(), expected.as_slice());
+                assert!(err < FD_TOLERANCE, "{what:?}: γ off by {err:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn b_matrix_is_the_derivative_of_the_rotated_vector() {
+        let mut rng = Rng::new(3);
+        for _ in 0..10 {
+            let p = 1.3 * rng.unit_parameters();
+            let a = rng.vector3();
+            for c in 0..4 {
+                let mut e = Vector4::zeros();
+                e[c] = 1e-5;
+                let fd = (rotation(&(p + e)) * a - rotation(&(p - e)) * a) / 2e-5;
+                assert!((fd - b_matrix(&p, &a).column(c)).norm() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn kinetic_energy_of_mass_blocks_matches_rigid_body_energy() {
+        let mut rng = Rng::new(4);
+        let bodies = vec![
+            body("a", 2.5, rng.vector3(), rng.unit_parameters()),
+            body("b", 0.7, rng.vector3(), rng.unit_parameters()),
+        ];
+        let model = ReferenceModel::new(&scene(bodies, Vec::new()));
+        for _ in 0..5 {
+            let mut q = Vec::new();
+            let mut qd = Vec::new();
+            for _ in 0..2 {
+                let p = rng.unit_parameters();
+                let pd = rng.vector3().push(rng.uniform());
+                let pd = pd - p * p.dot(&pd); // tangent to the unit sphere
+                q.extend(rng.vector3().iter().chain(p.iter()));
+                qd.extend(rng.vector3().iter().chain(pd.iter()));
+            }
+            let mut blocks = vec![0.0; 32];
+            model.mass_blocks(&q, &mut blocks);
+            let (mut from_blocks, mut rigid) = (0.0, 0.0);
+            for (k, body) in model.scene().bodies.iter().enumerate() {
+                let (v, p, pd) = (
+                    body_position(&qd, k),
+                    body_parameters(&q, k),
+                    body_parameters(&qd, k),
+                );
+                let block = Matrix4::from_row_slice(&blocks[16 * k..16 * k + 16]);
+                from_blocks += 0.5 * body.mass * v.dot(&v) + 0.5 * pd.dot(&(block * pd));
+                // ω̃′ = Aᵀ Ȧ, with Ȧ by central differences (independent of G).
+                let h = 1e-5;
+                let a_dot = (rotation(&(p + h * pd)) - rotation(&(p - h * pd))) / (2.0 * h);
+                let w = rotation(&p).transpose() * a_dot;
+                let omega = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+                rigid += 0.5 * body.mass * v.dot(&v) + 0.5 * omega.dot(&(body.inertia * omega));
+            }
+            assert!(
+                (from_blocks - rigid).abs() < 1e-8 * rigid,
+                "{from_blocks} vs {rigid}"
+            );
+        }
+    }
+
+    /// A body of mass 3 kg hanging 0.5 m below a spherical joint at the origin, tilted by `theta`
+    /// about the world x axis (a principal axis), spinning about it at `omega` rad/s.
+    fn pendulum(theta: f64, omega: f64) -> (ReferenceModel, Vec<f64>, Vec<f64>) {
+        let arm = 0.5;
+        let p = from_axis_angle(&Vector3::x(), theta);
+        let mut hanging = body("bob", 3.0, Vector3::zeros(), p);
+        hanging.inertia = Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4));
+        hanging.position = rotation(&p) * Vector3::new(0.0, 0.0, -arm);
+        let joint = Joint {
+            name: "pivot".to_string(),
+            kind: JointKind::Spherical,
+            body_i: BodyRef::Ground,
+            body_j: BodyRef::Body(0),
+            primitives: vec![Primitive::Spherical {
+                s_i: Vector3::zeros(),
+                s_j: Vector3::new(0.0, 0.0, arm),
+            }],
+        };
+        let rho = hanging.position;
+        let w = Vector3::new(omega, 0.0, 0.0);
+        let pd = 0.5 * e_matrix(&p).transpose() * w;
+        let mut q = hanging.position.as_slice().to_vec();
+        q.extend(p.iter());
+        let mut qd = w.cross(&rho).as_slice().to_vec();
+        qd.extend(pd.iter());
+        (
+            ReferenceModel::new(&scene(vec![hanging], vec![joint])),
+            q,
+            qd,
+        )
+    }
+
+    fn solve(model: &ReferenceModel, q: &[f64], qd: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (n, m) = (model.layout().coordinates(), model.layout().constraints());
+        let mut forces = vec![0.0; n];
+        model.applied_forces(q, qd, 0.0, u, &mut forces);
+        let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
+        model
+            .accelerations(q, qd, 0.0, &forces, &mut qdd, &mut lambda)
+            .expect("regular system");
+        (qdd, lambda)
+    }
+
+    #[test]
+    fn pendulum_accelerations_match_the_closed_form() {
+        for (theta, omega) in [(0.3, 0.0), (1.0, 2.0), (-2.5, -1.5)] {
+            let (model, q, qd) = pendulum(theta, omega);
+            let (qdd, _) = solve(&model, &q, &qd, &[]);
+            let (mass, arm, inertia_x) = (3.0, 0.5, 0.2);
+            let alpha = -mass * 9.81 * arm * theta.sin() / (inertia_x + mass * arm * arm);
+            let rho = body_position(&q, 0);
+            let (w, w_dot) = (Vector3::x() * omega, Vector3::x() * alpha);
+            let expected = w_dot.cross(&rho) + w.cross(&w.cross(&rho));
+            let p = body_parameters(&q, 0);
+            let body_alpha = 2.0 * g_matrix(&p) * body_parameters(&qdd, 0);
+            assert!((body_position(&qdd, 0) - expected).norm() < 1e-10);
+            assert!((rotation(&p) * body_alpha - w_dot).norm() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn free_body_obeys_eulers_equations() {
+        // Torque-free tumbling about a non-principal axis: J′ ω̇′ = −ω′ × J′ ω′, r̈ = g.
+        let mut rng = Rng::new(10);
+        for _ in 0..5 {
+            let (s, q, qd) = two_free_bodies(&mut rng);
+            let model = ReferenceModel::new(&s);
+            let (qdd, _) = solve(&model, &q, &qd, &[]);
+            for (k, body) in s.bodies.iter().enumerate() {
+                let g = g_matrix(&body_parameters(&q, k));
+                let omega = 2.0 * g * body_parameters(&qd, k);
+                let alpha = 2.0 * g * body_parameters(&qdd, k);
+                let euler = body.inertia * alpha + omega.cross(&(body.inertia * omega));
+                assert!(euler.norm() < 1e-10 * body.mass, "{euler}");
+                assert!(body_position(&qdd, k).norm() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn slider_on_an_inclined_translational_joint_accelerates_with_gravity_along_it() {
+        let mut rng = Rng::new(5);
+        let bodies = vec![body("slider", 1.5, rng.vector3(), rng.unit_parameters())];
+        let axis = Vector3::new(1.0, 0.5, 2.0).normalize();
+        let rail = joint(
+            &bodies,
+            "rail",
+            TestJoint::Kind(JointKind::Translational),
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            bodies[0].position + Vector3::new(0.1, 0.2, 0.0),
+            axis,
+        );
+        let model = ReferenceModel::new(&scene(bodies, vec![rail]));
+        let q = model.scene().initial_coordinates();
+        let mut qd = vec![0.0; 7];
+        qd[..3].copy_from_slice((0.7 * axis).as_slice());
+        let (qdd, _) = solve(&model, &q, &qd, &[]);
+        let expected = axis * model.scene().gravity.dot(&axis);
+        assert!((body_position(&qdd, 0) - expected).norm() < 1e-10);
+        assert!(body_parameters(&qdd, 0).norm() < 1e-10);
+    }
+
+    #[test]
+    fn aligned_dot1_axes_are_a_singular_configuration() {
+        // dot-1 between the ground z axis and the body z axis with the two aligned: the row is
+        // parallel to the normalization row.
+        let bodies = vec![body(
+            "b",
+            1.0,
+            Vector3::zeros(),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        )];
+        let joint = Joint {
+            name: "aligned".to_string(),
+            kind: JointKind::Universal,
+            body_i: BodyRef::Ground,
+            body_j: BodyRef::Body(0),
+            primitives: vec![Primitive::Dot1 {
+                a_i: Vector3::z(),
+                a_j: Vector3::z(),
+            }],
+        };
+        let model = ReferenceModel::new(&scene(bodies, vec![joint]));
+        let q = model.scene().initial_coordinates();
+        let (mut qdd, mut lambda) = (vec![0.0; 7], vec![0.0; 2]);
+        let result = model.accelerations(&q, &[0.0; 7], 1.5, &[0.0; 7], &mut qdd, &mut lambda);
+        assert!(
+            matches!(result, Err(ModelError::Singular { t, .. }) if t == 1.5),
+            "{result:?}"
+        );
+    }
+
+    #[test]
+    fn wrong_sizes_are_reported() {
+        let (model, q, qd) = pendulum(0.1, 0.0);
+        let (mut qdd, mut lambda) = (vec![0.0; 7], vec![0.0; 4]);
+        let result = model.accelerations(&q, &qd, 0.0, &[0.0; 6], &mut qdd, &mut lambda);
+        assert_eq!(
+            result,
+            Err(ModelError::Size {
+                what: "forces",
+                got: 6,
+                expected: 7
+            })
+        );
+    }
+
+    /// Power of the generalized forces `Qᵀ q̇` of a model with one force element and no gravity.
+    fn power(model: &ReferenceModel, q: &[f64], qd: &[f64], u: &[f64]) -> f64 {
+        let mut forces = vec![0.0; q.len()];
+        model.applied_forces(q, qd, 0.0, u, &mut forces);
+        forces.iter().zip(qd).map(|(f, v)| f * v).sum()
+    }
+
+    /// Two bodies, no gravity, unit Euler parameters and velocities tangent to the unit sphere.
+    fn two_free_bodies(rng: &mut Rng) -> (Scene, Vec<f64>, Vec<f64>) {
+        let mut s = scene(
+            vec![
+                body("a", 2.0, rng.vector3(), rng.unit_parameters()),
+                body(
+                    "b",
+                    1.0,
+                    rng.vector3() + Vector3::x() * 3.0,
+                    rng.unit_parameters(),
+                ),
+            ],
+            Vec::new(),
+        );
+        s.gravity = Vector3::zeros();
+        let q = s.initial_coordinates();
+        let mut qd = rng.vec(14);
+        for k in 0..2 {
+            let (p, pd) = (body_parameters(&q, k), body_parameters(&qd, k));
+            let tangent = pd - p * p.dot(&pd);
+            qd[7 * k + 3..7 * k + 7].copy_from_slice(tangent.as_slice());
+        }
+        (s, q, qd)
+    }
+
+    /// Distance between the two element points along the motion `q + h q̇`.
+    fn element_length(q: &[f64], bodies: [BodyRef; 2], points: [Vector3<f64>; 2]) -> f64 {
+        let pi = Side::new(bodies[0], q, None).point(&points[0]).value;
+        let pj = Side::new(bodies[1], q, None).point(&points[1]).value;
+        (pj - pi).norm()
+    }
+
+    #[test]
+    fn spring_power_is_minus_tension_times_lengthening_rate() {
+        let mut rng = Rng::new(6);
+        for (bi, bj) in [
+            (BodyRef::Body(0), BodyRef::Body(1)),
+            (BodyRef::Ground, BodyRef::Body(1)),
+        ] {
+            let (mut s, q, qd) = two_free_bodies(&mut rng);
+            let points = [rng.vector3(), rng.vector3()];
+            s.springs.push(Spring {
+                name: "spring".to_string(),
+                body_i: bi,
+                point_i: points[0],
+                body_j: bj,
+                point_j: points[1],
+                stiffness: 100.0,
+                damping: 7.0,
+                rest_length: 0.5,
+                tension_only: false,
+            });
+            let model = ReferenceModel::new(&s);
+            let length = element_length(&q, [bi, bj], points);
+            let rate = directional(&q, &qd, 1e-6, |x| element_length(x, [bi, bj], points));
+            let tension = 100.0 * (length - 0.5) + 7.0 * rate;
+            let got = power(&model, &q, &qd, &[]);
+            assert!(
+                (got + tension * rate).abs() < 1e-7 * tension.abs().max(1.0),
+                "{got}"
+            );
+        }
+    }
+
+    #[test]
+    fn slack_cable_pulls_nothing() {
+        let mut rng = Rng::new(7);
+        let (mut s, q, qd) = two_free_bodies(&mut rng);
+        s.springs.push(Spring {
+            name: "cable".to_string(),
+            body_i: BodyRef::Body(0),
+            point_i: Vector3::zeros(),
+            body_j: BodyRef::Body(1),
+            point_j: Vector3::zeros(),
+            stiffness: 100.0,
+            damping: 0.0,
+            rest_length: 100.0,
+            tension_only: true,
+        });
+        let mut forces = vec![1.0; 14];
+        ReferenceModel::new(&s).applied_forces(&q, &qd, 0.0, &[], &mut forces);
+        assert!(forces.iter().all(|&f| f == 0.0), "{forces:?}");
+    }
+
+    #[test]
+    fn actuator_power_is_force_times_lengthening_rate() {
+        let mut rng = Rng::new(8);
+        let (mut s, q, qd) = two_free_bodies(&mut rng);
+        let points = [rng.vector3(), rng.vector3()];
+        let bodies = [BodyRef::Body(0), BodyRef::Body(1)];
+        s.actuators.push(Actuator {
+            name: "leg".to_string(),
+            body_i: bodies[0],
+            point_i: points[0],
+            body_j: bodies[1],
+            point_j: points[1],
+        });
+        let model = ReferenceModel::new(&s);
+        let rate = directional(&q, &qd, 1e-6, |x| element_length(x, bodies, points));
+        let got = power(&model, &q, &qd, &[250.0]);
+        assert!(
+            (got - 250.0 * rate).abs() < 1e-7 * 250.0,
+            "{got} vs {}",
+            250.0 * rate
+        );
+    }
+
+    #[test]
+    fn constant_loads_do_the_work_of_a_force_at_a_point_and_a_torque() {
+        let mut rng = Rng::new(9);
+        let (mut s, q, qd) = two_free_bodies(&mut rng);
+        let (point, force, torque) = (rng.vector3(), rng.vector3(), rng.vector3());
+        s.loads.push(Load::Force {
+            name: "push".to_string(),
+            body: 1,
+            point,
+            force,
+        });
+        s.loads.push(Load::Torque {
+            name: "twist".to_string(),
+            body: 1,
+            torque,
+        });
+        let model = ReferenceModel::new(&s);
+        let point_velocity = directional(&q, &qd, 1e-6, |x| {
+            Side::new(BodyRef::Body(1), x, None).point(&point).value
+        });
+        let omega = 2.0 * e_matrix(&body_parameters(&q, 1)) * body_parameters(&qd, 1);
+        let expected = force.dot(&point_velocity) + torque.dot(&omega);
+        let got = power(&model, &q, &qd, &[]);
+        assert!((got - expected).abs() < 1e-8, "{got} vs {expected}");
+    }
+
+    #[test]
+    fn gravity_pulls_every_body_down() {
+        let (model, q, qd) = pendulum(0.2, 0.0);
+        let mut forces = vec![0.0; 7];
+        model.applied_forces(&q, &qd, 0.0, &[], &mut forces);
+        assert_eq!(&forces[..3], &[0.0, 0.0, -3.0 * 9.81]);
+        assert!(forces[3..].iter().all(|&f| f == 0.0));
+        // The pivot is where the spec put it.
+        let pivot = local_point(&model.scene().bodies, BodyRef::Body(0), &Vector3::zeros());
+        assert!((pivot - Vector3::new(0.0, 0.0, 0.5)).norm() < 1e-15);
+    }
+}

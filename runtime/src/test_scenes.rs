@@ -1,0 +1,241 @@
+//! Small hand-built scenes and a deterministic random generator for the unit tests (the TOML parser
+//! is not needed for them).
+
+use model_spec::kinematics::{from_axis_angle, rotation};
+use model_spec::{Body, BodyRef, Joint, JointKind, Primitive, Scene, Settings};
+use nalgebra::{Matrix3, Vector3, Vector4};
+
+/// splitmix64: a small deterministic generator, so the random states are the same in every run.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+
+    /// Uniform in [−1, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        2.0 * (z >> 11) as f64 / (1u64 << 53) as f64 - 1.0
+    }
+
+    pub fn vector3(&mut self) -> Vector3<f64> {
+        Vector3::new(self.uniform(), self.uniform(), self.uniform())
+    }
+
+    pub fn unit_parameters(&mut self) -> Vector4<f64> {
+        Vector4::new(
+            1.0 + self.uniform().abs(),
+            self.uniform(),
+            self.uniform(),
+            self.uniform(),
+        )
+        .normalize()
+    }
+
+    /// `n` entries uniform in [−1, 1).
+    pub fn vec(&mut self, n: usize) -> Vec<f64> {
+        (0..n).map(|_| self.uniform()).collect()
+    }
+}
+
+/// A body with a full (non-diagonal, positive definite) inertia tensor.
+pub fn body(name: &str, mass: f64, position: Vector3<f64>, orientation: Vector4<f64>) -> Body {
+    let inertia = Matrix3::new(0.5, 0.04, -0.03, 0.04, 0.7, 0.05, -0.03, 0.05, 0.9) * mass;
+    Body {
+        name: name.to_string(),
+        mass,
+        inertia,
+        position,
+        orientation,
+    }
+}
+
+/// A scene of `bodies` and `joints`, gravity 9.81 m/s² along −z, nothing else.
+pub fn scene(bodies: Vec<Body>, joints: Vec<Joint>) -> Scene {
+    Scene {
+        name: "test".to_string(),
+        gravity: Vector3::new(0.0, 0.0, -9.81),
+        bodies,
+        joints,
+        springs: Vec::new(),
+        actuators: Vec::new(),
+        loads: Vec::new(),
+        hexapod: None,
+        settings: Settings::default(),
+    }
+}
+
+/// The world point `w` in the frame of `body` at its initial pose.
+pub fn local_point(bodies: &[Body], body: BodyRef, w: &Vector3<f64>) -> Vector3<f64> {
+    match body {
+        BodyRef::Ground => *w,
+        BodyRef::Body(k) => rotation(&bodies[k].orientation).transpose() * (w - bodies[k].position),
+    }
+}
+
+/// The world direction `w` in the frame of `body` at its initial pose.
+pub fn local_vector(bodies: &[Body], body: BodyRef, w: &Vector3<f64>) -> Vector3<f64> {
+    match body {
+        BodyRef::Ground => *w,
+        BodyRef::Body(k) => rotation(&bodies[k].orientation).transpose() * w,
+    }
+}
+
+/// What a test joint is made of: a spec joint kind, or a lone dot-1 or dot-2 primitive.
+#[derive(Clone, Copy, Debug)]
+pub enum TestJoint {
+    Kind(JointKind),
+    Dot1,
+    Dot2,
+}
+
+/// Every joint kind and the lone primitives.
+pub const ALL_JOINTS: [TestJoint; 9] = [
+    TestJoint::Kind(JointKind::Spherical),
+    TestJoint::Kind(JointKind::Universal),
+    TestJoint::Kind(JointKind::Cylindrical),
+    TestJoint::Kind(JointKind::Revolute),
+    TestJoint::Kind(JointKind::Translational),
+    TestJoint::Kind(JointKind::Fixed),
+    TestJoint::Kind(JointKind::Distance),
+    TestJoint::Dot1,
+    TestJoint::Dot2,
+];
+
+/// A joint between `bi` and `bj`, assembled at their initial poses, at the world point `point` with
+/// the world axis `axis` (the joint axis of cylindrical, revolute and translational joints; for a
+/// distance joint the rod runs from `point` on `bi` to `point + axis` on `bj`).
+pub fn joint(
+    bodies: &[Body],
+    name: &str,
+    what: TestJoint,
+    bi: BodyRef,
+    bj: BodyRef,
+    point: Vector3<f64>,
+    axis: Vector3<f64>,
+) -> Joint {
+    let h = axis.normalize();
+    let helper = if h.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let f = h.cross(&helper).normalize();
+    let g = h.cross(&f);
+    let vi = |w: &Vector3<f64>| local_vector(bodies, bi, w);
+    let vj = |w: &Vector3<f64>| local_vector(bodies, bj, w);
+    let sph = Primitive::Spherical {
+        s_i: local_point(bodies, bi, &point),
+        s_j: local_point(bodies, bj, &point),
+    };
+    let dot1 = |a: &Vector3<f64>, b: &Vector3<f64>| Primitive::Dot1 {
+        a_i: vi(a),
+        a_j: vj(b),
+    };
+    let dot2 = |a: &Vector3<f64>| Primitive::Dot2 {
+        a_i: vi(a),
+        s_i: local_point(bodies, bi, &point),
+        s_j: local_point(bodies, bj, &point),
+    };
+    let cylindrical = vec![dot1(&f, &h), dot1(&g, &h), dot2(&f), dot2(&g)];
+    let (kind, primitives) = match what {
+        TestJoint::Kind(kind) => (
+            kind,
+            match kind {
+                JointKind::Spherical => vec![sph],
+                JointKind::Universal => vec![sph, dot1(&f, &g)],
+                JointKind::Cylindrical => cylindrical,
+                JointKind::Revolute => vec![sph, dot1(&f, &h), dot1(&g, &h)],
+                JointKind::Translational => {
+                    let mut p = cylindrical;
+                    p.push(dot1(&f, &g));
+                    p
+                }
+                JointKind::Fixed => vec![sph, dot1(&f, &g), dot1(&g, &h), dot1(&h, &f)],
+                JointKind::Distance => vec![Primitive::Distance {
+                    s_i: local_point(bodies, bi, &point),
+                    s_j: local_point(bodies, bj, &(point + axis)),
+                    length: axis.norm(),
+                }],
+            },
+        ),
+        TestJoint::Dot1 => (JointKind::Universal, vec![dot1(&f, &g)]),
+        TestJoint::Dot2 => (JointKind::Cylindrical, vec![dot2(&f)]),
+    };
+    Joint {
+        name: name.to_string(),
+        kind,
+        body_i: bi,
+        body_j: bj,
+        primitives,
+    }
+}
+
+/// Two tilted bodies and three joints of one type: ground–body 0, body 0–body 1, body 1–ground
+/// (over-constrained for most types: for the kernel checks, not for dynamics).
+pub fn chain_scene(what: TestJoint) -> Scene {
+    let bodies = vec![
+        body(
+            "b0",
+            2.0,
+            Vector3::new(0.3, -0.2, 1.0),
+            from_axis_angle(&Vector3::new(1.0, 2.0, 3.0).normalize(), 0.4),
+        ),
+        body(
+            "b1",
+            3.0,
+            Vector3::new(-0.5, 0.4, 0.2),
+            from_axis_angle(&Vector3::new(-2.0, 1.0, 0.5).normalize(), 1.1),
+        ),
+    ];
+    let axis = Vector3::new(0.3, -0.4, 0.8);
+    let joints = vec![
+        joint(
+            &bodies,
+            "ground_b0",
+            what,
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            Vector3::new(0.1, 0.0, 1.4),
+            axis,
+        ),
+        joint(
+            &bodies,
+            "b0_b1",
+            what,
+            BodyRef::Body(0),
+            BodyRef::Body(1),
+            Vector3::new(-0.2, 0.1, 0.6),
+            -axis,
+        ),
+        joint(
+            &bodies,
+            "b1_ground",
+            what,
+            BodyRef::Body(1),
+            BodyRef::Ground,
+            Vector3::new(-0.6, 0.5, -0.1),
+            axis.cross(&Vector3::x()),
+        ),
+    ];
+    scene(bodies, joints)
+}
+
+/// A state near the scene's initial pose but off the constraint manifold (Euler parameters not of
+/// unit length), and a random velocity.
+pub fn random_state(scene: &Scene, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
+    let mut q = scene.initial_coordinates();
+    for (i, x) in q.iter_mut().enumerate() {
+        *x += 0.1 * rng.uniform();
+        if i % 7 >= 3 {
+            *x *= 1.0 + 0.1 * rng.uniform().abs();
+        }
+    }
+    let qd = rng.vec(q.len());
+    (q, qd)
+}
