@@ -114,3 +114,113 @@ pub fn joint_reactions<M: Model + ?Sized>(
     }
     Ok(reactions)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::ReferenceModel;
+    use crate::test_scenes::{chain_scene, pendulum, solve, Rng, ALL_JOINTS};
+    use model_spec::kinematics::g_matrix;
+    use nalgebra::{Quaternion, UnitQuaternion};
+
+    fn vec3(a: [f64; 3]) -> Vector3<f64> {
+        Vector3::from(a)
+    }
+
+    #[test]
+    fn hanging_body_carries_its_weight() {
+        let (model, q, qd) = pendulum(0.0, 0.0);
+        let (_, lambda) = solve(&model, &q, &qd, &[]);
+        let reactions = joint_reactions(&model, model.scene(), &q, 0.0, &lambda).unwrap();
+        let weight = 3.0 * 9.81;
+        let r = &reactions[0];
+        assert_eq!(
+            (r.joint.as_str(), r.body_i, r.body_j),
+            ("pivot", None, Some(0))
+        );
+        assert!((vec3(r.force_j) - Vector3::new(0.0, 0.0, weight)).norm() < 1e-10);
+        assert!(vec3(r.torque_j).norm() < 1e-10);
+        assert!((vec3(r.force_i) - Vector3::new(0.0, 0.0, -weight)).norm() < 1e-10);
+        assert!(vec3(r.torque_i).norm() < 1e-10);
+    }
+
+    #[test]
+    fn swinging_body_reaction_is_what_newton_and_euler_need() {
+        // The joint is the only force besides gravity: F = m (r̈ − g), n = A (J′ω̇′ + ω′ × J′ω′).
+        let (model, q, qd) = pendulum(0.8, 1.7);
+        let (qdd, lambda) = solve(&model, &q, &qd, &[]);
+        let reaction = &joint_reactions(&model, model.scene(), &q, 0.0, &lambda).unwrap()[0];
+        let body = &model.scene().bodies[0];
+        let force = body.mass * (body_position(&qdd, 0) - model.scene().gravity);
+        let (p, g) = (body_parameters(&q, 0), g_matrix(&body_parameters(&q, 0)));
+        let (omega, alpha) = (
+            2.0 * g * body_parameters(&qd, 0),
+            2.0 * g * body_parameters(&qdd, 0),
+        );
+        let torque = rotation(&p) * (body.inertia * alpha + omega.cross(&(body.inertia * omega)));
+        assert!((vec3(reaction.force_j) - force).norm() < 1e-10 * force.norm());
+        assert!((vec3(reaction.torque_j) - torque).norm() < 1e-10 * force.norm());
+        // The ground feels −F at the pivot, which is the world origin: no torque about it.
+        assert!((vec3(reaction.force_i) + force).norm() < 1e-10 * force.norm());
+        assert!(vec3(reaction.torque_i).norm() < 1e-10 * force.norm());
+    }
+
+    /// The initial (assembled) pose of `scene` moved as one rigid body by a random rotation and
+    /// translation: the joints between bodies stay satisfied, the Euler parameters of unit length.
+    fn moved_pose(scene: &Scene, rng: &mut Rng) -> Vec<f64> {
+        let quaternion = |p: nalgebra::Vector4<f64>| {
+            UnitQuaternion::from_quaternion(Quaternion::new(p[0], p[1], p[2], p[3]))
+        };
+        let turn = quaternion(rng.unit_parameters());
+        let shift = rng.vector3();
+        let mut q = Vec::new();
+        for body in &scene.bodies {
+            let p = turn * quaternion(body.orientation);
+            q.extend((turn * body.position + shift).iter());
+            q.extend([p.w, p.i, p.j, p.k]);
+        }
+        q
+    }
+
+    #[test]
+    fn joint_reactions_between_two_bodies_are_equilibrated() {
+        // ΣF = 0 and Σ (n + r × F) = 0 for any multipliers, on the constraint manifold.
+        let mut rng = Rng::new(11);
+        for what in ALL_JOINTS {
+            let scene = chain_scene(what);
+            let model = ReferenceModel::new(&scene);
+            for _ in 0..3 {
+                let q = moved_pose(&scene, &mut rng);
+                let mut phi = vec![0.0; model.layout().constraints()];
+                model.constraints(&q, 0.0, &mut phi);
+                let between = &phi[model.layout().joint_rows[1].clone()];
+                assert!(
+                    between.iter().all(|v| v.abs() < 1e-12),
+                    "{what:?}: {between:?}"
+                );
+                let lambda = rng.vec(model.layout().constraints());
+                let reactions = joint_reactions(&model, &scene, &q, 0.0, &lambda).unwrap();
+                let r = &reactions[1];
+                assert_eq!((r.body_i, r.body_j), (Some(0), Some(1)));
+                let (fi, fj) = (vec3(r.force_i), vec3(r.force_j));
+                let moment = vec3(r.torque_i)
+                    + body_position(&q, 0).cross(&fi)
+                    + vec3(r.torque_j)
+                    + body_position(&q, 1).cross(&fj);
+                let scale = fi.norm().max(1.0);
+                assert!((fi + fj).norm() < 1e-12 * scale, "{what:?}: {}", fi + fj);
+                assert!(moment.norm() < 1e-11 * scale, "{what:?}: {moment}");
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_multiplier_count_is_reported() {
+        let (model, q, _) = pendulum(0.0, 0.0);
+        let result = joint_reactions(&model, model.scene(), &q, 0.0, &[0.0; 3]);
+        assert!(
+            matches!(result, Err(ModelError::Size { what: "λ", .. })),
+            "{result:?}"
+        );
+    }
+}

@@ -531,9 +531,10 @@ impl Model for ReferenceModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scenes::{body, chain_scene, joint, random_state, scene, Rng, TestJoint};
+    use crate::test_scenes::TestJoint;
+    use crate::test_scenes::{body, chain_scene, joint, pendulum, random_state, scene, solve, Rng};
     use crate::test_scenes::{local_point, ALL_JOINTS};
-    use model_spec::kinematics::{e_matrix, from_axis_angle};
+    use model_spec::kinematics::e_matrix;
     use model_spec::{Actuator, JointKind, Spring};
 
     /// Largest entry of `a − b` relative to the largest of `a` (at least 1).
@@ -659,49 +660,6 @@ mod tests {
                 "{from_blocks} vs {rigid}"
             );
         }
-    }
-
-    /// A body of mass 3 kg hanging 0.5 m below a spherical joint at the origin, tilted by `theta`
-    /// about the world x axis (a principal axis), spinning about it at `omega` rad/s.
-    fn pendulum(theta: f64, omega: f64) -> (ReferenceModel, Vec<f64>, Vec<f64>) {
-        let arm = 0.5;
-        let p = from_axis_angle(&Vector3::x(), theta);
-        let mut hanging = body("bob", 3.0, Vector3::zeros(), p);
-        hanging.inertia = Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4));
-        hanging.position = rotation(&p) * Vector3::new(0.0, 0.0, -arm);
-        let joint = Joint {
-            name: "pivot".to_string(),
-            kind: JointKind::Spherical,
-            body_i: BodyRef::Ground,
-            body_j: BodyRef::Body(0),
-            primitives: vec![Primitive::Spherical {
-                s_i: Vector3::zeros(),
-                s_j: Vector3::new(0.0, 0.0, arm),
-            }],
-        };
-        let rho = hanging.position;
-        let w = Vector3::new(omega, 0.0, 0.0);
-        let pd = 0.5 * e_matrix(&p).transpose() * w;
-        let mut q = hanging.position.as_slice().to_vec();
-        q.extend(p.iter());
-        let mut qd = w.cross(&rho).as_slice().to_vec();
-        qd.extend(pd.iter());
-        (
-            ReferenceModel::new(&scene(vec![hanging], vec![joint])),
-            q,
-            qd,
-        )
-    }
-
-    fn solve(model: &ReferenceModel, q: &[f64], qd: &[f64], u: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let (n, m) = (model.layout().coordinates(), model.layout().constraints());
-        let mut forces = vec![0.0; n];
-        model.applied_forces(q, qd, 0.0, u, &mut forces);
-        let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
-        model
-            .accelerations(q, qd, 0.0, &forces, &mut qdd, &mut lambda)
-            .expect("regular system");
-        (qdd, lambda)
     }
 
     #[test]

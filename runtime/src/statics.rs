@@ -99,3 +99,112 @@ pub fn static_actuator_forces<M: Model + ?Sized>(
         multipliers,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reactions::joint_reactions;
+    use crate::reference::ReferenceModel;
+    use crate::test_scenes::{body, joint, local_point, scene, TestJoint};
+    use model_spec::{Actuator, BodyRef, JointKind, Scene};
+    use nalgebra::{Vector3, Vector4};
+
+    /// A 2 kg body at the origin on a rail along `rail`, with one actuator from the ground point
+    /// `anchor` to the body's centre of mass.
+    fn held_slider(rail: Vector3<f64>, anchor: Vector3<f64>) -> Scene {
+        let bodies = vec![body(
+            "b",
+            2.0,
+            Vector3::zeros(),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        )];
+        let rail = joint(
+            &bodies,
+            "rail",
+            TestJoint::Kind(JointKind::Translational),
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            Vector3::zeros(),
+            rail,
+        );
+        let mut s = scene(bodies, vec![rail]);
+        s.actuators.push(Actuator {
+            name: "jack".to_string(),
+            body_i: BodyRef::Body(0),
+            point_i: Vector3::zeros(),
+            body_j: BodyRef::Ground,
+            point_j: anchor,
+        });
+        s
+    }
+
+    #[test]
+    fn a_jack_under_a_vertical_slider_carries_its_weight() {
+        let s = held_slider(Vector3::z(), Vector3::new(0.0, 0.0, -1.5));
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        assert!(
+            (solution.forces[0] - 2.0 * 9.81).abs() < 1e-9,
+            "{:?}",
+            solution.forces
+        );
+        assert!(solution.residual < 1e-9, "{}", solution.residual);
+        assert!(solution.accelerations.iter().all(|a| a.abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_horizontal_jack_cannot_hold_a_vertical_slider() {
+        let s = held_slider(Vector3::z(), Vector3::new(-1.5, 0.0, 0.0));
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        assert!(
+            (solution.residual - 9.81).abs() < 1e-9,
+            "{}",
+            solution.residual
+        );
+        assert!(solution.forces[0].abs() < 1e-9, "{:?}", solution.forces);
+    }
+
+    #[test]
+    fn a_jack_at_twice_the_lever_arm_carries_half_the_weight_and_the_hinge_the_rest() {
+        // A 3 kg bar hinged about the world y axis at the origin, centre of mass at x = 1 m, held by
+        // a vertical jack at x = 2 m: u = m g / 2, and the hinge carries m g / 2 as well.
+        let bodies = vec![body(
+            "bar",
+            3.0,
+            Vector3::x(),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        )];
+        let hinge = joint(
+            &bodies,
+            "hinge",
+            TestJoint::Kind(JointKind::Revolute),
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            Vector3::zeros(),
+            Vector3::y(),
+        );
+        let tip = local_point(&bodies, BodyRef::Body(0), &Vector3::new(2.0, 0.0, 0.0));
+        let mut s = scene(bodies, vec![hinge]);
+        s.actuators.push(Actuator {
+            name: "jack".to_string(),
+            body_i: BodyRef::Body(0),
+            point_i: tip,
+            body_j: BodyRef::Ground,
+            point_j: Vector3::new(2.0, 0.0, -1.0),
+        });
+        let model = ReferenceModel::new(&s);
+        let q = s.initial_coordinates();
+        let solution = static_actuator_forces(&model, &q, 0.0).unwrap();
+        let half_weight = 0.5 * 3.0 * 9.81;
+        assert!(
+            (solution.forces[0] - half_weight).abs() < 1e-9,
+            "{:?}",
+            solution.forces
+        );
+        assert!(solution.residual < 1e-9, "{}", solution.residual);
+        let reaction = &joint_reactions(&model, &s, &q, 0.0, &solution.multipliers).unwrap()[0];
+        let expected = Vector3::new(0.0, 0.0, half_weight);
+        assert!((Vector3::from(reaction.force_j) - expected).norm() < 1e-9);
+    }
+}
