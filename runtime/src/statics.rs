@@ -207,4 +207,24 @@ mod tests {
         let expected = Vector3::new(0.0, 0.0, half_weight);
         assert!((Vector3::from(reaction.force_j) - expected).norm() < 1e-9);
     }
+
+    #[test]
+    fn fast_cabin_legs_hold_the_platform_with_equal_pulls() {
+        // SCENE.md: at the initial pose the cables hold the base and the six legs the platform, all
+        // six with the same force (the layout's 3-fold symmetry), about −8.9 kN (pulling).
+        let s = crate::test_scenes::fast_cabin();
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        let mean = solution.forces.iter().sum::<f64>() / 6.0;
+        eprintln!(
+            "fast-cabin static leg forces {:?} N, residual {:e}",
+            solution.forces, solution.residual
+        );
+        assert!(solution
+            .forces
+            .iter()
+            .all(|f| (f - mean).abs() < 1e-6 * mean.abs()));
+        assert!((-9_300.0..-8_500.0).contains(&mean), "{mean}");
+        assert!(solution.residual < 1e-6, "{}", solution.residual);
+    }
 }

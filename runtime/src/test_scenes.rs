@@ -286,3 +286,144 @@ pub fn solve(model: &ReferenceModel, q: &[f64], qd: &[f64], u: &[f64]) -> (Vec<f
         .expect("regular system");
     (qdd, lambda)
 }
+
+/// The fast-cabin plant of `SCENE.md`, built by hand (base, platform, 6 UCS legs, 12 cables,
+/// 6 actuators), bodies in the order base, platform, upper1, lower1, …
+pub fn fast_cabin() -> Scene {
+    use model_spec::kinematics::z_onto;
+    use model_spec::{Actuator, Spring};
+    let identity = Vector4::new(1.0, 0.0, 0.0, 0.0);
+    let rigid = |name: &str, mass: f64, jxy: f64, jz: f64, position, orientation| {
+        let mut b = body(name, mass, position, orientation);
+        b.inertia = Matrix3::from_diagonal(&Vector3::new(jxy, jxy, jz));
+        b
+    };
+    let mut bodies = vec![
+        rigid(
+            "base",
+            46_300.0,
+            266_688.0,
+            533_376.0,
+            Vector3::zeros(),
+            identity,
+        ),
+        rigid(
+            "platform",
+            4_600.0,
+            2_944.0,
+            5_888.0,
+            Vector3::new(0.0, 0.0, -7.0),
+            identity,
+        ),
+    ];
+    let polar = |radius: f64, degrees: f64, z: f64| {
+        let a = degrees.to_radians();
+        Vector3::new(radius * a.cos(), radius * a.sin(), z)
+    };
+    let base_points: Vec<_> = [-15.0, 15.0, 105.0, 135.0, 225.0, 255.0]
+        .map(|deg| polar(4.9, deg, 0.0))
+        .to_vec();
+    let platform_points: Vec<_> = [-45.0, 45.0, 75.0, 165.0, 195.0, 285.0]
+        .map(|deg| polar(1.8, deg, -7.0))
+        .to_vec();
+    for leg in 0..6 {
+        let (a, b) = (base_points[leg], platform_points[leg]);
+        let d = (a - b).normalize();
+        let p = z_onto(&d);
+        bodies.push(rigid(
+            &format!("upper{}", leg + 1),
+            500.0,
+            625.0,
+            2.5,
+            a - 2.0 * d,
+            p,
+        ));
+        bodies.push(rigid(
+            &format!("lower{}", leg + 1),
+            20.0,
+            5.0,
+            0.5,
+            b + 0.2 * d,
+            p,
+        ));
+    }
+    let mut joints = Vec::new();
+    let mut actuators = Vec::new();
+    for leg in 0..6 {
+        let (a, b) = (base_points[leg], platform_points[leg]);
+        let d = (a - b).normalize();
+        let (upper, lower) = (BodyRef::Body(2 + 2 * leg), BodyRef::Body(3 + 2 * leg));
+        let n = leg + 1;
+        let kind = |k| TestJoint::Kind(k);
+        joints.push(joint(
+            &bodies,
+            &format!("U{n}"),
+            kind(JointKind::Universal),
+            BodyRef::Body(0),
+            upper,
+            a,
+            d,
+        ));
+        joints.push(joint(
+            &bodies,
+            &format!("C{n}"),
+            kind(JointKind::Cylindrical),
+            upper,
+            lower,
+            0.5 * (a + b),
+            d,
+        ));
+        joints.push(joint(
+            &bodies,
+            &format!("S{n}"),
+            kind(JointKind::Spherical),
+            lower,
+            BodyRef::Body(1),
+            b,
+            d,
+        ));
+        actuators.push(Actuator {
+            name: format!("leg{n}"),
+            body_i: upper,
+            point_i: local_point(&bodies, upper, &a),
+            body_j: lower,
+            point_j: local_point(&bodies, lower, &b),
+        });
+    }
+    let mut springs = Vec::new();
+    for (corner, azimuth) in [
+        ((7.5, 4.0), 45.0),
+        ((-7.5, 4.0), 135.0),
+        ((-7.5, -4.0), 225.0),
+        ((7.5, -4.0), 315.0_f64),
+    ] {
+        let point = Vector3::new(corner.0, corner.1, 0.0);
+        let direction = |azimuth: f64, elevation: f64| {
+            let (az, el) = (azimuth.to_radians(), elevation.to_radians());
+            Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin())
+        };
+        let cables = [
+            (300.0, direction(azimuth - 22.5, 30.0), 291.210734),
+            (300.0, direction(azimuth + 22.5, 30.0), 291.210734),
+            (150.0, direction(azimuth, -60.0), 147.5),
+        ];
+        for (length, unit, rest_length) in cables {
+            springs.push(Spring {
+                name: format!("cable{}", springs.len() + 1),
+                body_i: BodyRef::Body(0),
+                point_i: point,
+                body_j: BodyRef::Ground,
+                point_j: point + length * unit,
+                stiffness: 20_000.0,
+                damping: 1_591.5,
+                rest_length,
+                tension_only: true,
+            });
+        }
+    }
+    let mut s = scene(bodies, joints);
+    s.name = "fast-cabin".to_string();
+    s.springs = springs;
+    s.actuators = actuators;
+    s
+}
