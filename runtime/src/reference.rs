@@ -723,6 +723,26 @@ mod tests {
     }
 
     #[test]
+    fn fast_cabin_is_assembled_with_independent_constraints() {
+        // SCENE.md: 98 coordinates, 80 independent constraints, 18 degrees of freedom, and the
+        // initial pose satisfies every constraint.
+        let model = ReferenceModel::new(&crate::test_scenes::fast_cabin());
+        let q = model.scene().initial_coordinates();
+        assert_eq!(
+            (model.layout().coordinates(), model.layout().constraints()),
+            (98, 80)
+        );
+        let phi = constraints_at(&model, &q);
+        assert!(phi.amax() < 1e-12, "{}", phi.amax());
+        let singular = model.jacobian_dense(&q, 0.0).singular_values();
+        let rank = singular
+            .iter()
+            .filter(|&&s| s > 1e-9 * singular.max())
+            .count();
+        assert_eq!(rank, 80, "{singular}");
+    }
+
+    #[test]
     fn aligned_dot1_axes_are_a_singular_configuration() {
         // dot-1 between the ground z axis and the body z axis with the two aligned: the row is
         // parallel to the normalization row.
