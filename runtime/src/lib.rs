@@ -1,6 +1,6 @@
 //! `runtime` simulates a scene described by `model-spec`: the [`Model`] trait gives the kernels of the
 //! Newton–Euler equations with Lagrange multipliers (the seed paper's Eq. 3, Haug's formulation), the
-//! [`reference`] assembler implements it generically at run time, and the generated kernels (crate
+//! [`reference`](mod@reference) assembler implements it generically at run time, and the generated kernels (crate
 //! `generated`) implement it for each compiled scene. Above the trait sit forces, statics and the
 //! `stewart` command-line tool.
 

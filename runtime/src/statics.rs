@@ -209,6 +209,21 @@ mod tests {
     }
 
     #[test]
+    fn without_actuators_the_residual_is_the_free_acceleration() {
+        // A pendulum released at 0.3 rad: the largest weighted acceleration is its angular one
+        // (the centre of mass is 0.5 m from the pivot).
+        let (model, q, _) = crate::test_scenes::pendulum(0.3, 0.0);
+        let solution = static_actuator_forces(&model, &q, 0.0).unwrap();
+        let alpha = 3.0 * 9.81 * 0.5 * 0.3_f64.sin() / (0.2 + 3.0 * 0.25);
+        assert!(solution.forces.is_empty());
+        assert!(
+            (solution.residual - alpha).abs() < 1e-10,
+            "{} vs {alpha}",
+            solution.residual
+        );
+    }
+
+    #[test]
     fn fast_cabin_legs_hold_the_platform_with_equal_pulls() {
         // SCENE.md: at the initial pose the cables hold the base and the six legs the platform, all
         // six with the same force (the layout's 3-fold symmetry), about −8.9 kN (pulling).
