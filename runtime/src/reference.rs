@@ -18,6 +18,11 @@
 //!
 //! The ground has `A = I`, no coordinates and no velocity. The joints are time-independent, so
 //! `Φ_t = 0` and γ has no time terms.
+//!
+//! [`Model::accelerations`] assembles the dense KKT matrix of Eq. (3), `[[M, Φ_qᵀ], [Φ_q, 0]]` with
+//! `M = blockdiag(m I₃, 4 Gᵀ J′ G)`, equilibrates it symmetrically and solves it by LU with partial
+//! pivoting; a zero row or a pivot below `(n + m) ε` of the equilibrated matrix is reported as
+//! [`ModelError::Singular`] (fast-cabin's smallest pivot is about 2e-3).
 
 use model_spec::kinematics::{g_matrix, rotation, skew};
 use model_spec::{BodyRef, Joint, Load, Primitive, Scene};
@@ -28,9 +33,9 @@ use nalgebra::{
 use crate::forces::{add_point_force, add_torque};
 use crate::model::{Layout, Model, ModelError};
 
-/// `B(p, a′) = ∂(A(p) a′)/∂p` (3×4), Haug's closed form; exact for any `p` (unit or not) because
-/// `A = E Gᵀ` is quadratic in `p`, and linear in `p`, so `B(ṗ, a′) ṗ` is the quadratic part of the
-/// acceleration of `A a′`.
+/// `B(p, a′) = ∂(A(p) a′)/∂p` (3×4), Haug's closed form. Exact for any `p`, unit or not (`A = E Gᵀ`
+/// is a quadratic form in `p`); `B` is linear in `p`, so `B(ṗ, a′) ṗ` is the quadratic-velocity part
+/// of the acceleration of `A a′`.
 pub fn b_matrix(p: &Vector4<f64>, a: &Vector3<f64>) -> Matrix3x4<f64> {
     let e = Vector3::new(p[1], p[2], p[3]);
     let e0_plus_e = Matrix3::identity() * p[0] + skew(&e);
@@ -300,7 +305,7 @@ pub(crate) fn check_size(
 /// entry near 1: the masses of fast-cabin span 20 kg to 46 t). The system counts as singular when a
 /// row is zero or when a pivot of the equilibrated matrix is below `dim · ε`; `row_name` names rows in
 /// the error.
-pub(crate) fn solve_equilibrated(
+fn solve_equilibrated(
     a: DMatrix<f64>,
     b: DVector<f64>,
     t: f64,
