@@ -6,6 +6,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod cli;
 pub mod forces;
 pub mod model;
 pub mod reactions;

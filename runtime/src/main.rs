@@ -1,3 +1,5 @@
-//! `stewart`: check, evaluate and (later) simulate scenes.
+//! `stewart`: check, evaluate and simulate scenes (see `stewart --help`).
 
-fn main() {}
+fn main() -> std::process::ExitCode {
+    runtime::cli::main()
+}

@@ -1,0 +1,125 @@
+//! `stewart check SCENE`: is the scene valid, what are its sizes, is its constraint set of full rank
+//! at the initial pose, and which actuator forces hold it at rest there.
+
+use std::process::ExitCode;
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use super::{load_scene, print_json, CliError};
+use crate::model::Model;
+use crate::reference::ReferenceModel;
+use crate::statics::static_actuator_forces;
+
+/// Arguments of `stewart check`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// Print machine-readable JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// What `stewart check --json` prints; the key names are stable.
+#[derive(Debug, Serialize)]
+struct CheckReport {
+    scene: String,
+    bodies: usize,
+    coordinates: usize,
+    /// All constraint rows: joint equations plus one normalization per body.
+    constraints: usize,
+    joint_constraints: usize,
+    dof: usize,
+    /// Numerical rank of Φ_q at the initial pose (singular values above `rank_tolerance`).
+    rank: usize,
+    rank_tolerance: f64,
+    smallest_singular_value: f64,
+    /// max |Φ| at the initial pose.
+    constraint_residual: f64,
+    /// Actuator forces (N, spec order) that hold the scene at rest in its initial pose.
+    static_forces: Vec<f64>,
+    actuator_names: Vec<String>,
+    /// Largest acceleration left with the static forces applied (m/s², rad/s²).
+    static_residual: f64,
+}
+
+/// Runs `stewart check`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let model = ReferenceModel::new(&scene);
+    let layout = model.layout();
+    let q = scene.initial_coordinates();
+
+    let mut phi = vec![0.0; layout.constraints()];
+    model.constraints(&q, 0.0, &mut phi);
+    let constraint_residual = phi.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+
+    let (rank, rank_tolerance, smallest_singular_value) = rank_of(&model.jacobian_dense(&q, 0.0));
+    let statics = static_actuator_forces(&model, &q, 0.0)?;
+
+    let report = CheckReport {
+        scene: scene.name.clone(),
+        bodies: layout.bodies(),
+        coordinates: layout.coordinates(),
+        constraints: layout.constraints(),
+        joint_constraints: layout.joint_constraints(),
+        dof: scene.degrees_of_freedom(),
+        rank,
+        rank_tolerance,
+        smallest_singular_value,
+        constraint_residual,
+        static_forces: statics.forces,
+        actuator_names: layout.actuator_names.clone(),
+        static_residual: statics.residual,
+    };
+    if args.json {
+        print_json(&report)?;
+    } else {
+        print_table(&report);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Numerical rank with the usual tolerance `max(m, n) · ε · σ_max`, that tolerance, and the smallest
+/// of the `min(m, n)` singular values.
+fn rank_of(jacobian: &DMatrix<f64>) -> (usize, f64, f64) {
+    let sv = jacobian.clone().singular_values();
+    let largest = sv.max();
+    let tolerance = jacobian.nrows().max(jacobian.ncols()) as f64 * f64::EPSILON * largest;
+    let rank = sv.iter().filter(|&&s| s > tolerance).count();
+    (rank, tolerance, sv.min())
+}
+
+fn print_table(r: &CheckReport) {
+    println!("scene {}", r.scene);
+    println!("  bodies             {}", r.bodies);
+    println!("  coordinates        {}", r.coordinates);
+    println!(
+        "  constraints        {} ({} joint + {} normalization)",
+        r.constraints,
+        r.joint_constraints,
+        r.constraints - r.joint_constraints
+    );
+    println!("  degrees of freedom {}", r.dof);
+    println!(
+        "  rank of Φ_q        {} (smallest singular value {:.3e})",
+        r.rank, r.smallest_singular_value
+    );
+    println!(
+        "  residual           {:.3e} (max |Φ| at the initial pose)",
+        r.constraint_residual
+    );
+    if r.static_forces.is_empty() {
+        println!("  no actuators");
+        return;
+    }
+    println!("static actuator forces (N) holding the initial pose at rest:");
+    for (name, force) in r.actuator_names.iter().zip(&r.static_forces) {
+        println!("  {name:<10} {force:>14.3}");
+    }
+    println!(
+        "  remaining acceleration {:.3e} (largest, m/s² or rad/s²)",
+        r.static_residual
+    );
+}

@@ -1,0 +1,159 @@
+//! `stewart eval SCENE`: one evaluation of Eq. (3) at a state given in a JSON file (or the initial
+//! state at rest): accelerations, multipliers, constraint residual and joint reactions.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use serde::{Deserialize, Serialize};
+
+use super::{load_scene, print_json, CliError};
+use crate::model::Model;
+use crate::reactions::{joint_reactions, JointReaction};
+use crate::reference::ReferenceModel;
+
+/// Arguments of `stewart eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// State file `{"t": .., "q": [..], "qd": [..], "u": [..]}`; every key optional (default: the
+    /// initial pose at rest, zero actuator forces).
+    #[arg(long, conflicts_with = "print_state")]
+    state: Option<PathBuf>,
+    /// Print the initial state in the `--state` format instead of evaluating.
+    #[arg(long)]
+    print_state: bool,
+    /// Output is always JSON; accepted for symmetry with the other commands.
+    #[arg(long)]
+    json: bool,
+}
+
+/// A state in the format of `--state` and `--print-state`: per body `x y z e0 e1 e2 e3` in spec
+/// order (m, unit Euler parameters), velocities likewise (m/s, 1/s), actuator forces in N.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct State {
+    #[serde(default)]
+    t: f64,
+    q: Option<Vec<f64>>,
+    qd: Option<Vec<f64>>,
+    u: Option<Vec<f64>>,
+}
+
+/// Acceleration of one body, in the body order of the scene.
+#[derive(Debug, Serialize)]
+struct BodyAcceleration {
+    body: String,
+    /// r̈ in the world frame, m/s².
+    linear: [f64; 3],
+}
+
+/// What `stewart eval` prints; the key names are stable.
+#[derive(Debug, Serialize)]
+struct EvalReport {
+    scene: String,
+    model: &'static str,
+    t: f64,
+    /// q̈, per body `x y z e0 e1 e2 e3`.
+    qdd: Vec<f64>,
+    /// λ (joint rows) then λᵖ (one per body), in constraint-row order.
+    lambda: Vec<f64>,
+    /// max |Φ(q, t)|.
+    constraint_residual: f64,
+    body_accelerations: Vec<BodyAcceleration>,
+    reactions: Vec<JointReaction>,
+}
+
+/// Runs `stewart eval`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let model = ReferenceModel::new(&scene);
+    let layout = model.layout();
+    let (n, m, k) = (
+        layout.coordinates(),
+        layout.constraints(),
+        layout.actuators(),
+    );
+
+    if args.print_state {
+        let state = State {
+            t: 0.0,
+            q: Some(scene.initial_coordinates()),
+            qd: Some(vec![0.0; n]),
+            u: Some(vec![0.0; k]),
+        };
+        print_json(&state)?;
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let state = match &args.state {
+        Some(path) => read_state(path)?,
+        None => State {
+            t: 0.0,
+            q: None,
+            qd: None,
+            u: None,
+        },
+    };
+    let q = sized("q", state.q, n)?.unwrap_or_else(|| scene.initial_coordinates());
+    let qd = sized("qd", state.qd, n)?.unwrap_or_else(|| vec![0.0; n]);
+    let u = sized("u", state.u, k)?.unwrap_or_else(|| vec![0.0; k]);
+    let t = state.t;
+
+    let mut forces = vec![0.0; n];
+    model.applied_forces(&q, &qd, t, &u, &mut forces);
+    let mut qdd = vec![0.0; n];
+    let mut lambda = vec![0.0; m];
+    model.accelerations(&q, &qd, t, &forces, &mut qdd, &mut lambda)?;
+    let mut phi = vec![0.0; m];
+    model.constraints(&q, t, &mut phi);
+
+    let report = EvalReport {
+        scene: scene.name.clone(),
+        model: "reference",
+        t,
+        body_accelerations: layout
+            .body_names
+            .iter()
+            .enumerate()
+            .map(|(b, name)| BodyAcceleration {
+                body: name.clone(),
+                linear: [qdd[7 * b], qdd[7 * b + 1], qdd[7 * b + 2]],
+            })
+            .collect(),
+        reactions: joint_reactions(&model, &scene, &q, t, &lambda)?,
+        constraint_residual: phi.iter().fold(0.0_f64, |a, v| a.max(v.abs())),
+        qdd,
+        lambda,
+    };
+    print_json(&report)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn read_state(path: &Path) -> Result<State, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    serde_json::from_str(&text).map_err(|source| CliError::Json {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Checks that an optional input vector has the model's length and only finite entries.
+fn sized(what: &str, v: Option<Vec<f64>>, len: usize) -> Result<Option<Vec<f64>>, CliError> {
+    match v {
+        Some(v) if v.len() != len => Err(CliError::Input(format!(
+            "state: `{what}` has {} entries, the scene needs {len}",
+            v.len()
+        ))),
+        Some(v) => match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(CliError::Input(format!(
+                "state: `{what}[{i}]` is not finite"
+            ))),
+            None => Ok(Some(v)),
+        },
+        None => Ok(None),
+    }
+}

@@ -1,0 +1,88 @@
+//! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
+//! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
+
+mod check;
+mod eval;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use model_spec::{Scene, SpecErrors};
+
+use crate::model::ModelError;
+
+/// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
+#[derive(Debug, Parser)]
+#[command(name = "stewart", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a scene and report its counts, rank, residual and static actuator forces.
+    Check(check::Args),
+    /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
+    Eval(eval::Args),
+}
+
+/// Why a command failed; printed as one message, exit code 1.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The scene file is invalid (every error, with file:line:column where known).
+    #[error("{0}")]
+    Spec(#[from] SpecErrors),
+    /// The model could not evaluate.
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+    /// A JSON input did not parse.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong, with line and column.
+        source: serde_json::Error,
+    },
+    /// An input did not fit the scene (wrong length, …).
+    #[error("{0}")]
+    Input(String),
+}
+
+/// Loads a scene given by file path or by its name in `model-spec/scenes/`.
+pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
+    let path = model_spec::find_scene(name_or_path)?;
+    Ok(Scene::load(&path)?)
+}
+
+/// Prints a value as pretty JSON on standard output.
+pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| CliError::Input(e.to_string()))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// Runs the tool with the process arguments; the binary's whole `main`.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(args) => check::run(&args),
+        Command::Eval(args) => eval::run(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::FAILURE
+        }
+    }
+}

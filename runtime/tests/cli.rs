@@ -1,0 +1,122 @@
+//! The `stewart` binary as a user runs it: exit codes, JSON keys, error messages.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn stewart(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(args)
+        .output()
+        .expect("the stewart binary runs")
+}
+
+fn json_of(output: &Output) -> Value {
+    assert!(
+        output.status.success(),
+        "stewart failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("stdout is JSON")
+}
+
+/// A scratch file in the target directory, unique per test.
+fn scratch(name: &str, contents: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join(name);
+    std::fs::write(&path, contents).expect("write scratch file");
+    path
+}
+
+#[test]
+fn check_reports_the_fast_cabin_counts() {
+    let report = json_of(&stewart(&["check", "fast-cabin", "--json"]));
+    assert_eq!(report["bodies"], 14);
+    assert_eq!(report["coordinates"], 98);
+    assert_eq!(report["constraints"], 80);
+    assert_eq!(report["dof"], 18);
+    assert_eq!(report["rank"], 80);
+    assert!(report["constraint_residual"].as_f64().expect("number") <= 1e-9);
+    assert!(report["smallest_singular_value"].as_f64().expect("number") > 0.0);
+    let forces = report["static_forces"].as_array().expect("array");
+    assert_eq!(forces.len(), 6);
+    assert!(report["static_residual"].as_f64().expect("number") <= 1e-6);
+}
+
+#[test]
+fn check_human_table_names_the_scene() {
+    let output = stewart(&["check", "fast-cabin"]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(text.contains("fast-cabin") && text.contains("98"), "{text}");
+}
+
+#[test]
+fn check_of_an_invalid_scene_exits_1_with_every_error() {
+    let path = scratch(
+        "invalid.toml",
+        "[[bodies]]\nname = \"a\"\nmass = -1.0\ninertia = [1.0, 1.0, 1.0]\nposition = [0.0, 0.0, 0.0]\n\
+         euler = [1.0, 0.0, 0.0, 0.0]\n\n[[joints]]\nname = \"j\"\ntype = \"spherical\"\nbody_i = \"ground\"\n\
+         body_j = \"nobody\"\npoint_i = [0.0, 0.0, 0.0]\npoint_j = [0.0, 0.0, 0.0]\n",
+    );
+    let output = stewart(&["check", path.to_str().expect("utf-8 path")]);
+    assert_eq!(output.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("invalid.toml"), "{err}");
+    assert!(err.contains("mass") && err.contains("-1"), "{err}");
+    assert!(err.contains("nobody"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn eval_with_released_actuators_drops_the_platform() {
+    let report = json_of(&stewart(&["eval", "fast-cabin"]));
+    let bodies = report["body_accelerations"].as_array().expect("array");
+    let platform = bodies
+        .iter()
+        .find(|b| b["body"] == "platform")
+        .expect("platform listed");
+    let base = bodies
+        .iter()
+        .find(|b| b["body"] == "base")
+        .expect("base listed");
+    assert!(platform["linear"][2].as_f64().expect("number") < -0.1);
+    assert!(base["linear"][2].as_f64().expect("number") > 0.0);
+    assert_eq!(report["qdd"].as_array().expect("array").len(), 98);
+    assert_eq!(report["lambda"].as_array().expect("array").len(), 80);
+    assert!(!report["reactions"].as_array().expect("array").is_empty());
+}
+
+#[test]
+fn eval_round_trips_the_printed_state() {
+    let state = stewart(&["eval", "fast-cabin", "--print-state"]);
+    let path = scratch(
+        "state.json",
+        std::str::from_utf8(&state.stdout).expect("utf-8"),
+    );
+    let report = json_of(&stewart(&[
+        "eval",
+        "fast-cabin",
+        "--state",
+        path.to_str().expect("utf-8 path"),
+    ]));
+    assert!(report["constraint_residual"].as_f64().expect("number") <= 1e-9);
+}
+
+#[test]
+fn eval_rejects_a_state_of_the_wrong_size() {
+    let path = scratch("short.json", r#"{"q": [0.0, 1.0]}"#);
+    let output = stewart(&[
+        "eval",
+        "fast-cabin",
+        "--state",
+        path.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        err.contains("`q` has 2 entries") && err.contains("98"),
+        "{err}"
+    );
+}
