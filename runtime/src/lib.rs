@@ -11,6 +11,7 @@ pub mod forces;
 pub mod model;
 pub mod reactions;
 pub mod reference;
+pub mod report;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;

@@ -3,6 +3,7 @@
 
 mod check;
 mod eval;
+mod report;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Check(check::Args),
     /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
     Eval(eval::Args),
+    /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
+    Report(report::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -77,6 +80,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Report(args) => report::run(&args),
     };
     match result {
         Ok(code) => code,

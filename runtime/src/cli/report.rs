@@ -1,0 +1,62 @@
+//! `stewart report DIR`: the report of a finished run: reads `DIR/trajectory.csv` (and
+//! `DIR/summary.json`), writes `DIR/report.md` and the SVG plots, stores the report in
+//! `summary.json` under `report`, and prints the RMS table (or, with `--json`, the report).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::{print_json, CliError};
+use crate::report::{console_table, write_run_report, ReportOptions, REPORT_FILE};
+
+/// Arguments of `stewart report`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output directory of a run (holding trajectory.csv).
+    dir: PathBuf,
+    /// Start of the after-start-up RMS window, s.
+    #[arg(long, default_value_t = 50.0)]
+    after: f64,
+    /// Name of the moving base in the trajectory's columns.
+    #[arg(long, default_value = "base")]
+    base: String,
+    /// Name of the stabilized platform.
+    #[arg(long, default_value = "platform")]
+    platform: String,
+    /// A step run: the step of the platform's ideal position from its initial one, m, as X,Y,Z
+    /// (e.g. 0.5,0,0 for step-x).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    step: Option<Vec<f64>>,
+    /// The leg plotted alone (default: the first).
+    #[arg(long)]
+    leg: Option<String>,
+    /// Print the report as JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `stewart report`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let mut options = ReportOptions {
+        base: args.base.clone(),
+        platform: args.platform.clone(),
+        after: args.after,
+        typical_leg: args.leg.clone(),
+        ..ReportOptions::default()
+    };
+    if let Some(step) = &args.step {
+        let step: [f64; 3] = step
+            .as_slice()
+            .try_into()
+            .map_err(|_| CliError::Input("--step takes X,Y,Z".to_string()))?;
+        options.platform_step = Some(step);
+    }
+    let report =
+        write_run_report(&args.dir, &options).map_err(|e| CliError::Input(e.to_string()))?;
+    if args.json {
+        print_json(&report)?;
+    } else {
+        print!("{}", console_table(&report));
+        println!("wrote {}", args.dir.join(REPORT_FILE).display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

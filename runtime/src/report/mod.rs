@@ -1,0 +1,299 @@
+//! The report of a run (SCENE.md, Runs; the seed paper's Section 5): from a run's `trajectory.csv`
+//! (and `summary.json` when present) the RMS deviations of the base and the platform in the layout
+//! of the paper's Table 1, the reduction factors, the leg extremes against the stroke 7.1–8.6 m,
+//! the elongation 1.5 m and the sliding velocity 1 m/s, a verdict, SVG plots of the paper's
+//! Figs. 8–14 and a `report.md` that puts it all beside the paper's numbers.
+//!
+//! Independent of how the trajectory was produced: [`write_run_report`] works on any output
+//! directory, [`RunReport::compute`] on a [`Trajectory`] in memory.
+
+mod markdown;
+mod plots;
+mod stats;
+mod trajectory;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+pub use markdown::{console_table, report_markdown};
+pub use stats::{
+    deviations, extremes, rms, wind_stats, Extreme, Extremes, LegExtremes, LegLimits, Pose,
+    RmsTable, StrokeExcursion, Verdict, WindStats, AXES, AXIS_UNITS,
+};
+pub use trajectory::{BodyPose, Trajectory};
+
+/// The seed paper's Table 1 (SCENE.md's reading): RMS deviations under wind with PD control.
+pub const PAPER_TABLE_1: RmsTable = RmsTable {
+    base: [0.094, 0.122, 0.279, 1.68, 1.32, 0.004],
+    platform: [0.0064, 0.0067, 0.0035, 0.09, 0.08, 0.006],
+};
+
+/// The paper's claim: "the amplitude of the vibration could be reduced more than 15 times".
+pub const PAPER_REDUCTION: f64 = 15.0;
+
+/// What the report measures against; [`Default`] gives the fast-cabin values of SCENE.md.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportOptions {
+    /// Name of the moving base in the trajectory's columns. Default `base`.
+    pub base: String,
+    /// Name of the stabilized platform. Default `platform`.
+    pub platform: String,
+    /// Start of the "after start-up" window of `rms_after`, s. Default 50 s (after the wind's
+    /// start-up). Samples with `t ≥ after − 1e-9 s` count.
+    pub after: f64,
+    /// Step of the platform's ideal position from its initial one, world frame, m (SCENE.md's
+    /// `step-x`: `[0.5, 0, 0]`); its ideal orientation stays the initial one. `None` (default): the
+    /// ideal pose is the initial pose. A step makes the run a step run: the report then plots step
+    /// responses (Figs. 12–14) instead of Fig. 9.
+    pub platform_step: Option<[f64; 3]>,
+    /// Stroke, elongation and sliding-velocity limits. Default 7.1–8.6 m, 1.5 m, 1 m/s.
+    pub limits: LegLimits,
+    /// The leg shown alone (Figs. 11 and 14); `None` (default): the first leg.
+    pub typical_leg: Option<String>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            base: "base".to_string(),
+            platform: "platform".to_string(),
+            after: 50.0,
+            platform_step: None,
+            limits: LegLimits {
+                stroke: [7.1, 8.6],
+                elongation: 1.5,
+                sliding_velocity: 1.0,
+            },
+            typical_leg: None,
+        }
+    }
+}
+
+/// Why a report could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+    /// A line of a trajectory CSV is malformed.
+    #[error("{file}:{line}:{column}: {message}")]
+    Csv {
+        /// The file.
+        file: String,
+        /// Line, from 1.
+        line: usize,
+        /// Character column, from 1.
+        column: usize,
+        /// What is wrong, with the column's name.
+        message: String,
+    },
+    /// A trajectory lacks a column the report needs, or its columns do not fit together.
+    #[error("{file}: {message}")]
+    Trajectory {
+        /// The file, or the name of an in-memory trajectory.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// `summary.json` is not valid JSON, or not an object.
+    #[error("{path}: {message}")]
+    Summary {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (with line and column from the JSON parser).
+        message: String,
+    },
+    /// A plot could not be drawn.
+    #[error("{path}: drawing the plot: {message}")]
+    Plot {
+        /// The SVG file.
+        path: PathBuf,
+        /// The drawing backend's message.
+        message: String,
+    },
+}
+
+/// The ideal poses the deviations are measured from.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ideals {
+    /// The base's: its initial pose.
+    pub base: Pose,
+    /// The platform's: its initial pose, or the step target.
+    pub platform: Pose,
+}
+
+/// The report of one run; `summary.json` holds it under the key `report`. Rotations in degrees,
+/// everything else SI; every 6-array is ordered X, Y, Z, θx, θy, θz ([`AXES`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunReport {
+    /// Run name (`summary.json`'s `run`, else the output directory's name).
+    pub run: String,
+    /// Scene name, when `summary.json` gives it.
+    pub scene: Option<String>,
+    /// Number of output samples.
+    pub samples: usize,
+    /// First and last sample time, s.
+    pub t_range: [f64; 2],
+    /// Whether the run is a step run ([`ReportOptions::platform_step`] given).
+    pub step: bool,
+    /// The poses deviations are measured from.
+    pub ideal: Ideals,
+    /// RMS deviations over the whole run (m, deg).
+    pub rms: RmsTable,
+    /// Start of the `rms_after` window, s.
+    pub after: f64,
+    /// RMS deviations over `t ≥ after`; `None` when the run ends before `after`.
+    pub rms_after: Option<RmsTable>,
+    /// Base RMS over platform RMS per axis, whole run; `null` where the platform's RMS is 0.
+    pub reduction: [Option<f64>; 6],
+    /// The same over `t ≥ after`.
+    pub reduction_after: Option<[Option<f64>; 6]>,
+    /// Leg extremes; `None` when the trajectory has no legs.
+    pub extremes: Option<Extremes>,
+    /// Wind statistics, when the trajectory has the wind columns.
+    pub wind: Option<WindStats>,
+    /// Bounded, or diverged with the time and the reason.
+    pub verdict: Verdict,
+    /// The SVG plots written beside `report.md` (file names; empty from [`RunReport::compute`]).
+    pub plots: Vec<String>,
+}
+
+impl RunReport {
+    /// Computes the report of `trajectory`; `summary` is the run's `summary.json` (its `run`,
+    /// `scene`, `outcome` and `diagnostics.t_final` are used when present), `run` the name to use
+    /// when it gives none.
+    pub fn compute(
+        trajectory: &Trajectory,
+        summary: Option<&Value>,
+        run: &str,
+        options: &ReportOptions,
+    ) -> Result<Self, ReportError> {
+        let base = trajectory.poses(&options.base)?;
+        let platform = trajectory.poses(&options.platform)?;
+        let mut platform_ideal = Pose::of(&platform[0]);
+        if let Some(step) = options.platform_step {
+            for (p, s) in platform_ideal.position.iter_mut().zip(step) {
+                *p += s;
+            }
+        }
+        let ideal = Ideals {
+            base: Pose::of(&base[0]),
+            platform: platform_ideal,
+        };
+        let base_dev = deviations(&base, &ideal.base);
+        let platform_dev = deviations(&platform, &ideal.platform);
+        let t = trajectory.time();
+        let rms = RmsTable::over(&base_dev, &platform_dev, &vec![true; t.len()]);
+        let cutoff = options.after - 1e-9;
+        let late: Vec<bool> = t.iter().map(|&t| t >= cutoff).collect();
+        let rms_after = late
+            .contains(&true)
+            .then(|| RmsTable::over(&base_dev, &platform_dev, &late));
+        let extremes = extremes(trajectory, &options.limits)?;
+        let text = |key: &str| summary?.get(key)?.as_str().map(str::to_string);
+        let failure = text("outcome").filter(|o| o != "ok").map(|outcome| {
+            let t_final = summary
+                .and_then(|s| s.pointer("/diagnostics/t_final"))
+                .and_then(Value::as_f64)
+                .unwrap_or(t[t.len() - 1]);
+            (t_final, outcome)
+        });
+        Ok(RunReport {
+            run: text("run").unwrap_or_else(|| run.to_string()),
+            scene: text("scene"),
+            samples: t.len(),
+            t_range: [t[0], t[t.len() - 1]],
+            step: options.platform_step.is_some(),
+            ideal,
+            reduction: rms.reduction(),
+            rms,
+            after: options.after,
+            reduction_after: rms_after.as_ref().map(RmsTable::reduction),
+            rms_after,
+            verdict: Verdict::judge(failure, extremes.as_ref()),
+            extremes,
+            wind: wind_stats(trajectory),
+            plots: Vec::new(),
+        })
+    }
+}
+
+/// The report file written beside the trajectory.
+pub const REPORT_FILE: &str = "report.md";
+
+/// Reports on the run in `dir`: reads `dir/trajectory.csv` (and `dir/summary.json` if present),
+/// writes the SVG plots and `dir/report.md`, stores the report under the key `report` of
+/// `dir/summary.json` (keeping its other keys; creating it if absent) and returns it.
+pub fn write_run_report(dir: &Path, options: &ReportOptions) -> Result<RunReport, ReportError> {
+    let trajectory = Trajectory::load(&dir.join("trajectory.csv"))?;
+    let summary_path = dir.join("summary.json");
+    let mut summary = read_summary(&summary_path)?;
+    let dir_name = dir
+        .canonicalize()
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "run".to_string());
+    let mut report = RunReport::compute(&trajectory, summary.as_ref(), &dir_name, options)?;
+    report.plots = plots::write_plots(dir, &trajectory, &report, options)?;
+    let markdown = report_markdown(&report, summary.as_ref());
+    write(&dir.join(REPORT_FILE), markdown)?;
+
+    let value = serde_json::to_value(&report).map_err(|e| ReportError::Summary {
+        path: summary_path.clone(),
+        message: e.to_string(),
+    })?;
+    let mut object = match summary.take() {
+        Some(Value::Object(map)) => map,
+        _ => serde_json::Map::new(),
+    };
+    object.insert("report".to_string(), value);
+    let text =
+        serde_json::to_string_pretty(&Value::Object(object)).map_err(|e| ReportError::Summary {
+            path: summary_path.clone(),
+            message: e.to_string(),
+        })?;
+    write(&summary_path, text + "\n")?;
+    Ok(report)
+}
+
+/// The run's `summary.json`, `None` when there is none; an error when it is not a JSON object.
+fn read_summary(path: &Path) -> Result<Option<Value>, ReportError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => {
+            return Err(ReportError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let value: Value = serde_json::from_str(&text).map_err(|e| ReportError::Summary {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if !value.is_object() {
+        return Err(ReportError::Summary {
+            path: path.to_path_buf(),
+            message: "not a JSON object".to_string(),
+        });
+    }
+    Ok(Some(value))
+}
+
+fn write(path: &Path, text: String) -> Result<(), ReportError> {
+    std::fs::write(path, text).map_err(|source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests;
