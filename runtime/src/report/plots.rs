@@ -292,17 +292,27 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let span = hi - lo;
-    let pad = if span > 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
+    let pad = if span > 1e-9 * hi.abs().max(lo.abs()).max(1e-3) {
         0.05 * span
     } else {
-        0.05 * lo.abs().max(1e-6)
+        // a constant (rounding noise included): a band of ±5 % around it, at least ±0.001
+        0.05 * lo.abs().max(0.02)
     };
     (lo - pad, hi + pad)
 }
 
-/// Tick labels with enough decimals for a range of `span`, trailing zeros dropped.
+/// Tick labels with enough decimals for a range of `span`, trailing zeros dropped; scientific
+/// notation for spans below 1e-4.
 fn tick_label(value: f64, span: f64) -> String {
-    let decimals = (2.0 - (span / 5.0).log10()).ceil().clamp(0.0, 12.0) as usize;
+    let decimals = (2.0 - (span / 5.0).log10()).ceil().max(0.0) as usize;
+    if decimals > 6 {
+        let text = format!("{value:.2e}");
+        return if value.abs() < 1e-6 * span {
+            "0".to_string()
+        } else {
+            text
+        };
+    }
     let text = format!("{value:.decimals$}");
     let text = if text.contains('.') {
         text.trim_end_matches('0').trim_end_matches('.')
@@ -415,12 +425,14 @@ mod tests {
         assert_eq!(padded_range([0.0, 10.0].into_iter()), (-0.5, 10.5));
         let (lo, hi) = padded_range([7.8, 7.8].into_iter());
         assert!(lo < 7.8 && hi > 7.8);
-        let (lo, hi) = padded_range([0.0].into_iter());
-        assert!(lo < 0.0 && hi > 0.0);
+        let (lo, hi) = padded_range([0.0, 1e-16].into_iter());
+        assert!(lo <= -1e-3 && hi >= 1e-3, "{lo} {hi}");
         assert_eq!(tick_label(0.25, 1.2), "0.25");
         assert_eq!(tick_label(0.8, 0.9), "0.8");
         assert_eq!(tick_label(-1e-17, 0.9), "0");
         assert_eq!(tick_label(15000.0, 4000.0), "15000");
         assert_eq!(tick_label(0.0035, 0.01), "0.0035");
+        assert_eq!(tick_label(2.5e-6, 1e-5), "2.50e-6");
+        assert_eq!(tick_label(1e-22, 1e-5), "0");
     }
 }
