@@ -7,5 +7,7 @@
 #![forbid(unsafe_code)]
 
 pub mod model;
+pub mod random;
+pub mod wind;
 
 pub use model::{Layout, Model, ModelError};
