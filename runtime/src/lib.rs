@@ -6,6 +6,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod controller;
 pub mod model;
 pub mod random;
 pub mod wind;
