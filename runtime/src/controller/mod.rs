@@ -31,6 +31,72 @@
 //!   period ahead (`r̄_a(k+1)`, `p̄_a(k+1)`), in effect with the rest of that sample's result.
 //!   [`ConstantForces`] gives the paper's constant `u0` (the `static` setting); a closure that solves
 //!   the statics for the given base pose gives the `model` setting.
+//!
+//! # Driving it from a simulation loop
+//!
+//! Integrate up to each event exactly, then tell the controller; ask for forces at any stage time in
+//! between. Here the "plant" is six legs, each a 500 kg slider pushed by `u − u0` (explicit Euler, for
+//! brevity), under a base at rest:
+//!
+//! ```
+//! use nalgebra::{Vector3, Vector4};
+//! use runtime::controller::{
+//!     ConstantForces, Controller, ControllerSettings, EventKind, Pose, Reference, Servo,
+//! };
+//! # fn main() -> Result<(), runtime::controller::ControllerError> {
+//! # let ring = |r: f64, degrees: [f64; 6]| {
+//! #     degrees.map(|d: f64| Vector3::new(r * d.to_radians().cos(), r * d.to_radians().sin(), 0.0)).to_vec()
+//! # };
+//! # let hexapod = model_spec::Hexapod {
+//! #     base: model_spec::BodyRef::Body(0),
+//! #     platform: 1,
+//! #     base_points: ring(4.9, [-15.0, 15.0, 105.0, 135.0, 225.0, 255.0]),
+//! #     platform_points: ring(1.8, [-45.0, 45.0, 75.0, 165.0, 195.0, 285.0]),
+//! #     legs: Vec::new(),
+//! #     actuators: Vec::new(),
+//! #     stroke: [7.1, 8.6],
+//! # };
+//! # let settings = ControllerSettings {
+//! #     period: 0.1, lag: 0.02, kp: 200_000.0, kv: 24_500.0, measurement_noise: 0.0,
+//! #     reference: Reference::Extrapolate, servo: Servo::Continuous,
+//! # };
+//! let u0 = [-8_900.0; 6];
+//! let platform = Pose { position: Vector3::new(0.0, 0.0, -7.0), orientation: Vector4::new(1.0, 0.0, 0.0, 0.0) };
+//! let mut controller = Controller::new(
+//!     &settings, &hexapod, &Pose::identity(), &platform, ConstantForces(u0.to_vec()), 1,
+//! )?;
+//! let (mut lengths, mut rates, mut u) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+//! controller.reference(0.0, &mut lengths, &mut rates)?;
+//! for l in &mut lengths {
+//!     *l += 0.01; // start 1 cm long
+//! }
+//! let (mut t, t_end, h): (f64, f64, f64) = (0.0, 2.0, 1e-3);
+//! while t < t_end {
+//!     let event = controller.next_event();
+//!     let stop = event.time.min(t_end);
+//!     while t < stop {
+//!         let step = h.min(stop - t);
+//!         controller.force(t, &lengths, &rates, &mut u)?;
+//!         for i in 0..6 {
+//!             lengths[i] += step * rates[i];
+//!             rates[i] += step * (u[i] - u0[i]) / 500.0;
+//!         }
+//!         t = if stop - (t + step) < 1e-12 { stop } else { t + step };
+//!     }
+//!     if stop < event.time {
+//!         break;
+//!     }
+//!     match event.kind {
+//!         EventKind::Sample => controller.on_sample(t, &Pose::identity(), &lengths, &rates)?,
+//!         EventKind::Lag => controller.on_lag(t)?,
+//!     }
+//! }
+//! let mut nominal = [0.0; 6];
+//! controller.reference(t, &mut nominal, &mut rates)?;
+//! assert!((lengths[0] - nominal[0]).abs() < 1e-4); // settled (ζ ≈ 1.2, ω ≈ 20 rad/s)
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod estimate;
 mod settings_until_merge;
