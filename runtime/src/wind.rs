@@ -25,6 +25,11 @@
 //! gives the same force, bit for bit. Evaluation at any `t` is allocation-free (amplitudes, angular
 //! frequencies and phases are precomputed); it costs one cosine per harmonic and component.
 
+use model_spec::settings::Wind as WindSettings;
+use model_spec::BodyRef;
+use nalgebra::Vector3;
+
+use crate::forces::add_point_force;
 use crate::random::Rng;
 
 /// Why a wind could not be built.
@@ -105,6 +110,8 @@ impl Harmonics {
 /// A synthesised wind force (N, world frame, at the base's centre of mass), repeatable from its seed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wind {
+    /// The body it acts on (index into the scene's bodies).
+    body: usize,
     /// Mean force per world component, N.
     mean: [f64; 3],
     /// Standard deviation of the fluctuation per component, N.
@@ -139,29 +146,28 @@ fn check(
 }
 
 impl Wind {
-    /// Synthesises a wind.
-    ///
-    /// - `seed`: any `u64`; the same seed gives the same force.
-    /// - `mean`: mean force per world component X, Y, Z, N (SCENE.md: 15 000 each).
-    /// - `std`: standard deviation of each component's fluctuation, N (≥ 0; SCENE.md: 1 000).
-    /// - `u10`: mean wind speed at 10 m for the Davenport spectrum, m/s (> 0; SCENE.md: 8.2).
-    /// - `band`: lowest and highest harmonic frequency, Hz (`0 < lo < hi`; SCENE.md: 0.005, 2).
-    /// - `frequencies`: number of harmonics per component (≥ 1; SCENE.md: 1 024).
+    /// Synthesises the wind of a scene's `[wind]` section: the body it acts on, the `seed` (the same
+    /// seed gives the same force), the mean force per world component (N; SCENE.md: 15 000 each), the
+    /// standard deviation of each component's fluctuation (N, ≥ 0; 1 000), `u10` for the Davenport
+    /// spectrum (m/s, > 0; 8.2), the band (Hz, `0 < lo < hi`; 0.005–2) and the number of harmonics per
+    /// component (≥ 1; 1 024).
     ///
     /// No ramp and scale 1 (see [`Wind::with_ramp`], [`Wind::scaled`]).
-    pub fn new(
-        seed: u64,
-        mean: [f64; 3],
-        std: [f64; 3],
-        u10: f64,
-        band: [f64; 2],
-        frequencies: usize,
-    ) -> Result<Self, WindError> {
-        for m in mean {
-            check("mean", m, true, "finite, N")?;
+    pub fn new(settings: &WindSettings) -> Result<Self, WindError> {
+        let WindSettings {
+            body,
+            seed,
+            mean,
+            std,
+            u10,
+            frequencies,
+            frequency_range: band,
+        } = *settings;
+        for m in mean.iter() {
+            check("mean", *m, true, "finite, N")?;
         }
-        for s in std {
-            check("std", s, s >= 0.0, "≥ 0, N")?;
+        for s in std.iter() {
+            check("std", *s, *s >= 0.0, "≥ 0, N")?;
         }
         check("u10", u10, u10 > 0.0, "> 0, m/s")?;
         check("lowest frequency", band[0], band[0] > 0.0, "> 0, Hz")?;
@@ -182,8 +188,9 @@ impl Wind {
             Harmonics::synthesise(&mut rng, std[axis as usize], u10, band, frequencies)
         };
         Ok(Wind {
-            mean,
-            std,
+            body,
+            mean: mean.into(),
+            std: std.into(),
             u10,
             band,
             components: [component(0), component(1), component(2)],
@@ -216,6 +223,18 @@ impl Wind {
         }
         let factor = self.scale * self.ramp_factor(t);
         std::array::from_fn(|axis| factor * (self.mean[axis] + self.components[axis].value(t)))
+    }
+
+    /// Adds the wind's generalized force at `t` (s) to `out` (n entries, the layout of `q`): the
+    /// force of [`Wind::force`] at the centre of mass of its body. Allocation-free.
+    pub fn add_generalized_force(&self, q: &[f64], t: f64, out: &mut [f64]) {
+        let force = Vector3::from(self.force(t));
+        add_point_force(q, BodyRef::Body(self.body), &Vector3::zeros(), &force, out);
+    }
+
+    /// The body the wind acts on (index into the scene's bodies).
+    pub fn body(&self) -> usize {
+        self.body
     }
 
     /// The ramp's factor at `t ≥ 0` (1 without a ramp).
@@ -253,9 +272,59 @@ impl Wind {
 mod tests {
     use super::*;
 
-    /// SCENE.md's wind.
+    /// SCENE.md's wind, with `seed`.
+    fn settings(seed: u64) -> WindSettings {
+        WindSettings {
+            body: 0,
+            seed,
+            mean: Vector3::repeat(15_000.0),
+            std: Vector3::repeat(1_000.0),
+            u10: 8.2,
+            frequencies: 1024,
+            frequency_range: [0.005, 2.0],
+        }
+    }
+
     fn scene_wind(seed: u64) -> Wind {
-        Wind::new(seed, [15_000.0; 3], [1_000.0; 3], 8.2, [0.005, 2.0], 1024).expect("valid wind")
+        Wind::new(&settings(seed)).expect("valid wind")
+    }
+
+    #[test]
+    fn the_shipped_fast_cabin_wind_is_scene_md_s() {
+        let path = model_spec::find_scene("fast-cabin").expect("fast-cabin is shipped");
+        let scene = model_spec::Scene::load(&path).expect("fast-cabin is valid");
+        let from_scene = scene.settings.wind.as_ref().expect("fast-cabin has wind");
+        let wind = Wind::new(from_scene).expect("valid wind");
+        assert_eq!(scene.bodies[wind.body()].name, "base");
+        assert_eq!(
+            wind,
+            Wind::new(&WindSettings {
+                body: wind.body(),
+                ..settings(from_scene.seed)
+            })
+            .expect("valid wind")
+        );
+    }
+
+    #[test]
+    fn the_generalized_force_is_the_force_at_the_centre_of_mass() {
+        let wind = Wind::new(&WindSettings {
+            body: 1,
+            ..settings(2)
+        })
+        .expect("valid wind");
+        // Two bodies, the second tilted: a force at the centre of mass has no torque part.
+        let tilt = model_spec::kinematics::from_axis_angle(&Vector3::x(), 0.4);
+        let mut q = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0];
+        q.extend(tilt.iter());
+        let mut out = vec![1.0; 14];
+        wind.add_generalized_force(&q, 12.0, &mut out);
+        let f = wind.force(12.0);
+        let expected: Vec<f64> = [1.0; 7]
+            .into_iter()
+            .chain([1.0 + f[0], 1.0 + f[1], 1.0 + f[2], 1.0, 1.0, 1.0, 1.0])
+            .collect();
+        assert_eq!(out, expected);
     }
 
     #[test]
@@ -502,10 +571,18 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_errors_naming_them() {
-        let err = Wind::new(0, [0.0; 3], [1.0; 3], 8.2, [2.0, 0.005], 10).unwrap_err();
+        let err = Wind::new(&WindSettings {
+            frequency_range: [2.0, 0.005],
+            ..settings(0)
+        })
+        .unwrap_err();
         assert!(err.to_string().contains("highest frequency"), "{err}");
-        let err = Wind::new(0, [0.0; 3], [-1.0; 3], 8.2, [0.005, 2.0], 10).unwrap_err();
-        assert!(err.to_string().contains("std"), "{err}");
+        let err = Wind::new(&WindSettings {
+            std: Vector3::new(1.0, -1.0, 1.0),
+            ..settings(0)
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("std = -1"), "{err}");
         assert!(scene_wind(0).with_ramp(0.0).is_err());
         assert!(scene_wind(0).scaled(f64::NAN).is_err());
     }

@@ -30,7 +30,8 @@
 //! - Feedforward `u_ff` ([`StaticForces`]): computed once per sample for the base pose predicted one
 //!   period ahead (`r̄_a(k+1)`, `p̄_a(k+1)`), in effect with the rest of that sample's result.
 //!   [`ConstantForces`] gives the paper's constant `u0` (the `static` setting); a closure that solves
-//!   the statics for the given base pose gives the `model` setting.
+//!   the statics for the given base pose gives the `model` setting. The settings' `feedforward` field
+//!   tells the caller which of the two to pass; the controller itself does not read it.
 //!
 //! # Driving it from a simulation loop
 //!
@@ -41,7 +42,7 @@
 //! ```
 //! use nalgebra::{Vector3, Vector4};
 //! use runtime::controller::{
-//!     ConstantForces, Controller, ControllerSettings, EventKind, Pose, Reference, Servo,
+//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Pose, Reference, Servo,
 //! };
 //! # fn main() -> Result<(), runtime::controller::ControllerError> {
 //! # let ring = |r: f64, degrees: [f64; 6]| {
@@ -58,7 +59,7 @@
 //! # };
 //! # let settings = ControllerSettings {
 //! #     period: 0.1, lag: 0.02, kp: 200_000.0, kv: 24_500.0, measurement_noise: 0.0,
-//! #     reference: Reference::Extrapolate, servo: Servo::Continuous,
+//! #     reference: Reference::Extrapolate, servo: Servo::Continuous, feedforward: Feedforward::Static,
 //! # };
 //! let u0 = [-8_900.0; 6];
 //! let platform = Pose { position: Vector3::new(0.0, 0.0, -7.0), orientation: Vector4::new(1.0, 0.0, 0.0, 0.0) };
@@ -99,9 +100,8 @@
 //! ```
 
 pub mod estimate;
-mod settings_until_merge;
 
-pub use settings_until_merge::{Controller as ControllerSettings, Reference, Servo};
+pub use model_spec::settings::{Controller as ControllerSettings, Feedforward, Reference, Servo};
 
 use model_spec::kinematics::{e_matrix, rotation};
 use model_spec::{BodyRef, Hexapod, Scene};
@@ -490,7 +490,8 @@ impl<F: StaticForces> Controller<F> {
         )
     }
 
-    /// Number of legs (entries of every per-leg slice).
+    /// Number of legs (entries of every per-leg slice). Per-leg slices are in the hexapod's leg order
+    /// (that of its `base_points`); leg i drives the actuator `hexapod.actuators[i]`.
     pub fn legs(&self) -> usize {
         self.legs.count()
     }

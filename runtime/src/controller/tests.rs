@@ -19,6 +19,7 @@ fn settings(reference: Reference, servo: Servo) -> ControllerSettings {
         measurement_noise: 0.0,
         reference,
         servo,
+        feedforward: Feedforward::Static,
     }
 }
 
@@ -389,7 +390,10 @@ fn model_feedforward_is_asked_for_the_pose_one_period_ahead_and_acts_after_the_l
         Ok(())
     };
     let mut c = Controller::new(
-        &settings(Reference::Extrapolate, Servo::Continuous),
+        &ControllerSettings {
+            feedforward: Feedforward::Model,
+            ..settings(Reference::Extrapolate, Servo::Continuous)
+        },
         &hexapod(),
         &Pose::identity(),
         &ideal_platform(),
@@ -433,7 +437,10 @@ fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
         Ok(())
     };
     let mut c = Controller::new(
-        &settings(Reference::Extrapolate, Servo::Continuous),
+        &ControllerSettings {
+            feedforward: Feedforward::Model,
+            ..settings(Reference::Extrapolate, Servo::Continuous)
+        },
         &hexapod(),
         &Pose::identity(),
         &ideal_platform(),
@@ -627,4 +634,50 @@ fn off_schedule_calls_and_bad_input_are_errors() {
         err.to_string().contains("5 static forces for 6 legs"),
         "{err}"
     );
+}
+
+/// The world positions of actuator `k`'s two points in `scene` at its initial pose, m.
+fn actuator_length(scene: &Scene, k: usize) -> f64 {
+    let actuator = &scene.actuators[k];
+    let world = |body: BodyRef, point: &Vector3<f64>| {
+        let pose = Pose::initial(scene, body).expect("body in the scene");
+        pose.position + rotation(&pose.orientation) * point
+    };
+    (world(actuator.body_i, &actuator.point_i) - world(actuator.body_j, &actuator.point_j)).norm()
+}
+
+#[test]
+fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_moves_it() {
+    let scene = crate::test_scenes::fast_cabin();
+    let settings = scene
+        .settings
+        .controller
+        .clone()
+        .expect("fast-cabin has a controller");
+    let hexapod = scene.hexapod.clone().expect("fast-cabin has a hexapod");
+    let make = |offset: Vector3<f64>| {
+        Controller::for_scene(&settings, &scene, offset, ConstantForces(vec![U0; 6]), 0)
+            .expect("valid controller")
+    };
+    let (l, ld) = reference_at(&make(Vector3::zeros()), 0.0);
+    for (i, &k) in hexapod.actuators.iter().enumerate() {
+        assert!((l[i] - actuator_length(&scene, k)).abs() < 1e-12, "leg {i}");
+        assert!((l[i] - 7.8085).abs() < 1e-4, "SCENE.md's nominal length");
+        assert_eq!(ld[i], 0.0);
+    }
+    // Step target: the platform points move with the offset (base at its initial pose, identity).
+    let offset = Vector3::new(0.5, 0.0, 0.0);
+    let (stepped, _) = reference_at(&make(offset), 0.0);
+    let platform = Pose::initial(&scene, BodyRef::Body(hexapod.platform)).expect("platform");
+    for i in 0..6 {
+        let b = platform.position
+            + offset
+            + rotation(&platform.orientation) * hexapod.platform_points[i];
+        let expected = (hexapod.base_points[i] - b).norm();
+        assert!((stepped[i] - expected).abs() < 1e-12, "leg {i}");
+        assert!(
+            (stepped[i] - l[i]).abs() > 0.1,
+            "leg {i} unchanged by the step"
+        );
+    }
 }
