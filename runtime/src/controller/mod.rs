@@ -108,6 +108,7 @@ use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::random::Rng;
+use crate::reference::{body_parameters, body_position};
 use estimate::{Differentiator, Quadratic};
 
 /// An error from a [`StaticForces`] implementation, passed through.
@@ -134,6 +135,18 @@ impl Pose {
         Pose {
             position: Vector3::zeros(),
             orientation: Vector4::new(1.0, 0.0, 0.0, 0.0),
+        }
+    }
+
+    /// The pose of `body` in the coordinates `q` (the model's layout: 7 per moving body,
+    /// `x y z e0 e1 e2 e3`; the identity for the ground): what the base's tracker observes.
+    pub fn of_body(q: &[f64], body: BodyRef) -> Self {
+        match body {
+            BodyRef::Ground => Pose::identity(),
+            BodyRef::Body(k) => Pose {
+                position: body_position(q, k),
+                orientation: body_parameters(q, k),
+            },
         }
     }
 

@@ -636,6 +636,17 @@ fn off_schedule_calls_and_bad_input_are_errors() {
     );
 }
 
+#[test]
+fn the_pose_of_a_body_is_read_from_its_coordinates() {
+    let q = [
+        9.0, 9.0, 9.0, 1.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 0.6, 0.0, 0.8, 0.0,
+    ];
+    let pose = Pose::of_body(&q, BodyRef::Body(1));
+    assert_eq!(pose.position, Vector3::new(1.0, 2.0, 3.0));
+    assert_eq!(pose.orientation, Vector4::new(0.6, 0.0, 0.8, 0.0));
+    assert_eq!(Pose::of_body(&q, BodyRef::Ground), Pose::identity());
+}
+
 /// The world positions of actuator `k`'s two points in `scene` at its initial pose, m.
 fn actuator_length(scene: &Scene, k: usize) -> f64 {
     let actuator = &scene.actuators[k];
