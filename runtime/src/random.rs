@@ -1,7 +1,7 @@
-//! A small deterministic pseudo-random generator, so that a run is repeated exactly from a `u64` seed
-//! without a dependency: xoshiro256** (Blackman and Vigna, 2018) seeded through splitmix64, with the
-//! generator's jump to split one seed into independent, non-overlapping streams (one per wind
-//! component, one for the measurement noise, …).
+//! A small deterministic pseudo-random generator, so that a run is repeated exactly from a `u64`
+//! seed without a dependency: xoshiro256** (Blackman and Vigna, 2018) seeded through splitmix64,
+//! with the generator's jump to split one seed into independent, non-overlapping streams (one per
+//! wind component, one for the measurement noise, …).
 
 /// xoshiro256**: 256 bits of state, period 2²⁵⁶ − 1; [`Rng::jump`] advances it by 2¹²⁸ draws.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -62,8 +62,8 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Standard normal deviate by the Box–Muller transform (one of the pair; the other is dropped so
-    /// that the generator has no hidden cache and a clone repeats exactly).
+    /// Standard normal deviate by the Box–Muller transform (one of the pair; the other is dropped
+    /// so that the generator has no hidden cache and a clone repeats exactly).
     pub fn normal(&mut self) -> f64 {
         // 1 − U lies in (0, 1], so the logarithm is finite.
         let radius = (-2.0 * (1.0 - self.uniform()).ln()).sqrt();

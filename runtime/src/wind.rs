@@ -1,6 +1,6 @@
-//! The wind load of SCENE.md (the seed paper's Section 5.1): a force at the base's centre of mass with
-//! three independent world components, each a mean plus a zero-mean Gaussian-like fluctuation with the
-//! Davenport spectrum, synthesised by harmonic superposition with random phases.
+//! The wind load of SCENE.md (the seed paper's Section 5.1): a force at the base's centre of mass
+//! with three independent world components, each a mean plus a zero-mean Gaussian-like fluctuation
+//! with the Davenport spectrum, synthesised by harmonic superposition with random phases.
 //!
 //! Davenport (along-wind gust spectrum for the mean speed `U10` at 10 m), one-sided, per component:
 //! `f S(f) / σ² = c x² / (1 + x²)^{4/3}`, `x = 1200 f / U10` (f in Hz, U10 in m/s), so
@@ -8,24 +8,24 @@
 //!
 //! Synthesis, per component: `F(t) = mean + Σ_k a_k cos(2π f_k t + φ_k)`, k = 0 … N−1.
 //! - Spacing: the band `[f_lo, f_hi]` is cut into N cells of equal width in log f (ratio
-//!   `r = (f_hi/f_lo)^{1/N}`, cell k is `[f_lo r^k, f_lo r^{k+1}]`, width `Δf_k = f_lo r^k (r − 1)`),
-//!   and `f_k` is drawn uniformly in log f inside its cell (stratified jitter). Log spacing puts as
-//!   many harmonics in each decade: the Davenport spectrum peaks at `x = √(3/5)` (0.0053 Hz for
-//!   U10 = 8.2 m/s) and `f S(f)` at `x = √3` (0.012 Hz), both near the bottom of the band, where equal
-//!   spacing would leave a handful of lines; near the cabin's 0.2 Hz modes the spacing is 0.0012 Hz for
-//!   N = 1024 over 0.005–2 Hz (the resonance half-power band, 0.02 Hz, holds about 17 lines). The
-//!   jitter makes the sum aperiodic.
+//!   `r = (f_hi/f_lo)^{1/N}`, cell k is `[f_lo r^k, f_lo r^{k+1}]`, of width
+//!   `Δf_k = f_lo r^k (r − 1)`), and `f_k` is drawn uniformly in log f inside its cell (stratified
+//!   jitter). Log spacing puts as many harmonics in each decade: the Davenport spectrum peaks at
+//!   `x = √(3/5)` (0.0053 Hz for U10 = 8.2 m/s) and `f S(f)` at `x = √3` (0.012 Hz), both near the
+//!   bottom of the band, where equal spacing would leave a handful of lines; near the cabin's
+//!   0.2 Hz modes the spacing is 0.0012 Hz for N = 1024 over 0.005–2 Hz (the resonance half-power
+//!   band, 0.02 Hz, holds about 17 lines). The jitter makes the sum aperiodic.
 //! - Amplitudes: `a_k = sqrt(2 S(f_k) Δf_k)`, with `c` chosen so that `Σ_k S(f_k) Δf_k = σ²`
 //!   exactly; since each harmonic has the mean square `a_k²/2`, the variance of the synthesised
 //!   fluctuation (over the phases, or over infinite time) is exactly σ².
 //! - Phases `φ_k` uniform on `[0, 2π)`.
 //!
-//! Randomness comes from one `u64` seed: component X draws from stream 0 of [`Rng`], Y from stream 1,
-//! Z from stream 2 (non-overlapping), the jitter and phase of each harmonic in turn. The same seed
-//! gives the same force, bit for bit. Evaluation at any `t` is allocation-free (amplitudes, angular
-//! frequencies and phases are precomputed); it costs one cosine per harmonic and component (34 µs for
-//! SCENE.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic Hermite look-up
-//! (13 ns; 0.17 s to tabulate 200 s every 0.01 s, error about 1e-4 N).
+//! Randomness comes from one `u64` seed: component X draws from stream 0 of [`Rng`], Y from stream
+//! 1, Z from stream 2 (non-overlapping), the jitter and phase of each harmonic in turn. The same
+//! seed gives the same force, bit for bit. Evaluation at any `t` is allocation-free (amplitudes,
+//! angular frequencies and phases are precomputed); it costs one cosine per harmonic and component
+//! (34 µs for SCENE.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic
+//! Hermite look-up (13 ns; 0.17 s to tabulate 200 s every 0.01 s, error about 1e-4 N).
 
 use model_spec::settings::Wind as WindSettings;
 use model_spec::BodyRef;
@@ -71,8 +71,8 @@ struct Harmonics {
 }
 
 impl Harmonics {
-    /// Draws the frequencies and phases from `rng` and scales the amplitudes to `std` (see the module
-    /// documentation for the rule).
+    /// Draws the frequencies and phases from `rng` and scales the amplitudes to `std` (see the
+    /// module documentation for the rule).
     fn synthesise(rng: &mut Rng, std: f64, u10: f64, band: [f64; 2], count: usize) -> Self {
         let ratio = (band[1] / band[0]).powf(1.0 / count as f64);
         let mut omega = Vec::with_capacity(count);
@@ -109,7 +109,8 @@ impl Harmonics {
     }
 }
 
-/// A synthesised wind force (N, world frame, at the base's centre of mass), repeatable from its seed.
+/// A synthesised wind force (N, world frame, at the base's centre of mass), repeatable from its
+/// seed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wind {
     /// The body it acts on (index into the scene's bodies).
@@ -133,8 +134,8 @@ pub struct Wind {
 }
 
 /// The three fluctuations and their rates at nodes `j h`, j = 0 … n, for piecewise cubic Hermite
-/// interpolation: on a node interval the error is at most `h⁴/384 max|F⁗|` (for SCENE.md's wind about
-/// 1e-4 N with h = 0.01 s: the spectrum's top, 2 Hz, is sampled 50 times a period).
+/// interpolation: on a node interval the error is at most `h⁴/384 max|F⁗|` (for SCENE.md's wind
+/// about 1e-4 N with h = 0.01 s: the spectrum's top, 2 Hz, is sampled 50 times a period).
 #[derive(Clone, Debug, PartialEq)]
 struct Table {
     /// Node spacing `h`, s.
@@ -221,11 +222,11 @@ fn check(
 }
 
 impl Wind {
-    /// Synthesises the wind of a scene's `[wind]` section: the body it acts on, the `seed` (the same
-    /// seed gives the same force), the mean force per world component (N; SCENE.md: 15 000 each), the
-    /// standard deviation of each component's fluctuation (N, ≥ 0; 1 000), `u10` for the Davenport
-    /// spectrum (m/s, > 0; 8.2), the band (Hz, `0 < lo < hi`; 0.005–2) and the number of harmonics per
-    /// component (≥ 1; 1 024).
+    /// Synthesises the wind of a scene's `[wind]` section: the body it acts on, the `seed` (the
+    /// same seed gives the same force), the mean force per world component (N; SCENE.md: 15 000
+    /// each), the standard deviation of each component's fluctuation (N, ≥ 0; 1 000), `u10` for the
+    /// Davenport spectrum (m/s, > 0; 8.2), the band (Hz, `0 < lo < hi`; 0.005–2) and the number of
+    /// harmonics per component (≥ 1; 1 024).
     ///
     /// No ramp and scale 1 (see [`Wind::with_ramp`], [`Wind::scaled`]).
     pub fn new(settings: &WindSettings) -> Result<Self, WindError> {
@@ -292,10 +293,10 @@ impl Wind {
     }
 
     /// The same wind with its fluctuations tabulated on `[0, duration]` (s, > 0) every `step` (s,
-    /// `0 < step ≤ duration`; 0.01 s keeps the interpolation error near 1e-4 N for SCENE.md's wind):
-    /// [`Wind::force`] then costs a table look-up instead of one cosine per harmonic (3 072 for
-    /// SCENE.md), and falls back to the sum beyond `duration`. The table holds `6 (duration/step + 2)`
-    /// numbers (1 MB for 200 s at 0.01 s).
+    /// `0 < step ≤ duration`; 0.01 s keeps the interpolation error near 1e-4 N for SCENE.md's
+    /// wind): [`Wind::force`] then costs a table look-up instead of one cosine per harmonic (3 072
+    /// for SCENE.md), and falls back to the sum beyond `duration`. The table holds
+    /// `6 (duration/step + 2)` numbers (1 MB for 200 s at 0.01 s).
     pub fn tabulated(mut self, duration: f64, step: f64) -> Result<Self, WindError> {
         check("table duration", duration, duration > 0.0, "> 0, s")?;
         check(
@@ -351,14 +352,16 @@ impl Wind {
         self.mean.map(|m| self.scale * m)
     }
 
-    /// Standard deviation of each component's fluctuation once the ramp is over, N (scale included).
+    /// Standard deviation of each component's fluctuation once the ramp is over, N (scale
+    /// included).
     pub fn std(&self) -> [f64; 3] {
         self.std.map(|s| self.scale * s)
     }
 
     /// The target one-sided power spectral density of component `axis` (0 = X, 1 = Y, 2 = Z) at `f`
-    /// (Hz), N²/Hz: the Davenport density the harmonics were scaled to (scale included), zero outside
-    /// the synthesised band. Its integral over the band is σ² to the accuracy of the log-cell sum.
+    /// (Hz), N²/Hz: the Davenport density the harmonics were scaled to (scale included), zero
+    /// outside the synthesised band. Its integral over the band is σ² to the accuracy of the
+    /// log-cell sum.
     pub fn spectral_density(&self, axis: usize, f: f64) -> f64 {
         if !(self.band[0]..=self.band[1]).contains(&f) {
             return 0.0;
@@ -561,8 +564,8 @@ mod tests {
         cov / (vx * vy).sqrt()
     }
 
-    /// One-sided Hann-windowed periodogram of `x` (mean removed) sampled every `dt`: density, N²/Hz,
-    /// at the frequencies `j / (n dt)`, j = 0 … n/2.
+    /// One-sided Hann-windowed periodogram of `x` (mean removed) sampled every `dt`: density,
+    /// N²/Hz, at the frequencies `j / (n dt)`, j = 0 … n/2.
     fn periodogram(x: &[f64], dt: f64) -> Vec<f64> {
         let n = x.len();
         let mean = x.iter().sum::<f64>() / n as f64;

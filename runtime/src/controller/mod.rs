@@ -1,52 +1,57 @@
 //! The platform controller of SCENE.md (the seed paper's Section 4) as a state machine that knows
-//! nothing of the integrator: the simulation loop stops at the instants [`Controller::next_event_after`]
-//! gives, hands over what is measured there ([`Controller::on_sample`], [`Controller::on_lag`]), and
-//! asks for the actuator forces at any time in between ([`Controller::force`]).
+//! nothing of the integrator: the simulation loop stops at the instants
+//! [`Controller::next_event_after`] gives, hands over what is measured there
+//! ([`Controller::on_sample`], [`Controller::on_lag`]), and asks for the actuator forces at any
+//! time in between ([`Controller::force`]).
 //!
-//! - Every period `T` (s) the base pose is sampled (`kT`, k = 0, 1, …), optionally with Gaussian noise
-//!   of standard deviation σ (m) on each position component (seeded, see [`crate::random`]).
+//! - Every period `T` (s) the base pose is sampled (`kT`, k = 0, 1, …), optionally with Gaussian
+//!   noise of standard deviation σ (m) on each position component (seeded, see [`crate::random`]).
 //! - Velocity and acceleration of the position and of the Euler parameters by Eqs. (21), (22); the
 //!   missing history at start-up counts as at rest (see [`estimate::Differentiator`]).
-//! - The base pose is predicted by Eq. (16), `r̂ + v̂ τ + ½ â τ²` with τ the time since the sample; the
-//!   Euler parameters by the same polynomial, normalized. Observed Euler parameters are sign-aligned
-//!   with the previous sample (p and −p are the same rotation) before differencing.
-//! - Predicted leg lengths by Eq. (18): `l̄_i = |r̄_a + A(p̄_a) a_i − (r_b* + A(p_b*) b_i)|` with the
-//!   platform at its ideal pose `(r_b*, p_b*)`, at rest. Rates: `l̄̇_i = d_iᵀ (v̄_a + ω̄_a × A(p̄_a) a_i) / l̄_i`,
-//!   the exact time derivative of `l̄_i` along the prediction, with `v̄_a = v̂ + â τ` and `ω̄_a = 2 E(p̄) ṗ̄`
-//!   from the normalized Euler-parameter polynomial. (Eq. (19) as printed uses `v̂(k)`, the rate at
-//!   τ = 0; the two differ by `â τ`. Using the derivative keeps the D term consistent with the P term.)
-//! - What is computed from the sample at `kT` takes effect at `kT + lag` (the lag event) and stays in
-//!   effect until the next sample's lag event. Before the first lag event the reference is the initial
-//!   base pose at rest.
+//! - The base pose is predicted by Eq. (16), `r̂ + v̂ τ + ½ â τ²` with τ the time since the sample;
+//!   the Euler parameters by the same polynomial, normalized. Observed Euler parameters are
+//!   sign-aligned with the previous sample (p and −p are the same rotation) before differencing.
+//! - Predicted leg lengths by Eq. (18): `l̄_i = |r̄_a + A(p̄_a) a_i − (r_b* + A(p_b*) b_i)|` with
+//!   the platform at its ideal pose `(r_b*, p_b*)`, at rest. Rates:
+//!   `l̄̇_i = d_iᵀ (v̄_a + ω̄_a × A(p̄_a) a_i) / l̄_i`, the exact time derivative of `l̄_i` along the
+//!   prediction, with `v̄_a = v̂ + â τ` and `ω̄_a = 2 E(p̄) ṗ̄` from the normalized Euler-parameter
+//!   polynomial. (Eq. (19) as printed uses `v̂(k)`, the rate at τ = 0; the two differ by `â τ`.
+//!   Using the derivative keeps the D term consistent with the P term.)
+//! - What is computed from the sample at `kT` takes effect at `kT + lag` (the lag event) and stays
+//!   in effect until the next sample's lag event. Before the first lag event the reference is the
+//!   initial base pose at rest.
 //! - Reference between updates ([`Reference`]): `Extrapolate` (default) evaluates the prediction at
 //!   τ = t − kT, continuously (τ runs from `lag` to `T + lag`); `Hold` uses its value at τ = T,
 //!   `l̄_i(k+1)` and `l̄̇_i(k+1)`, constant over the whole window.
-//! - Law (Eq. 23, corrected): `u_i = Kp (l̄_i − l_i) + Kv (l̄̇_i − l̇_i) + u_ff,i`, N; a positive force
-//!   lengthens the leg. Servo ([`Servo`]): `Continuous` (default) evaluates it at every instant with
-//!   the actual `l_i`, `l̇_i`; `Sampled` evaluates it once per sample with the `l_i`, `l̇_i` measured at
-//!   `kT` and the reference at the instant the result takes effect (τ = lag for `Extrapolate`, τ = T
-//!   for `Hold`: the paper's `u_i(k+1)` read literally), and holds `u` until the next update (before
-//!   the first update, `u = u_ff`).
-//! - Feedforward `u_ff` ([`StaticForces`]): computed once per sample for the base pose predicted one
-//!   period ahead (`r̄_a(k+1)`, `p̄_a(k+1)`), in effect with the rest of that sample's result.
-//!   [`ConstantForces`] gives the paper's constant `u0` (the `static` setting); a closure that solves
-//!   the statics for the given base pose gives the `model` setting. The settings' `feedforward` field
-//!   tells the caller which of the two to pass; the controller itself does not read it.
+//! - Law (Eq. 23, corrected): `u_i = Kp (l̄_i − l_i) + Kv (l̄̇_i − l̇_i) + u_ff,i`, N; a positive
+//!   force lengthens the leg. Servo ([`Servo`]): `Continuous` (default) evaluates it at every
+//!   instant with the actual `l_i`, `l̇_i`; `Sampled` evaluates it once per sample with the `l_i`,
+//!   `l̇_i` measured at `kT` and the reference at the instant the result takes effect (τ = lag for
+//!   `Extrapolate`, τ = T for `Hold`: the paper's `u_i(k+1)` read literally), and holds `u` until
+//!   the next update (before the first update, `u = u_ff`).
+//! - Feedforward `u_ff` ([`StaticForces`]): computed once per sample for the base pose predicted
+//!   one period ahead (`r̄_a(k+1)`, `p̄_a(k+1)`), in effect with the rest of that sample's result.
+//!   [`ConstantForces`] gives the paper's constant `u0` (the `static` setting); a closure that
+//!   solves the statics for the given base pose gives the `model` setting. The settings'
+//!   `feedforward` field tells the caller which of the two to pass; the controller itself does not
+//!   read it.
 //!
 //! # Driving it from a simulation loop
 //!
-//! Integrate up to each event exactly, then tell the controller; ask for forces at any stage time in
-//! between. Here the "plant" is six legs, each a 500 kg slider pushed by `u − u0` (explicit Euler, for
-//! brevity), under a base at rest:
+//! Integrate up to each event exactly, then tell the controller; ask for forces at any stage time
+//! in between. Here the "plant" is six legs, each a 500 kg slider pushed by `u − u0` (explicit
+//! Euler, for brevity), under a base at rest:
 //!
 //! ```
 //! use nalgebra::{Vector3, Vector4};
 //! use runtime::controller::{
-//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Pose, Reference, Servo,
+//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Pose, Reference,
+//!     Servo,
 //! };
 //! # fn main() -> Result<(), runtime::controller::ControllerError> {
 //! # let ring = |r: f64, degrees: [f64; 6]| {
-//! #     degrees.map(|d: f64| Vector3::new(r * d.to_radians().cos(), r * d.to_radians().sin(), 0.0)).to_vec()
+//! #     let point = |d: f64| Vector3::new(r * d.to_radians().cos(), r * d.to_radians().sin(), 0.0);
+//! #     degrees.map(point).to_vec()
 //! # };
 //! # let hexapod = model_spec::Hexapod {
 //! #     base: model_spec::BodyRef::Body(0),
@@ -59,10 +64,14 @@
 //! # };
 //! # let settings = ControllerSettings {
 //! #     period: 0.1, lag: 0.02, kp: 200_000.0, kv: 24_500.0, measurement_noise: 0.0,
-//! #     reference: Reference::Extrapolate, servo: Servo::Continuous, feedforward: Feedforward::Static,
+//! #     reference: Reference::Extrapolate, servo: Servo::Continuous,
+//! #     feedforward: Feedforward::Static,
 //! # };
 //! let u0 = [-8_900.0; 6];
-//! let platform = Pose { position: Vector3::new(0.0, 0.0, -7.0), orientation: Vector4::new(1.0, 0.0, 0.0, 0.0) };
+//! let platform = Pose {
+//!     position: Vector3::new(0.0, 0.0, -7.0),
+//!     orientation: Vector4::new(1.0, 0.0, 0.0, 0.0),
+//! };
 //! let mut controller = Controller::new(
 //!     &settings, &hexapod, &Pose::identity(), &platform, ConstantForces(u0.to_vec()), 1,
 //! )?;
@@ -125,7 +134,8 @@ fn tolerance(t: f64) -> f64 {
 pub struct Pose {
     /// Position of the centre of mass, world frame, m.
     pub position: Vector3<f64>,
-    /// Euler parameters `(e0, e1, e2, e3)` (unit length; the controller normalizes what it predicts).
+    /// Euler parameters `(e0, e1, e2, e3)` (unit length; the controller normalizes what it
+    /// predicts).
     pub orientation: Vector4<f64>,
 }
 
@@ -165,13 +175,13 @@ impl Pose {
 
 /// The feedforward: static actuator forces that hold the platform at its ideal pose.
 pub trait StaticForces {
-    /// Writes into `out` (one entry per leg, N, positive lengthens the leg) the static actuator forces
-    /// for the base at `base` and the platform at its ideal pose.
+    /// Writes into `out` (one entry per leg, N, positive lengthens the leg) the static actuator
+    /// forces for the base at `base` and the platform at its ideal pose.
     fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), BoxError>;
 }
 
-/// The paper's feedforward (`feedforward = "static"`): the constant forces `u0` (N, one per leg), found
-/// elsewhere by a static solve at the initial base pose.
+/// The paper's feedforward (`feedforward = "static"`): the constant forces `u0` (N, one per leg),
+/// found elsewhere by a static solve at the initial base pose.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstantForces(pub Vec<f64>);
 
@@ -403,11 +413,12 @@ pub struct Controller<F> {
 }
 
 impl<F: StaticForces> Controller<F> {
-    /// A controller for `hexapod` (its base points `a_i` and platform points `b_i`, one leg per pair).
+    /// A controller for `hexapod` (its base points `a_i` and platform points `b_i`, one leg per
+    /// pair).
     ///
-    /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag < T`, s; 0.02; with 0 a sample
-    ///   takes effect at once), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m), measurement noise
-    ///   (≥ 0, m; 0), reference and servo modes.
+    /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag < T`, s; 0.02; with 0 a
+    ///   sample takes effect at once), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m),
+    ///   measurement noise (≥ 0, m; 0), reference and servo modes.
     /// - `initial_base`: the base pose at t = 0: the reference until the first lag event.
     /// - `ideal_platform`: where the platform should stay (its initial pose, or the step target).
     /// - `static_forces`: the feedforward, called now for `initial_base` and then once per sample.
@@ -475,9 +486,9 @@ impl<F: StaticForces> Controller<F> {
         })
     }
 
-    /// The controller for `scene`'s hexapod: the base at its initial pose, the platform's ideal pose
-    /// its initial one moved by `target_offset` (world frame, m; zero for the wind runs, 0.5 m along X
-    /// or Z for `step-x`, `step-z`).
+    /// The controller for `scene`'s hexapod: the base at its initial pose, the platform's ideal
+    /// pose its initial one moved by `target_offset` (world frame, m; zero for the wind runs, 0.5 m
+    /// along X or Z for `step-x`, `step-z`).
     pub fn for_scene(
         settings: &ControllerSettings,
         scene: &Scene,
@@ -503,8 +514,8 @@ impl<F: StaticForces> Controller<F> {
         )
     }
 
-    /// Number of legs (entries of every per-leg slice). Per-leg slices are in the hexapod's leg order
-    /// (that of its `base_points`); leg i drives the actuator `hexapod.actuators[i]`.
+    /// Number of legs (entries of every per-leg slice). Per-leg slices are in the hexapod's leg
+    /// order (that of its `base_points`); leg i drives the actuator `hexapod.actuators[i]`.
     pub fn legs(&self) -> usize {
         self.legs.count()
     }
@@ -526,9 +537,9 @@ impl<F: StaticForces> Controller<F> {
     }
 
     /// The first instant of the schedule after `t` (s): samples at `k T`, lag events at `k T + lag`
-    /// (none when the lag is 0), k = 0, 1, …. Times are computed as `k as f64 * T`, never accumulated;
-    /// an event within the schedule's slack (`1e-9 (1 + |t|)` s) of `t` counts as at `t`, not after
-    /// it, so `t = 0.3` and `3.0 * 0.1` are the same instant.
+    /// (none when the lag is 0), k = 0, 1, …. Times are computed as `k as f64 * T`, never
+    /// accumulated; an event within the schedule's slack (`1e-9 (1 + |t|)` s) of `t` counts as at
+    /// `t`, not after it, so `t = 0.3` and `3.0 * 0.1` are the same instant.
     pub fn next_event_after(&self, t: f64) -> Event {
         let first = if t < 0.0 {
             0
@@ -553,10 +564,10 @@ impl<F: StaticForces> Controller<F> {
         }
     }
 
-    /// The sample at `t = kT` (s): `base` is the base pose the tracker sees (noise is added here when
-    /// set), `leg_lengths` (m) and `leg_rates` (m/s) the legs' measured state (used by the `Sampled`
-    /// servo). Computes the prediction, the feedforward and the held values; they take effect at the
-    /// lag event (at once when the lag is 0).
+    /// The sample at `t = kT` (s): `base` is the base pose the tracker sees (noise is added here
+    /// when set), `leg_lengths` (m) and `leg_rates` (m/s) the legs' measured state (used by the
+    /// `Sampled` servo). Computes the prediction, the feedforward and the held values; they take
+    /// effect at the lag event (at once when the lag is 0).
     pub fn on_sample(
         &mut self,
         t: f64,
@@ -673,10 +684,10 @@ impl<F: StaticForces> Controller<F> {
         }
     }
 
-    /// The actuator forces at `t` (s) into `out` (N, one per leg, positive lengthens), given the legs'
-    /// actual lengths (m) and rates (m/s) (ignored by the `Sampled` servo). `t` must not lie past the
-    /// event the controller waits for ([`Controller::next_event`]); at that instant itself the old
-    /// result still applies (the left limit). Allocation-free.
+    /// The actuator forces at `t` (s) into `out` (N, one per leg, positive lengthens), given the
+    /// legs' actual lengths (m) and rates (m/s) (ignored by the `Sampled` servo). `t` must not lie
+    /// past the event the controller waits for ([`Controller::next_event`]); at that instant itself
+    /// the old result still applies (the left limit). Allocation-free.
     pub fn force(
         &self,
         t: f64,

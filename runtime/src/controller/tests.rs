@@ -132,8 +132,8 @@ fn swaying_motion(t: f64) -> Motion {
     }
 }
 
-/// Drives `c` through samples 0 … `samples − 1` of `motion` (legs measured at the geometric values),
-/// handling every lag event, and stops just after the last sample's lag event.
+/// Drives `c` through samples 0 … `samples − 1` of `motion` (legs measured at the geometric
+/// values), handling every lag event, and stops just after the last sample's lag event.
 fn drive<F: StaticForces>(c: &mut Controller<F>, motion: fn(f64) -> Motion, samples: u64) {
     for k in 0..samples {
         let sample = c.next_event();
