@@ -692,3 +692,29 @@ fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_mov
         );
     }
 }
+
+#[test]
+fn with_no_lag_a_sample_takes_effect_at_once() {
+    let mut s = settings(Reference::Extrapolate, Servo::Continuous);
+    s.lag = 0.0;
+    let mut c = Controller::new(
+        &s,
+        &hexapod(),
+        &Pose::identity(),
+        &ideal_platform(),
+        ConstantForces(vec![U0; 6]),
+        0,
+    )
+    .expect("valid controller");
+    for k in 0..4 {
+        let t = k as f64 * T;
+        let m = quadratic_motion(t);
+        let (l, ld) = geometry(&m);
+        c.on_sample(t, &m.pose, &l, &ld).expect("on schedule");
+        assert_eq!(c.active.prediction.sample_time, t);
+        assert_eq!(c.next_event().kind, EventKind::Sample);
+    }
+    // From sample 3 the prediction is exact (quadratic motion).
+    let (l, _) = geometry(&quadratic_motion(0.35));
+    assert!(max_difference(&reference_at(&c, 0.35).0, &l) < 1e-12);
+}
