@@ -582,10 +582,13 @@ impl<F: StaticForces> Controller<F> {
         check_legs("leg lengths", leg_lengths.len(), self.legs())?;
         check_legs("leg rates", leg_rates.len(), self.legs())?;
 
+        // Work on copies of the noise generator and the differentiators, committed at the end, so
+        // that a failing feedforward leaves the controller as it was.
+        let mut noise = self.noise.clone();
         let sigma = self.settings.measurement_noise;
         let mut observed = base.position;
         if sigma > 0.0 {
-            observed += Vector3::from_fn(|_, _| sigma * self.noise.normal());
+            observed += Vector3::from_fn(|_, _| sigma * noise.normal());
         }
         let mut orientation = base.orientation;
         if self
@@ -595,7 +598,6 @@ impl<F: StaticForces> Controller<F> {
         {
             orientation = -orientation;
         }
-        // Update copies, so that a failing feedforward leaves the controller as it was.
         let (mut position_diff, mut orientation_diff) =
             (self.position.clone(), self.orientation.clone());
         let prediction = BasePrediction {
@@ -631,6 +633,7 @@ impl<F: StaticForces> Controller<F> {
             }
         }
         stage.prediction = prediction;
+        self.noise = noise;
         self.position = position_diff;
         self.orientation = orientation_diff;
         self.next_sample += 1;

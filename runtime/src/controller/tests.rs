@@ -439,6 +439,7 @@ fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
     let mut c = Controller::new(
         &ControllerSettings {
             feedforward: Feedforward::Model,
+            measurement_noise: 0.001,
             ..settings(Reference::Extrapolate, Servo::Continuous)
         },
         &hexapod(),
@@ -448,6 +449,7 @@ fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
         0,
     )
     .expect("valid controller");
+    let noise_before = c.noise.clone();
     let m = quadratic_motion(0.0);
     let (l, ld) = geometry(&m);
     let err = c.on_sample(0.0, &m.pose, &l, &ld).unwrap_err();
@@ -455,6 +457,7 @@ fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
     assert!(err.to_string().contains("no static equilibrium"), "{err}");
     assert_eq!(c.next_event().kind, EventKind::Sample);
     assert!(c.position.last().is_none());
+    assert_eq!(c.noise, noise_before);
 }
 
 #[test]
