@@ -7,14 +7,17 @@
 #![forbid(unsafe_code)]
 
 pub mod cli;
+pub mod controller;
 pub mod forces;
 pub mod model;
+pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod report;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;
+pub mod wind;
 
 pub use model::{Layout, Model, ModelError};
 pub use reactions::{joint_reactions, JointReaction};
