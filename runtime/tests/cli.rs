@@ -120,3 +120,57 @@ fn eval_rejects_a_state_of_the_wrong_size() {
         "{err}"
     );
 }
+
+/// A run directory in the target directory holding `csv` as its `trajectory.csv`.
+fn run_dir(name: &str, csv: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).expect("run dir");
+    std::fs::write(dir.join("trajectory.csv"), csv).expect("trajectory.csv");
+    dir
+}
+
+#[test]
+fn report_of_a_run_directory_prints_the_rms_table_and_writes_report_md() {
+    let dir = run_dir(
+        // two samples: the base moves 0.1 m in X, the platform 0.01 m
+        "report-run",
+        "t,base.x,base.y,base.z,base.rx,base.ry,base.rz,\
+         platform.x,platform.y,platform.z,platform.rx,platform.ry,platform.rz\n\
+         0,0,0,0,0,0,0,0,0,-7,0,0,0\n\
+         0.02,0.1,0,0,0,0,0,0.01,0,-7,0,0,0\n",
+    );
+    let dir_text = dir.to_string_lossy().into_owned();
+    let report = json_of(&stewart(&["report", &dir_text, "--json"]));
+    // RMS of (0, 0.1) is 0.1/√2; the reduction 10 (1e-12 relative: rounding only)
+    let base_x = report["rms"]["base"][0].as_f64().expect("number");
+    assert!((base_x - 0.1 / 2f64.sqrt()).abs() < 1e-12, "{base_x}");
+    let reduction = report["reduction"][0].as_f64().expect("number");
+    assert!((reduction - 10.0).abs() < 1e-9, "{reduction}");
+    assert!(report["reduction"][1].is_null());
+    assert_eq!(report["verdict"]["status"], "bounded");
+    assert!(
+        report["rms_after"].is_null(),
+        "a 0.02 s run has no t ≥ 50 s window"
+    );
+    assert!(dir.join("report.md").is_file() && dir.join("motion.svg").is_file());
+
+    let output = stewart(&["report", &dir_text]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains("reduction") && text.contains("paper's Table 1"),
+        "{text}"
+    );
+}
+
+#[test]
+fn report_of_a_malformed_trajectory_exits_1_naming_file_line_and_column() {
+    let dir = run_dir("report-bad", "t,base.x\n0,0\n0.02,x\n");
+    let output = stewart(&["report", &dir.to_string_lossy()]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("trajectory.csv:3:6: column \"base.x\""),
+        "{stderr}"
+    );
+}
