@@ -267,7 +267,8 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
     let smallest = window[..5].iter().flatten().copied().reduce(f64::min);
     let _ = writeln!(
         out,
-        "Smallest reduction over X, Y, Z, θx, θy ({}): {}; the paper: \"reduced more than {} times\".\n",
+        "Smallest reduction over X, Y, Z, θx, θy ({}): {}; the paper: \"reduced more than {} times\" \
+         (θz left out: the base hardly turns about Z, and the paper's own θz factor is 0.67).\n",
         if report.reduction_after.is_some() {
             format!("t ≥ {} s", seconds(report.after))
         } else {

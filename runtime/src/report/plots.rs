@@ -62,9 +62,10 @@ const LEG_COLORS: [RGBColor; 9] = [
 const MAX_POINTS: usize = 4000;
 const BUCKETS: usize = 1500;
 
-/// Pixels: width of a panel, height of a panel row, height of the figure title.
+/// Pixels: width of a panel, height of a panel row (of the only row), height of the figure title.
 const PANEL_WIDTH: u32 = 1000;
 const ROW_HEIGHT: u32 = 280;
+const SINGLE_ROW_HEIGHT: u32 = 420;
 const TITLE_HEIGHT: u32 = 40;
 
 /// Writes the plots of `report` into `dir`; returns their file names in the order written.
@@ -334,7 +335,11 @@ fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
     let rows = figure.panels.len().div_ceil(figure.columns);
     let size = (
         PANEL_WIDTH * figure.columns as u32,
-        ROW_HEIGHT * rows as u32 + TITLE_HEIGHT,
+        if rows == 1 {
+            SINGLE_ROW_HEIGHT
+        } else {
+            ROW_HEIGHT * rows as u32
+        } + TITLE_HEIGHT,
     );
     let root = SVGBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
