@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{print_json, CliError};
+use super::{load_scene, print_json, CliError};
 use crate::report::{console_table, write_run_report, ReportOptions, REPORT_FILE};
 
 /// Arguments of `stewart report`.
@@ -16,12 +16,16 @@ pub struct Args {
     /// Start of the after-start-up RMS window, s.
     #[arg(long, default_value_t = 50.0)]
     after: f64,
-    /// Name of the moving base in the trajectory's columns.
-    #[arg(long, default_value = "base")]
-    base: String,
+    /// Take the base, the platform and the stroke from this scene's hexapod (file, or name in
+    /// model-spec/scenes/); default: fast-cabin's names and 7.1–8.6 m.
+    #[arg(long)]
+    scene: Option<String>,
+    /// Name of the moving base in the trajectory's columns (`ground`: a fixed base).
+    #[arg(long)]
+    base: Option<String>,
     /// Name of the stabilized platform.
-    #[arg(long, default_value = "platform")]
-    platform: String,
+    #[arg(long)]
+    platform: Option<String>,
     /// A step run: the step of the platform's ideal position from its initial one, m, as X,Y,Z
     /// (e.g. 0.5,0,0 for step-x).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
@@ -36,13 +40,18 @@ pub struct Args {
 
 /// Runs `stewart report`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
-    let mut options = ReportOptions {
-        base: args.base.clone(),
-        platform: args.platform.clone(),
-        after: args.after,
-        typical_leg: args.leg.clone(),
-        ..ReportOptions::default()
+    let mut options = match &args.scene {
+        Some(scene) => ReportOptions::for_scene(&load_scene(scene)?),
+        None => ReportOptions::default(),
     };
+    options.after = args.after;
+    options.typical_leg = args.leg.clone();
+    if let Some(base) = &args.base {
+        options.base = (base != "ground").then(|| base.clone());
+    }
+    if let Some(platform) = &args.platform {
+        options.platform = platform.clone();
+    }
     if let Some(step) = &args.step {
         let step: [f64; 3] = step
             .as_slice()

@@ -14,6 +14,7 @@ mod trajectory;
 
 use std::path::{Path, PathBuf};
 
+use model_spec::{BodyRef, Scene};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -36,8 +37,9 @@ pub const PAPER_REDUCTION: f64 = 15.0;
 /// What the report measures against; [`Default`] gives the fast-cabin values of SCENE.md.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportOptions {
-    /// Name of the moving base in the trajectory's columns. Default `base`.
-    pub base: String,
+    /// Name of the moving base in the trajectory's columns; `None`: the base is the ground (it
+    /// does not move, and every reduction factor is 0). Default `base`.
+    pub base: Option<String>,
     /// Name of the stabilized platform. Default `platform`.
     pub platform: String,
     /// Start of the "after start-up" window of `rms_after`, s. Default 50 s (after the wind's
@@ -57,7 +59,7 @@ pub struct ReportOptions {
 impl Default for ReportOptions {
     fn default() -> Self {
         ReportOptions {
-            base: "base".to_string(),
+            base: Some("base".to_string()),
             platform: "platform".to_string(),
             after: 50.0,
             platform_step: None,
@@ -67,6 +69,42 @@ impl Default for ReportOptions {
                 sliding_velocity: 1.0,
             },
             typical_leg: None,
+        }
+    }
+}
+
+impl ReportOptions {
+    /// The defaults with the base, the platform and the stroke of `scene`'s hexapod (the defaults
+    /// alone when it has none).
+    pub fn for_scene(scene: &Scene) -> Self {
+        let mut options = ReportOptions::default();
+        if let Some(h) = &scene.hexapod {
+            options.base = match h.base {
+                BodyRef::Ground => None,
+                BodyRef::Body(i) => Some(scene.bodies[i].name.clone()),
+            };
+            options.platform = scene.bodies[h.platform].name.clone();
+            options.limits.stroke = h.stroke;
+        }
+        options
+    }
+
+    /// The name the plots give the base.
+    fn base_name(&self) -> &str {
+        self.base.as_deref().unwrap_or("ground")
+    }
+
+    /// The base's pose at every sample of `trajectory` (the world frame for a ground base).
+    fn base_poses(&self, trajectory: &Trajectory) -> Result<Vec<BodyPose>, ReportError> {
+        match &self.base {
+            Some(name) => trajectory.poses(name),
+            None => Ok(vec![
+                BodyPose {
+                    position: nalgebra::Vector3::zeros(),
+                    orientation: nalgebra::Rotation3::identity(),
+                };
+                trajectory.len()
+            ]),
         }
     }
 }
@@ -175,7 +213,7 @@ impl RunReport {
         run: &str,
         options: &ReportOptions,
     ) -> Result<Self, ReportError> {
-        let base = trajectory.poses(&options.base)?;
+        let base = options.base_poses(trajectory)?;
         let platform = trajectory.poses(&options.platform)?;
         let mut platform_ideal = Pose::of(&platform[0]);
         if let Some(step) = options.platform_step {

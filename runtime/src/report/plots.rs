@@ -124,7 +124,7 @@ fn figures(
 
     // displacements from the initial pose (the ideal one for the base; for a step run the
     // platform's target is drawn dashed)
-    let base = trajectory.poses(&options.base)?;
+    let base = options.base_poses(trajectory)?;
     let platform = trajectory.poses(&options.platform)?;
     let base_motion = deviations(&base, &Pose::of(&base[0]));
     let platform_motion = deviations(&platform, &Pose::of(&platform[0]));
@@ -134,7 +134,12 @@ fn figures(
     );
     let motion_panel = |axis: usize| {
         let mut series = vec![
-            line(options.base.clone(), &base_motion[axis], 1.0, BASE_COLOR),
+            line(
+                options.base_name().to_string(),
+                &base_motion[axis],
+                1.0,
+                BASE_COLOR,
+            ),
             line(
                 options.platform.clone(),
                 &platform_motion[axis],

@@ -343,3 +343,20 @@ fn bad_inputs_give_located_errors() {
     assert!(e.contains("summary.json") && e.contains("line 1"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn options_for_a_scene_take_its_hexapod_and_a_ground_base_does_not_move() {
+    let scene = crate::test_scenes::fast_cabin();
+    let options = ReportOptions::for_scene(&scene);
+    assert_eq!(options.base.as_deref(), Some("base"));
+    assert_eq!(options.platform, "platform");
+    assert_eq!(options.limits.stroke, [7.1, 8.6]);
+
+    let ground = ReportOptions {
+        base: None,
+        ..ReportOptions::default()
+    };
+    let report = RunReport::compute(&synthetic(7.9), None, "synthetic", &ground).expect("report");
+    assert_eq!(report.rms.base, [0.0; 6]);
+    assert_eq!(report.reduction[0], Some(0.0));
+}
