@@ -351,6 +351,13 @@ fn options_for_a_scene_take_its_hexapod_and_a_ground_base_does_not_move() {
     assert_eq!(options.base.as_deref(), Some("base"));
     assert_eq!(options.platform, "platform");
     assert_eq!(options.limits.stroke, [7.1, 8.6]);
+    let path = model_spec::find_scene("rigid-base").expect("rigid-base is shipped");
+    let rigid = model_spec::Scene::load(&path).expect("rigid-base is valid");
+    assert_eq!(
+        ReportOptions::for_scene(&rigid).base,
+        None,
+        "its hexapod stands on the ground"
+    );
 
     let ground = ReportOptions {
         base: None,
