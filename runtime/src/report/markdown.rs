@@ -303,12 +303,11 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
             let _ = writeln!(out, "![{}]({file})\n", caption(file));
         }
     }
-    key_value_table(&mut out, "setting", summary.and_then(|s| s.get("settings")));
-    key_value_table(
-        &mut out,
-        "diagnostic",
-        summary.and_then(|s| s.get("diagnostics")),
-    );
+    if let Some(summary) = summary {
+        let _ = writeln!(out, "## Settings and diagnostics (summary.json)\n");
+        key_value_table(&mut out, "setting", summary.get("settings"));
+        key_value_table(&mut out, "diagnostic", summary.get("diagnostics"));
+    }
     out
 }
 

@@ -205,8 +205,8 @@ pub struct RunReport {
 
 impl RunReport {
     /// Computes the report of `trajectory`; `summary` is the run's `summary.json` (its `run`,
-    /// `scene`, `outcome` and `diagnostics.t_final` are used when present), `run` the name to use
-    /// when it gives none.
+    /// `scene`, `outcome` and `diagnostics.t_final` are used when present: an outcome other than
+    /// `ok` makes the verdict `diverged` at `t_final`), `run` the name to use when it gives none.
     pub fn compute(
         trajectory: &Trajectory,
         summary: Option<&Value>,
@@ -241,7 +241,13 @@ impl RunReport {
                 .and_then(|s| s.pointer("/diagnostics/t_final"))
                 .and_then(Value::as_f64)
                 .unwrap_or(t[t.len() - 1]);
-            (t_final, outcome)
+            let reason = if outcome == "running" {
+                // `stewart run` writes this at the start and replaces it at the end
+                "the run did not finish (summary.json's outcome is still \"running\")".to_string()
+            } else {
+                outcome
+            };
+            (t_final, reason)
         });
         Ok(RunReport {
             run: text("run").unwrap_or_else(|| run.to_string()),

@@ -213,7 +213,14 @@ fn write_run_report_writes_every_file_it_names_and_keeps_the_summary() {
         assert!(svg.starts_with("<svg") && svg.contains("<text"), "{file}");
     }
     assert!(markdown.contains("| base, paper | 0.0940 | 0.122 | 0.279 | 1.68 | 1.32 | 0.00400 |"));
-    assert!(markdown.contains("`step.rtol`"), "settings table");
+    assert!(
+        markdown.contains("## Settings and diagnostics"),
+        "settings section"
+    );
+    assert!(
+        markdown.contains("| `step.rtol` | 1e-8 |"),
+        "settings table"
+    );
 
     // summary.json keeps its keys, and its RMS table is the one recomputed from trajectory.csv
     let merged: serde_json::Value =
@@ -291,6 +298,18 @@ fn divergence_comes_from_the_summary_or_the_stroke() {
             reason: message.to_string()
         }
     );
+
+    // an interrupted run (`stewart run` writes "running" first)
+    let summary = json!({"outcome": "running", "diagnostics": {"t_final": 0.0}});
+    std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
+    let report = write_run_report(&dir, &ReportOptions::default()).expect("report");
+    match &report.verdict {
+        Verdict::Diverged { t, reason } => {
+            assert_eq!(*t, 0.0);
+            assert!(reason.contains("did not finish"), "{reason}");
+        }
+        Verdict::Bounded => panic!("an unfinished run is not bounded"),
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
