@@ -311,8 +311,8 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
     out
 }
 
-/// A compact plain-text table of the RMS deviations and reduction factors (whole run and after the
-/// start-up) and the verdict, for the console.
+/// A compact plain-text table of the RMS deviations and reduction factors (whole run, after the
+/// start-up, the paper's), one line of leg extremes and the verdict, for the console.
 pub fn console_table(report: &RunReport) -> String {
     let mut out = String::new();
     let header: Vec<String> = AXES
@@ -346,6 +346,22 @@ pub fn console_table(report: &RunReport) -> String {
         &PAPER_TABLE_1,
         &PAPER_TABLE_1.reduction(),
     );
+    if let Some(e) = &report.extremes {
+        let _ = writeln!(
+            out,
+            "legs: {}–{} m (stroke {}–{} m), largest stroke used {} m (paper {} m), \
+             max |rate| {} m/s (paper {} m/s), max |force| {} kN",
+            sig(e.min_length.value, 5),
+            sig(e.max_length.value, 5),
+            e.stroke[0],
+            e.stroke[1],
+            sig(e.max_stroke_used, 3),
+            e.elongation_limit,
+            sig(e.max_abs_rate.value.abs(), 3),
+            e.sliding_velocity_limit,
+            sig(e.max_abs_force.value.abs() * 1e-3, 4)
+        );
+    }
     let plain = match &report.verdict {
         Verdict::Bounded => "bounded".to_string(),
         Verdict::Diverged { t, reason } => format!("diverged at t = {} s: {reason}", seconds(*t)),

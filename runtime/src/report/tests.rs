@@ -262,6 +262,10 @@ fn write_run_report_writes_every_file_it_names_and_keeps_the_summary() {
         table.contains("reduction") && table.contains("verdict: bounded"),
         "{table}"
     );
+    assert!(
+        table.contains("legs: 7.7085–7.9085 m (stroke 7.1–8.6 m)"),
+        "{table}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
