@@ -6,6 +6,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod integrate;
 pub mod model;
 
 pub use model::{Layout, Model, ModelError};

@@ -1,0 +1,133 @@
+//! Small dense linear algebra on preallocated row-major buffers, so that a step allocates nothing:
+//! LU with partial pivoting (the implicit method's iteration matrices, the projections' normal
+//! equations). nalgebra's decompositions take their matrix by value and allocate; these do not.
+
+/// A square LU factorization with partial (row) pivoting, `P A = L U`, stored in place.
+#[derive(Clone, Debug)]
+pub struct DenseLu {
+    n: usize,
+    lu: Vec<f64>,
+    pivots: Vec<usize>,
+}
+
+/// The matrix was singular to working precision: the pivot of `column` was zero (or not finite).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SingularMatrix {
+    /// Column whose pivot vanished.
+    pub column: usize,
+}
+
+impl DenseLu {
+    /// Workspace for `n × n` matrices.
+    pub fn new(n: usize) -> Self {
+        DenseLu {
+            n,
+            lu: vec![0.0; n * n],
+            pivots: vec![0; n],
+        }
+    }
+
+    /// Order of the matrices.
+    pub fn order(&self) -> usize {
+        self.n
+    }
+
+    /// The buffer to fill with the matrix (row-major) before [`DenseLu::factor`].
+    pub fn matrix_mut(&mut self) -> &mut [f64] {
+        &mut self.lu
+    }
+
+    /// Factors the matrix written through [`DenseLu::matrix_mut`], in place.
+    pub fn factor(&mut self) -> Result<(), SingularMatrix> {
+        let n = self.n;
+        let a = &mut self.lu;
+        for k in 0..n {
+            let mut best = k;
+            let mut best_abs = a[k * n + k].abs();
+            for r in k + 1..n {
+                let v = a[r * n + k].abs();
+                if v > best_abs {
+                    best = r;
+                    best_abs = v;
+                }
+            }
+            if best_abs == 0.0 || !best_abs.is_finite() {
+                return Err(SingularMatrix { column: k });
+            }
+            self.pivots[k] = best;
+            if best != k {
+                for c in 0..n {
+                    a.swap(k * n + c, best * n + c);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            for r in k + 1..n {
+                let factor = a[r * n + k] * inv;
+                a[r * n + k] = factor;
+                if factor != 0.0 {
+                    for c in k + 1..n {
+                        a[r * n + c] -= factor * a[k * n + c];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place (`b` becomes `x`) with the last factorization.
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        let a = &self.lu;
+        for k in 0..n {
+            b.swap(k, self.pivots[k]);
+        }
+        for r in 1..n {
+            let mut s = b[r];
+            for c in 0..r {
+                s -= a[r * n + c] * b[c];
+            }
+            b[r] = s;
+        }
+        for r in (0..n).rev() {
+            let mut s = b[r];
+            for c in r + 1..n {
+                s -= a[r * n + c] * b[c];
+            }
+            b[r] = s / a[r * n + r];
+        }
+    }
+
+    /// The smallest and largest absolute diagonal entry of `U` (a cheap conditioning indicator).
+    pub fn pivot_range(&self) -> (f64, f64) {
+        let n = self.n;
+        (0..n)
+            .map(|k| self.lu[k * n + k].abs())
+            .fold((f64::INFINITY, 0.0), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_pivoting_system() {
+        let mut lu = DenseLu::new(3);
+        lu.matrix_mut()
+            .copy_from_slice(&[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
+        lu.factor().expect("regular");
+        let x = [1.0, -2.0, 0.5];
+        let mut b = [2.0 * x[1] + x[2], x[0] + x[1], 3.0 * x[0] + x[2]];
+        lu.solve(&mut b);
+        for i in 0..3 {
+            assert!((b[i] - x[i]).abs() < 1e-14, "{b:?}");
+        }
+    }
+
+    #[test]
+    fn reports_a_singular_matrix() {
+        let mut lu = DenseLu::new(2);
+        lu.matrix_mut().copy_from_slice(&[1.0, 2.0, 2.0, 4.0]);
+        assert_eq!(lu.factor(), Err(SingularMatrix { column: 1 }));
+    }
+}

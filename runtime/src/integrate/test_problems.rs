@@ -1,0 +1,225 @@
+//! Reference problems with known solutions, shared by the integrator tests.
+
+use super::{Integrator, Method, OdeSystem, StepError, StepSettings};
+
+/// A smooth nonlinear, non-autonomous system with a closed-form solution:
+/// `y0' = y1, y1' = −y0` (cos t, −sin t), `y2' = y2 cos t` (exp(sin t)), `y3' = −y3²` (1/(1+t)).
+pub struct Smooth;
+
+impl Smooth {
+    pub fn exact(t: f64) -> [f64; 4] {
+        [t.cos(), -t.sin(), t.sin().exp(), 1.0 / (1.0 + t)]
+    }
+}
+
+impl OdeSystem for Smooth {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StepError> {
+        dy[0] = y[1];
+        dy[1] = -y[0];
+        dy[2] = y[2] * t.cos();
+        dy[3] = -y[3] * y[3];
+        Ok(())
+    }
+}
+
+/// Prothero–Robinson: `y' = λ (y − sin t) + cos t`, solution `sin t`, stiff for large `−λ`.
+pub struct ProtheroRobinson {
+    pub lambda: f64,
+}
+
+impl OdeSystem for ProtheroRobinson {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StepError> {
+        dy[0] = self.lambda * (y[0] - t.sin()) + t.cos();
+        Ok(())
+    }
+}
+
+/// Integrates `sys` from 0 to `t_end` and returns the max-norm error against `exact` at `t_end`.
+pub fn final_error(
+    integrator: &mut dyn Integrator,
+    sys: &mut dyn OdeSystem,
+    y0: &[f64],
+    t_end: f64,
+    exact: &[f64],
+) -> f64 {
+    integrator.start(sys, 0.0, y0).expect("start");
+    while integrator.t() < t_end {
+        integrator.step(sys, t_end).expect("step");
+    }
+    assert_eq!(integrator.t(), t_end, "the last step lands on the stop");
+    integrator
+        .y()
+        .iter()
+        .zip(exact)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Least-squares slope of log(error) against log(h): the measured convergence order.
+pub fn measured_order(make: &dyn Fn(StepSettings) -> Box<dyn Integrator>, steps: &[f64]) -> f64 {
+    let t_end = 10.0;
+    let points: Vec<(f64, f64)> = steps
+        .iter()
+        .map(|&h| {
+            let settings = StepSettings {
+                fixed_step: Some(h),
+                rtol: 1e-13,
+                atol: 1e-13,
+                max_step: f64::INFINITY,
+                ..StepSettings::default()
+            };
+            let mut integ = make(settings);
+            let err = final_error(
+                integ.as_mut(),
+                &mut Smooth,
+                &Smooth::exact(0.0),
+                t_end,
+                &Smooth::exact(t_end),
+            );
+            eprintln!("  h = {h}: error {err:.3e}");
+            (h.ln(), err.ln())
+        })
+        .collect();
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Adams;
+    use super::*;
+
+    const STEPS: [f64; 4] = [0.1, 0.05, 0.025, 0.0125];
+
+    fn assert_order(name: &str, measured: f64, theory: f64) {
+        assert!(
+            (measured - theory).abs() <= 0.3,
+            "{name}: measured order {measured:.2}, theory {theory}"
+        );
+    }
+
+    #[test]
+    fn rk4_dopri5_radau5_have_their_orders() {
+        for (method, theory) in [
+            (Method::Rk4, 4.0),
+            (Method::Dopri5, 5.0),
+            (Method::Radau5, 5.0),
+        ] {
+            let p = measured_order(&|s| method.build(4, s), &STEPS);
+            eprintln!("{}: measured order {p:.3}", method.name());
+            assert_order(method.name(), p, theory);
+        }
+    }
+
+    #[test]
+    fn fixed_order_adams_has_order_k_plus_one() {
+        for k in 1..=5 {
+            let p = measured_order(&|s| Box::new(Adams::with_orders(4, s, k, k)), &STEPS);
+            eprintln!("adams k = {k}: measured order {p:.3}");
+            assert_order("adams", p, k as f64 + 1.0);
+        }
+    }
+
+    #[test]
+    fn adaptive_methods_meet_their_tolerance_and_dense_output_too() {
+        for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
+            let mut last = f64::INFINITY;
+            for tol in [1e-5, 1e-8, 1e-11] {
+                let settings = StepSettings {
+                    rtol: tol,
+                    atol: tol,
+                    max_step: 1.0,
+                    ..StepSettings::default()
+                };
+                let mut integ = method.build(4, settings);
+                let t_end = 10.0;
+                let mut sys = Smooth;
+                integ.start(&mut sys, 0.0, &Smooth::exact(0.0)).unwrap();
+                let mut dense_err: f64 = 0.0;
+                let mut out = [0.0; 4];
+                while integ.t() < t_end {
+                    integ.step(&mut sys, t_end).unwrap();
+                    let tm = 0.5 * (integ.t_previous() + integ.t());
+                    integ.interpolate(tm, &mut out);
+                    for (a, b) in out.iter().zip(Smooth::exact(tm)) {
+                        dense_err = dense_err.max((a - b).abs());
+                    }
+                }
+                let err = integ
+                    .y()
+                    .iter()
+                    .zip(Smooth::exact(t_end))
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                let st = integ.stats();
+                eprintln!(
+                    "{} tol {tol:e}: error {err:.2e}, dense {dense_err:.2e}, {} steps, {} rejected, {} f",
+                    method.name(),
+                    st.accepted,
+                    st.rejected,
+                    st.rhs_evaluations
+                );
+                // global error within a modest multiple of the local tolerance (10 s of integration)
+                assert!(
+                    err < 300.0 * tol,
+                    "{}: error {err} at tol {tol}",
+                    method.name()
+                );
+                assert!(
+                    dense_err < 300.0 * tol,
+                    "{}: dense error {dense_err}",
+                    method.name()
+                );
+                assert!(err < last, "error decreases with the tolerance");
+                last = err;
+            }
+        }
+    }
+
+    #[test]
+    fn adams_raises_its_order_at_tight_tolerance() {
+        let settings = StepSettings {
+            rtol: 1e-11,
+            atol: 1e-11,
+            max_step: 1.0,
+            ..StepSettings::default()
+        };
+        let mut integ = Adams::new(4, settings);
+        let mut sys = Smooth;
+        integ.start(&mut sys, 0.0, &Smooth::exact(0.0)).unwrap();
+        let mut highest = 0;
+        while integ.t() < 10.0 {
+            integ.step(&mut sys, 10.0).unwrap();
+            highest = highest.max(integ.order());
+        }
+        assert!(highest >= 7, "highest order used {highest}");
+    }
+
+    #[test]
+    fn radau5_takes_large_steps_on_a_stiff_problem() {
+        let settings = StepSettings {
+            rtol: 1e-6,
+            atol: 1e-6,
+            max_step: 10.0,
+            ..StepSettings::default()
+        };
+        let mut integ = Method::Radau5.build(1, settings);
+        let mut sys = ProtheroRobinson { lambda: -1e6 };
+        let err = final_error(integ.as_mut(), &mut sys, &[0.0], 10.0, &[10f64.sin()]);
+        let st = integ.stats();
+        eprintln!("radau5 stiff: error {err:.2e}, {st:?}");
+        assert!(err < 1e-5, "error {err}");
+        // an explicit method needs about |λ| t / 3.3 ≈ 3e6 steps here
+        assert!(st.accepted < 500, "{} steps", st.accepted);
+    }
+}
