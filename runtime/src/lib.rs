@@ -1,12 +1,21 @@
 //! `runtime` simulates a scene described by `model-spec`: the [`Model`] trait gives the kernels of the
 //! Newton–Euler equations with Lagrange multipliers (the seed paper's Eq. 3, Haug's formulation), the
-//! [`reference`] assembler implements it generically at run time, and the generated kernels (crate
+//! [`reference`](mod@reference) assembler implements it generically at run time, and the generated kernels (crate
 //! `generated`) implement it for each compiled scene. Above the trait sit forces, statics and the
 //! `stewart` command-line tool.
 
 #![forbid(unsafe_code)]
 
+pub mod forces;
 pub mod integrate;
 pub mod model;
+pub mod reactions;
+pub mod reference;
+pub mod statics;
+#[cfg(test)]
+mod test_scenes;
 
 pub use model::{Layout, Model, ModelError};
+pub use reactions::{joint_reactions, JointReaction};
+pub use reference::ReferenceModel;
+pub use statics::{static_actuator_forces, StaticSolution};

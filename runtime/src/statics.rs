@@ -1,0 +1,245 @@
+//! Static actuator forces: the forces `u` that hold a scene at rest at a given pose. At rest
+//! (`q̇ = 0`) the accelerations of Eq. (3) are affine in `u` (the velocity terms and γ vanish, `Q` is
+//! affine in `u`), `q̈(u) = q̈(0) + B u`; `B` is built column by column from unit actuator forces and
+//! `u` minimizes the weighted accelerations in the least-squares sense (SVD, minimum norm when the
+//! actuators are redundant).
+//!
+//! Weighting: per body, the centre-of-mass acceleration `r̈` (m/s²) and the body-frame angular
+//! acceleration `ω̇′ = 2 G p̈` (rad/s², exact at rest and for unit `p`) with equal weights, i.e. an
+//! angular acceleration counts as the linear acceleration of a point 1 m from the centre of mass.
+//! Euler-parameter rows are never compared directly (their `p`-component is the normalization's).
+
+use model_spec::kinematics::g_matrix;
+use nalgebra::{DMatrix, DVector};
+
+use crate::model::{Model, ModelError};
+use crate::reference::{body_parameters, body_position, check_size};
+
+/// The result of [`static_actuator_forces`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticSolution {
+    /// Actuator forces `u`, N, in actuator order (positive pushes the points apart).
+    pub forces: Vec<f64>,
+    /// Largest remaining acceleration component with these forces: m/s² for centres of mass,
+    /// rad/s² for body angular accelerations (0 when the pose is a reachable equilibrium).
+    pub residual: f64,
+    /// The accelerations `q̈` (n entries) at rest with these forces.
+    pub accelerations: Vec<f64>,
+    /// The multipliers `λ, λᵖ` (m entries) at rest with these forces (for the joint reactions).
+    pub multipliers: Vec<f64>,
+}
+
+/// Accelerations and multipliers at rest at `q` with actuator forces `u`.
+fn at_rest<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+    u: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let rest = vec![0.0; n];
+    let mut forces = vec![0.0; n];
+    model.applied_forces(q, &rest, t, u, &mut forces);
+    let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
+    model.accelerations(q, &rest, t, &forces, &mut qdd, &mut lambda)?;
+    Ok((qdd, lambda))
+}
+
+/// Per body `[r̈; ω̇′ = 2 G p̈]`: the accelerations the static solve weighs (6 per body).
+fn weighted(q: &[f64], qdd: &[f64]) -> DVector<f64> {
+    let bodies = q.len() / 7;
+    let mut out = DVector::zeros(6 * bodies);
+    for k in 0..bodies {
+        let angular = 2.0 * g_matrix(&body_parameters(q, k)) * body_parameters(qdd, k);
+        out.fixed_rows_mut::<3>(6 * k)
+            .copy_from(&body_position(qdd, k));
+        out.fixed_rows_mut::<3>(6 * k + 3).copy_from(&angular);
+    }
+    out
+}
+
+/// The actuator forces that hold the scene of `model` at rest at `q` (time `t`), in the least-squares
+/// sense of the module documentation.
+pub fn static_actuator_forces<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+) -> Result<StaticSolution, ModelError> {
+    let layout = model.layout();
+    check_size("q", q.len(), layout.coordinates())?;
+    let actuators = layout.actuators();
+    let mut u = vec![0.0; actuators];
+    let free = weighted(q, &at_rest(model, q, t, &u)?.0);
+    let mut forces = vec![0.0; actuators];
+    if actuators > 0 {
+        let mut response = DMatrix::zeros(free.len(), actuators);
+        for k in 0..actuators {
+            u[k] = 1.0;
+            let column = weighted(q, &at_rest(model, q, t, &u)?.0) - &free;
+            response.set_column(k, &column);
+            u[k] = 0.0;
+        }
+        let svd = response.svd(true, true);
+        let tolerance = svd.singular_values.max() * 1e-12;
+        let solution = svd
+            .solve(&(-&free), tolerance)
+            .map_err(|e| ModelError::Singular {
+                t,
+                detail: format!("least squares for the static actuator forces: {e}"),
+            })?;
+        forces.copy_from_slice(solution.as_slice());
+    }
+    let (accelerations, multipliers) = at_rest(model, q, t, &forces)?;
+    let residual = weighted(q, &accelerations).amax();
+    Ok(StaticSolution {
+        forces,
+        residual,
+        accelerations,
+        multipliers,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reactions::joint_reactions;
+    use crate::reference::ReferenceModel;
+    use crate::test_scenes::{body, joint, local_point, scene, TestJoint};
+    use model_spec::{Actuator, BodyRef, JointKind, Scene};
+    use nalgebra::{Vector3, Vector4};
+
+    /// A 2 kg body at the origin on a rail along `rail`, with one actuator from the ground point
+    /// `anchor` to the body's centre of mass.
+    fn held_slider(rail: Vector3<f64>, anchor: Vector3<f64>) -> Scene {
+        let bodies = vec![body(
+            "b",
+            2.0,
+            Vector3::zeros(),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        )];
+        let rail = joint(
+            &bodies,
+            "rail",
+            TestJoint::Kind(JointKind::Translational),
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            Vector3::zeros(),
+            rail,
+        );
+        let mut s = scene(bodies, vec![rail]);
+        s.actuators.push(Actuator {
+            name: "jack".to_string(),
+            body_i: BodyRef::Body(0),
+            point_i: Vector3::zeros(),
+            body_j: BodyRef::Ground,
+            point_j: anchor,
+        });
+        s
+    }
+
+    #[test]
+    fn a_jack_under_a_vertical_slider_carries_its_weight() {
+        let s = held_slider(Vector3::z(), Vector3::new(0.0, 0.0, -1.5));
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        assert!(
+            (solution.forces[0] - 2.0 * 9.81).abs() < 1e-9,
+            "{:?}",
+            solution.forces
+        );
+        assert!(solution.residual < 1e-9, "{}", solution.residual);
+        assert!(solution.accelerations.iter().all(|a| a.abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_horizontal_jack_cannot_hold_a_vertical_slider() {
+        let s = held_slider(Vector3::z(), Vector3::new(-1.5, 0.0, 0.0));
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        assert!(
+            (solution.residual - 9.81).abs() < 1e-9,
+            "{}",
+            solution.residual
+        );
+        assert!(solution.forces[0].abs() < 1e-9, "{:?}", solution.forces);
+    }
+
+    #[test]
+    fn a_jack_at_twice_the_lever_arm_carries_half_the_weight_and_the_hinge_the_rest() {
+        // A 3 kg bar hinged about the world y axis at the origin, centre of mass at x = 1 m, held by
+        // a vertical jack at x = 2 m: u = m g / 2, and the hinge carries m g / 2 as well.
+        let bodies = vec![body(
+            "bar",
+            3.0,
+            Vector3::x(),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        )];
+        let hinge = joint(
+            &bodies,
+            "hinge",
+            TestJoint::Kind(JointKind::Revolute),
+            BodyRef::Ground,
+            BodyRef::Body(0),
+            Vector3::zeros(),
+            Vector3::y(),
+        );
+        let tip = local_point(&bodies, BodyRef::Body(0), &Vector3::new(2.0, 0.0, 0.0));
+        let mut s = scene(bodies, vec![hinge]);
+        s.actuators.push(Actuator {
+            name: "jack".to_string(),
+            body_i: BodyRef::Body(0),
+            point_i: tip,
+            body_j: BodyRef::Ground,
+            point_j: Vector3::new(2.0, 0.0, -1.0),
+        });
+        let model = ReferenceModel::new(&s);
+        let q = s.initial_coordinates();
+        let solution = static_actuator_forces(&model, &q, 0.0).unwrap();
+        let half_weight = 0.5 * 3.0 * 9.81;
+        assert!(
+            (solution.forces[0] - half_weight).abs() < 1e-9,
+            "{:?}",
+            solution.forces
+        );
+        assert!(solution.residual < 1e-9, "{}", solution.residual);
+        let reaction = &joint_reactions(&model, &s, &q, 0.0, &solution.multipliers).unwrap()[0];
+        let expected = Vector3::new(0.0, 0.0, half_weight);
+        assert!((Vector3::from(reaction.force_j) - expected).norm() < 1e-9);
+    }
+
+    #[test]
+    fn without_actuators_the_residual_is_the_free_acceleration() {
+        // A pendulum released at 0.3 rad: the largest weighted acceleration is its angular one
+        // (the centre of mass is 0.5 m from the pivot).
+        let (model, q, _) = crate::test_scenes::pendulum(0.3, 0.0);
+        let solution = static_actuator_forces(&model, &q, 0.0).unwrap();
+        let alpha = 3.0 * 9.81 * 0.5 * 0.3_f64.sin() / (0.2 + 3.0 * 0.25);
+        assert!(solution.forces.is_empty());
+        assert!(
+            (solution.residual - alpha).abs() < 1e-10,
+            "{} vs {alpha}",
+            solution.residual
+        );
+    }
+
+    #[test]
+    fn fast_cabin_legs_hold_the_platform_with_equal_pulls() {
+        // SCENE.md: at the initial pose the cables hold the base and the six legs the platform, all
+        // six with the same force (the layout's 3-fold symmetry), about −8.9 kN (pulling).
+        let s = crate::test_scenes::fast_cabin();
+        let model = ReferenceModel::new(&s);
+        let solution = static_actuator_forces(&model, &s.initial_coordinates(), 0.0).unwrap();
+        let mean = solution.forces.iter().sum::<f64>() / 6.0;
+        eprintln!(
+            "fast-cabin static leg forces {:?} N, residual {:e}",
+            solution.forces, solution.residual
+        );
+        assert!(solution
+            .forces
+            .iter()
+            .all(|f| (f - mean).abs() < 1e-6 * mean.abs()));
+        assert!((-9_300.0..-8_500.0).contains(&mean), "{mean}");
+        assert!(solution.residual < 1e-6, "{}", solution.residual);
+    }
+}
