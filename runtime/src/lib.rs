@@ -6,6 +6,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod constraint_handling;
 pub mod forces;
 pub mod integrate;
 pub mod model;
