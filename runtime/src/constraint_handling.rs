@@ -92,6 +92,13 @@ pub trait Inputs {
 
     /// Adds further generalized forces (wind, …) to `out` (n entries). Default: none.
     fn add_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
+
+    /// The potential energy (J) of the forces these inputs apply, when they have one (constant
+    /// actuator forces, constant point loads); `None` (the default) when they do work that no
+    /// potential accounts for. Decides whether a run's energy is checked for drift.
+    fn potential(&self, _scene: &model_spec::Scene, _q: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// Constant actuator forces and nothing else (the `held` and `free` runs).
@@ -105,6 +112,150 @@ impl Inputs for ConstantInputs {
     fn actuator_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], u: &mut [f64]) {
         u.copy_from_slice(&self.u);
     }
+
+    fn potential(&self, scene: &model_spec::Scene, q: &[f64]) -> Option<f64> {
+        Some(crate::simulate::actuator_potential(scene, q, &self.u))
+    }
+}
+
+/// Gauss–Newton projection onto the constraint manifold: positions by minimum-norm corrections
+/// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
+/// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`. Costs an `m × m`
+/// normal matrix and its LU per iteration.
+#[derive(Clone, Debug)]
+pub struct Projector {
+    n: usize,
+    m: usize,
+    phi: Vec<f64>,
+    jac_values: Vec<f64>,
+    jac: Vec<f64>,
+    rows: Vec<f64>,
+    normal_lu: DenseLu,
+    newton_iterations: usize,
+}
+
+impl Projector {
+    /// Workspace for `model`.
+    pub fn new<M: Model + ?Sized>(model: &M) -> Self {
+        let layout = model.layout();
+        let (n, m) = (layout.coordinates(), layout.constraints());
+        Projector {
+            n,
+            m,
+            phi: vec![0.0; m],
+            jac_values: vec![0.0; model.jacobian_pattern().len()],
+            jac: vec![0.0; m * n],
+            rows: vec![0.0; m],
+            normal_lu: DenseLu::new(m),
+            newton_iterations: 0,
+        }
+    }
+
+    /// Gauss–Newton iterations so far.
+    pub fn newton_iterations(&self) -> usize {
+        self.newton_iterations
+    }
+
+    /// Projects `q` onto `Φ(q, t) = 0` and `q̇` onto `Φ_q q̇ = 0`, in place.
+    pub fn project<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> Result<(), StepError> {
+        for iteration in 0..=MAX_NEWTON {
+            model.constraints(q, t, &mut self.phi);
+            let residual = max_abs(&self.phi);
+            if !residual.is_finite() {
+                return Err(StepError::NonFinite { t });
+            }
+            if residual <= POSITION_TOLERANCE {
+                break;
+            }
+            if iteration == MAX_NEWTON {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            self.factor_normal(model, q, t)?;
+            self.normal_lu.solve(&mut self.phi);
+            for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
+                q[c] -= v * self.phi[r];
+            }
+            self.newton_iterations += 1;
+        }
+        // velocities with Φ_q at the corrected positions
+        self.factor_normal(model, q, t)?;
+        jacobian_times(model, &self.jac_values, qd, &mut self.rows);
+        self.normal_lu.solve(&mut self.rows);
+        for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
+            qd[c] -= v * self.rows[r];
+        }
+        Ok(())
+    }
+
+    /// Factors `Φ_q Φ_qᵀ` at `q` (leaves Φ_q's values in `jac_values`).
+    fn factor_normal<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        q: &[f64],
+        t: f64,
+    ) -> Result<(), StepError> {
+        let (n, m) = (self.n, self.m);
+        dense_jacobian(model, q, t, &mut self.jac_values, &mut self.jac);
+        let a = self.normal_lu.matrix_mut();
+        for r in 0..m {
+            for s in r..m {
+                let (jr, js) = (&self.jac[r * n..(r + 1) * n], &self.jac[s * n..(s + 1) * n]);
+                let acc: f64 = jr.iter().zip(js).map(|(a, b)| a * b).sum();
+                a[r * m + s] = acc;
+                a[s * m + r] = acc;
+            }
+        }
+        self.normal_lu
+            .factor()
+            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })
+    }
+}
+
+/// The largest absolute entry (0 for an empty slice; NaN propagates as non-finite).
+pub(crate) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(
+        0.0f64,
+        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
+    )
+}
+
+/// Φ_q(q) as a dense row-major `m × n` matrix into `jac` (its sparse values into `values`).
+fn dense_jacobian<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+    values: &mut [f64],
+    jac: &mut [f64],
+) {
+    let n = model.layout().coordinates();
+    model.jacobian_values(q, t, values);
+    jac.fill(0.0);
+    for (&(r, c), v) in model.jacobian_pattern().iter().zip(values.iter()) {
+        jac[r * n + c] += v;
+    }
+}
+
+/// `Φ_q q̇` into `rows` (m entries), from the sparse `values` of Φ_q.
+pub(crate) fn jacobian_times<M: Model + ?Sized>(
+    model: &M,
+    values: &[f64],
+    qd: &[f64],
+    rows: &mut [f64],
+) {
+    rows.fill(0.0);
+    for (&(r, c), v) in model.jacobian_pattern().iter().zip(values) {
+        rows[r] += v * qd[c];
+    }
 }
 
 /// The current split of the coordinates.
@@ -116,9 +267,9 @@ struct Partition {
 }
 
 /// The equations of motion of a [`Model`] as an [`OdeSystem`] (see the module documentation).
-pub struct MechanismOde<'a, M: Model + ?Sized> {
+pub struct MechanismOde<'a, M: Model + ?Sized, I: Inputs + ?Sized> {
     model: &'a M,
-    inputs: &'a mut dyn Inputs,
+    inputs: &'a mut I,
     handling: ConstraintHandling,
     n: usize,
     m: usize,
@@ -137,17 +288,17 @@ pub struct MechanismOde<'a, M: Model + ?Sized> {
     rows: Vec<f64>,
     dep_lu: DenseLu,
     dep_lu_valid: bool,
-    normal_lu: DenseLu,
+    projector: Projector,
     kkt_lu: DenseLu,
     newton_iterations: usize,
 }
 
-impl<'a, M: Model + ?Sized> MechanismOde<'a, M> {
+impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
     /// The ODE of `model` with the run's `inputs`, handled as `handling`; for partitioning the first
     /// partition is made at `q0`.
     pub fn new(
         model: &'a M,
-        inputs: &'a mut dyn Inputs,
+        inputs: &'a mut I,
         handling: ConstraintHandling,
         q0: &[f64],
         t0: f64,
@@ -190,11 +341,7 @@ impl<'a, M: Model + ?Sized> MechanismOde<'a, M> {
                 0
             }),
             dep_lu_valid: false,
-            normal_lu: DenseLu::new(if handling == ConstraintHandling::Projection {
-                m
-            } else {
-                0
-            }),
+            projector: Projector::new(model),
             kkt_lu: DenseLu::new(
                 if matches!(handling, ConstraintHandling::Baumgarte { .. }) {
                     n + m
@@ -221,13 +368,13 @@ impl<'a, M: Model + ?Sized> MechanismOde<'a, M> {
     }
 
     /// The run's inputs (for events that change them).
-    pub fn inputs_mut(&mut self) -> &mut dyn Inputs {
-        &mut *self.inputs
+    pub fn inputs_mut(&mut self) -> &mut I {
+        self.inputs
     }
 
     /// Newton iterations on the constraints so far (dependent coordinates or projections).
     pub fn newton_iterations(&self) -> usize {
-        self.newton_iterations
+        self.newton_iterations + self.projector.newton_iterations()
     }
 
     /// Length of the ODE state: `2 (n − m)` when partitioned, else `2 n`.
@@ -333,19 +480,11 @@ impl<'a, M: Model + ?Sized> MechanismOde<'a, M> {
     }
 
     fn dense_jacobian(&mut self, q: &[f64], t: f64) {
-        self.model.jacobian_values(q, t, &mut self.jac_values);
-        self.jac.fill(0.0);
-        for (&(r, c), v) in self.model.jacobian_pattern().iter().zip(&self.jac_values) {
-            self.jac[r * self.n + c] += v;
-        }
+        dense_jacobian(self.model, q, t, &mut self.jac_values, &mut self.jac);
     }
 
-    /// Φ_q(q) q̇ into `rows` (sparse, with the values of the last `jacobian_values`).
     fn jacobian_times(&mut self, qd: &[f64]) {
-        self.rows[..self.m].fill(0.0);
-        for (&(r, c), v) in self.model.jacobian_pattern().iter().zip(&self.jac_values) {
-            self.rows[r] += v * qd[c];
-        }
+        jacobian_times(self.model, &self.jac_values, qd, &mut self.rows[..self.m]);
     }
 
     /// Factors Φ_u at `self.q`.
@@ -504,68 +643,9 @@ impl<'a, M: Model + ?Sized> MechanismOde<'a, M> {
         }
         Ok(())
     }
-
-    /// Gauss–Newton projection of `q` onto `Φ = 0` and of `q̇` onto `Φ_q q̇ = 0`.
-    fn project_state(&mut self, t: f64, y: &mut [f64]) -> Result<(), StepError> {
-        let (n, m) = (self.n, self.m);
-        let (q, qd) = y.split_at_mut(n);
-        for iteration in 0..=MAX_NEWTON {
-            self.model.constraints(q, t, &mut self.phi);
-            let residual = self.phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if !residual.is_finite() {
-                return Err(StepError::NonFinite { t });
-            }
-            if residual <= POSITION_TOLERANCE {
-                break;
-            }
-            if iteration == MAX_NEWTON {
-                return Err(StepError::ConstraintNewton {
-                    t,
-                    iterations: iteration,
-                    residual,
-                });
-            }
-            self.factor_normal(q, t)?;
-            self.normal_lu.solve(&mut self.phi);
-            // Δq = −Φ_qᵀ w
-            for (&(r, c), v) in self.model.jacobian_pattern().iter().zip(&self.jac_values) {
-                q[c] -= v * self.phi[r];
-            }
-            self.newton_iterations += 1;
-        }
-        // velocities with Φ_q at the corrected positions
-        self.factor_normal(q, t)?;
-        self.jacobian_times(qd);
-        self.normal_lu.solve(&mut self.rows[..m]);
-        for (&(r, c), v) in self.model.jacobian_pattern().iter().zip(&self.jac_values) {
-            qd[c] -= v * self.rows[r];
-        }
-        Ok(())
-    }
-
-    /// Factors `Φ_q Φ_qᵀ` at `q` (leaves Φ_q's values in `jac_values`).
-    fn factor_normal(&mut self, q: &[f64], t: f64) -> Result<(), StepError> {
-        let (n, m) = (self.n, self.m);
-        self.dense_jacobian(q, t);
-        let a = self.normal_lu.matrix_mut();
-        for r in 0..m {
-            for s in r..m {
-                let mut acc = 0.0;
-                let (jr, js) = (&self.jac[r * n..(r + 1) * n], &self.jac[s * n..(s + 1) * n]);
-                for c in 0..n {
-                    acc += jr[c] * js[c];
-                }
-                a[r * m + s] = acc;
-                a[s * m + r] = acc;
-            }
-        }
-        self.normal_lu
-            .factor()
-            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })
-    }
 }
 
-impl<M: Model + ?Sized> OdeSystem for MechanismOde<'_, M> {
+impl<M: Model + ?Sized, I: Inputs + ?Sized> OdeSystem for MechanismOde<'_, M, I> {
     fn dim(&self) -> usize {
         self.state_len()
     }
@@ -594,7 +674,8 @@ impl<M: Model + ?Sized> OdeSystem for MechanismOde<'_, M> {
 
     fn project(&mut self, t: f64, y: &mut [f64]) -> Result<bool, StepError> {
         if self.handling == ConstraintHandling::Projection {
-            self.project_state(t, y)?;
+            let (q, qd) = y.split_at_mut(self.n);
+            self.projector.project(self.model, t, q, qd)?;
             Ok(true)
         } else {
             Ok(false)
@@ -621,16 +702,9 @@ mod tests {
         let mut ode = MechanismOde::new(&model, &mut inputs, handling, &q0, 0.0).unwrap();
         // consistent initial velocities: project q̇0 onto Φ_q q̇ = 0
         let mut y_full = [q0.clone(), qd0.clone()].concat();
-        if handling != ConstraintHandling::Projection {
-            let mut projector = MechanismOde::new(
-                &model,
-                ode.inputs_mut(),
-                ConstraintHandling::Projection,
-                &q0,
-                0.0,
-            )
-            .unwrap();
-            projector.project_state(0.0, &mut y_full).unwrap();
+        {
+            let (q, qd) = y_full.split_at_mut(7);
+            Projector::new(&model).project(&model, 0.0, q, qd).unwrap();
         }
         let (qs, qds) = y_full.split_at(7);
         let mut y = vec![0.0; ode.state_len()];

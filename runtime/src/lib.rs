@@ -12,6 +12,7 @@ pub mod integrate;
 pub mod model;
 pub mod reactions;
 pub mod reference;
+pub mod simulate;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;

@@ -106,7 +106,7 @@ pub enum StepError {
 }
 
 /// Tolerances and step limits shared by all integrators.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StepSettings {
     /// Relative tolerance of the local error test (adaptive methods). Default `1e-8`.
     pub rtol: f64,

@@ -1,0 +1,1138 @@
+//! The hybrid simulation loop: a run is a sequence of smooth segments between events.
+//!
+//! - Known-time events come from [`Events::next_time_event`] (the controller's samples and lags);
+//!   the integrator stops exactly on each, [`Events::apply_time_event`] may change the state and the
+//!   inputs, and the integrator restarts (a multistep method from its starter).
+//! - State events are zeros of state functions: one per tension-only spring,
+//!   `g = (l − l0) + (c/k) l̇` (the argument of the cable's `max(0, ·)`, in m: where the force's slope
+//!   jumps, slack ↔ taut), and any the [`Events`] add. After every accepted step the loop compares their
+//!   signs; a change is located on the step's dense output by the Illinois method to
+//!   [`SimulationSettings::event_tolerance`], the step is discarded, the integrator re-integrates from
+//!   the step's start to the root (so no step straddles the kink), and restarts there.
+//! - Output samples every [`SimulationSettings::output_interval`] from the dense output of the final
+//!   (not discarded) steps, handed to an [`Observer`] together with diagnostics.
+//!
+//! Diagnostics (max ‖Φ‖, ‖Φ_q q̇‖, |pᵀp − 1|, energy) are evaluated at every accepted step end.
+
+use std::time::Instant;
+
+use model_spec::{BodyRef, Load, Scene};
+use nalgebra::Vector3;
+
+use crate::constraint_handling::{
+    jacobian_times, max_abs, ConstraintHandling, Inputs, MechanismOde,
+};
+use crate::integrate::{Integrator, Method, Stats, StepError, StepSettings};
+use crate::reference::{b_matrix, body_parameters, body_position};
+use crate::Model;
+
+/// How to run a simulation.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SimulationSettings {
+    /// Integrator. Default [`Method::Dopri5`].
+    pub method: Method,
+    /// Tolerances and step limits. Default [`StepSettings::default`] (rtol 1e-8, atol 1e-10, max step 0.1 s).
+    pub step: StepSettings,
+    /// Constraint handling. Default [`ConstraintHandling::Partitioning`].
+    pub handling: ConstraintHandling,
+    /// End time, s. Default 1 s.
+    pub t_end: f64,
+    /// Interval of the output samples, s. Default 0.02 s.
+    pub output_interval: f64,
+    /// Width of the bracket a state event is located to, s. Default 1e-10 s.
+    pub event_tolerance: f64,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings {
+            method: Method::Dopri5,
+            step: StepSettings::default(),
+            handling: ConstraintHandling::Partitioning,
+            t_end: 1.0,
+            output_interval: 0.02,
+            event_tolerance: 1e-10,
+        }
+    }
+}
+
+/// Discontinuities of a run beyond the model: known-time events and state functions. Every
+/// [`Events`] is also the run's [`Inputs`], so an event can change the actuator forces.
+pub trait Events: Inputs {
+    /// The first event time strictly after `t`, s (None: no more).
+    fn next_time_event(&self, _t: f64) -> Option<f64> {
+        None
+    }
+
+    /// Applies the event at `t` (the integrator has stopped there); may change `q` and `q̇` (the loop
+    /// re-projects them onto the constraints before restarting).
+    fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], _qd: &mut [f64]) {}
+
+    /// Number of state functions of [`Events::state_functions`].
+    fn state_function_count(&self) -> usize {
+        0
+    }
+
+    /// The state functions at `(t, q, q̇)`; a sign change is an event.
+    fn state_functions(&self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
+
+    /// Applies the state event of function `index` at its root `t`.
+    fn apply_state_event(&mut self, _index: usize, _t: f64, _q: &mut [f64], _qd: &mut [f64]) {}
+}
+
+impl Events for crate::constraint_handling::ConstantInputs {}
+
+/// One output sample.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample<'a> {
+    /// Time, s.
+    pub t: f64,
+    /// Coordinates.
+    pub q: &'a [f64],
+    /// Velocities.
+    pub qd: &'a [f64],
+    /// Actuator forces, N.
+    pub u: &'a [f64],
+    /// Max-norm of Φ.
+    pub constraint_residual: f64,
+    /// Total energy (kinetic + gravity + springs + conservative inputs), J.
+    pub energy: f64,
+}
+
+/// Receives the output samples (e.g. the trajectory CSV).
+pub trait Observer {
+    /// One sample; an error stops the run.
+    fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()>;
+}
+
+/// An observer that keeps nothing.
+pub struct NoOutput;
+
+impl Observer for NoOutput {
+    fn sample(&mut self, _sample: &Sample<'_>) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// A located state event.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StateEvent {
+    /// Root time, s.
+    pub t: f64,
+    /// Which function (a spring's name, or `events[i]` for the run's own).
+    pub name: String,
+    /// `true` when the function became positive (a cable went taut).
+    pub rising: bool,
+}
+
+/// Energy bookkeeping of a conservative run.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EnergyDrift {
+    /// Total energy at the start, J.
+    pub initial: f64,
+    /// Largest `|E(t) − E(0)|` at step ends, J.
+    pub max_drift: f64,
+    /// `max_drift` relative to the largest kinetic energy seen (J/J; NaN when always at rest).
+    pub relative_drift: f64,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Diagnostics {
+    /// Integrator counters (summed over restarts).
+    pub integrator: Stats,
+    /// Newton iterations on the constraints (partitioning's dependent coordinates, projections).
+    pub constraint_newton_iterations: usize,
+    /// Restarts of the integrator (events, re-partitions).
+    pub restarts: usize,
+    /// Re-partitions of the coordinates.
+    pub repartitions: usize,
+    /// Known-time events applied.
+    pub time_events: usize,
+    /// State events located.
+    pub state_events: Vec<StateEvent>,
+    /// Largest max-norm of the joint rows of Φ at step ends.
+    pub max_constraint_residual: f64,
+    /// Largest max-norm of `Φ_q q̇` at step ends.
+    pub max_velocity_residual: f64,
+    /// Largest `|pᵀp − 1|` at step ends.
+    pub max_norm_error: f64,
+    /// Whether the run is conservative (no damping, no torques, inputs with a potential).
+    pub conservative: bool,
+    /// Energy drift when conservative.
+    pub energy: Option<EnergyDrift>,
+    /// Time reached, s.
+    pub t_final: f64,
+    /// Wall-clock time, s.
+    pub wall_time_s: f64,
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulationError {
+    /// The integrator or the constraint solver failed.
+    #[error("at t = {t} s after {steps} steps and {rhs_evaluations} evaluations: {source}")]
+    Step {
+        /// Time of the last good state, s.
+        t: f64,
+        /// Accepted steps.
+        steps: usize,
+        /// Right-hand-side evaluations.
+        rhs_evaluations: usize,
+        /// What failed.
+        source: StepError,
+    },
+    /// The observer could not write.
+    #[error("writing the output at t = {t} s: {source}")]
+    Output {
+        /// Time of the sample, s.
+        t: f64,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The settings make no sense.
+    #[error("invalid settings: {0}")]
+    Settings(String),
+}
+
+/// A state of the mechanism.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Time, s.
+    pub t: f64,
+    /// Coordinates (7 per body).
+    pub q: Vec<f64>,
+    /// Velocities.
+    pub qd: Vec<f64>,
+}
+
+/// A finished (or stopped) run: the last good state and the diagnostics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunState {
+    /// The state reached.
+    pub state: State,
+    /// Diagnostics up to it.
+    pub diagnostics: Diagnostics,
+}
+
+/// A run that stopped with an error: the error and the last good state.
+#[derive(Debug, thiserror::Error)]
+#[error("simulation stopped {error}")]
+pub struct SimulationFailure {
+    /// What went wrong.
+    #[source]
+    pub error: SimulationError,
+    /// The last good state and the diagnostics up to it.
+    pub last_good: RunState,
+}
+
+/// The world position of the body-fixed point `s` (m).
+pub fn world_point(q: &[f64], body: BodyRef, s: &Vector3<f64>) -> Vector3<f64> {
+    match body {
+        BodyRef::Ground => *s,
+        BodyRef::Body(k) => {
+            body_position(q, k) + model_spec::kinematics::rotation(&body_parameters(q, k)) * s
+        }
+    }
+}
+
+/// The world velocity of the body-fixed point `s` (m/s): `ṙ + B(p, s) ṗ`.
+pub fn world_point_velocity(
+    q: &[f64],
+    qd: &[f64],
+    body: BodyRef,
+    s: &Vector3<f64>,
+) -> Vector3<f64> {
+    match body {
+        BodyRef::Ground => Vector3::zeros(),
+        BodyRef::Body(k) => {
+            body_position(qd, k) + b_matrix(&body_parameters(q, k), s) * body_parameters(qd, k)
+        }
+    }
+}
+
+/// Length (m) and rate (m/s) of the line between two body points.
+pub fn line_length_and_rate(
+    q: &[f64],
+    qd: &[f64],
+    (body_i, s_i): (BodyRef, &Vector3<f64>),
+    (body_j, s_j): (BodyRef, &Vector3<f64>),
+) -> (f64, f64) {
+    let d = world_point(q, body_j, s_j) - world_point(q, body_i, s_i);
+    let dd = world_point_velocity(q, qd, body_j, s_j) - world_point_velocity(q, qd, body_i, s_i);
+    let l = d.norm();
+    (l, if l > 0.0 { d.dot(&dd) / l } else { 0.0 })
+}
+
+/// Potential energy of constant actuator forces `u` (N): `−Σ u_i l_i` (a positive force lengthens).
+pub fn actuator_potential(scene: &Scene, q: &[f64], u: &[f64]) -> f64 {
+    scene
+        .actuators
+        .iter()
+        .zip(u)
+        .map(|(a, u)| {
+            let l = (world_point(q, a.body_j, &a.point_j) - world_point(q, a.body_i, &a.point_i))
+                .norm();
+            -u * l
+        })
+        .sum()
+}
+
+/// Whether the scene's own force elements are conservative: no damping and no constant torques.
+pub fn scene_is_conservative(scene: &Scene) -> bool {
+    scene.springs.iter().all(|s| s.damping == 0.0)
+        && scene.loads.iter().all(|l| matches!(l, Load::Force { .. }))
+}
+
+/// Total energy of the scene's force elements and the bodies: kinetic `½ q̇ᵀ M q̇`, gravity `−m gᵀ r`,
+/// springs `½ k (l − l0)²` (cables only when stretched) and constant point loads `−Fᵀ (r + A s)`, J.
+/// `mass_blocks` is a workspace of 16 entries per body.
+pub fn scene_energy<M: Model + ?Sized>(
+    model: &M,
+    scene: &Scene,
+    q: &[f64],
+    qd: &[f64],
+    mass_blocks: &mut [f64],
+) -> (f64, f64) {
+    model.mass_blocks(q, mass_blocks);
+    let mut kinetic = 0.0;
+    let mut potential = 0.0;
+    for (k, body) in scene.bodies.iter().enumerate() {
+        let v = body_position(qd, k);
+        let pd = body_parameters(qd, k);
+        let mut rot = 0.0;
+        for r in 0..4 {
+            for c in 0..4 {
+                rot += pd[r] * mass_blocks[16 * k + 4 * r + c] * pd[c];
+            }
+        }
+        kinetic += 0.5 * (body.mass * v.norm_squared() + rot);
+        potential -= body.mass * scene.gravity.dot(&body_position(q, k));
+    }
+    for s in &scene.springs {
+        let l =
+            (world_point(q, s.body_j, &s.point_j) - world_point(q, s.body_i, &s.point_i)).norm();
+        let stretch = l - s.rest_length;
+        if !s.tension_only || stretch > 0.0 {
+            potential += 0.5 * s.stiffness * stretch * stretch;
+        }
+    }
+    for load in &scene.loads {
+        if let Load::Force {
+            body, point, force, ..
+        } = load
+        {
+            potential -= force.dot(&world_point(q, BodyRef::Body(*body), point));
+        }
+    }
+    (kinetic, kinetic + potential)
+}
+
+/// Values of the tension-only springs' state functions `(l − l0) + (c/k) l̇` (m).
+fn cable_functions(scene: &Scene, q: &[f64], qd: &[f64], out: &mut [f64]) {
+    for (o, s) in out
+        .iter_mut()
+        .zip(scene.springs.iter().filter(|s| s.tension_only))
+    {
+        let (l, rate) = line_length_and_rate(q, qd, (s.body_i, &s.point_i), (s.body_j, &s.point_j));
+        *o = if s.stiffness > 0.0 {
+            l - s.rest_length + s.damping / s.stiffness * rate
+        } else {
+            rate
+        };
+    }
+}
+
+fn sign(v: f64) -> i8 {
+    if v > 0.0 {
+        1
+    } else if v < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// The root of state function `i` between `(a, g(a))` and `(b, g(b))` (opposite signs) on the last
+/// step's dense output, by the Illinois method, to `settings.event_tolerance`: the end of the final
+/// bracket on the far side.
+#[allow(clippy::too_many_arguments)]
+fn locate_root<M: Model + ?Sized, E: Events + ?Sized>(
+    run: &mut Run<M>,
+    ode: &mut MechanismOde<'_, M, E>,
+    integrator: &dyn Integrator,
+    i: usize,
+    (mut a, mut ga): (f64, f64),
+    (mut b, mut gb): (f64, f64),
+    y_dense: &mut [f64],
+    (q, qd): (&mut [f64], &mut [f64]),
+    g: &mut [f64],
+) -> Result<f64, StepError> {
+    let mut last_side = 0;
+    for _ in 0..200 {
+        if b - a <= run.settings.event_tolerance {
+            break;
+        }
+        let mut c = b - gb * (b - a) / (gb - ga);
+        if !(c > a && c < b) {
+            c = 0.5 * (a + b);
+        }
+        integrator.interpolate(c, y_dense);
+        ode.full_state(c, y_dense, q, qd)?;
+        run.state_functions(ode.inputs_mut(), c, q, qd, g);
+        let gc = g[i];
+        if gc == 0.0 {
+            return Ok(c);
+        }
+        if sign(gc) == sign(ga) {
+            a = c;
+            ga = gc;
+            if last_side == -1 {
+                gb *= 0.5;
+            }
+            last_side = -1;
+        } else {
+            b = c;
+            gb = gc;
+            if last_side == 1 {
+                ga *= 0.5;
+            }
+            last_side = 1;
+        }
+    }
+    Ok(b)
+}
+
+/// Workspaces and bookkeeping of one run.
+struct Run<'s, M: Model + ?Sized> {
+    model: &'s M,
+    scene: &'s Scene,
+    settings: SimulationSettings,
+    cables: usize,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    u: Vec<f64>,
+    phi: Vec<f64>,
+    jac_values: Vec<f64>,
+    rows: Vec<f64>,
+    mass_blocks: Vec<f64>,
+    g: Vec<f64>,
+    diagnostics: Diagnostics,
+    max_kinetic: f64,
+}
+
+impl<M: Model + ?Sized> Run<'_, M> {
+    fn function_count<E: Events + ?Sized>(&self, events: &E) -> usize {
+        self.cables + events.state_function_count()
+    }
+
+    fn state_functions<E: Events + ?Sized>(
+        &mut self,
+        events: &E,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) {
+        cable_functions(self.scene, q, qd, &mut out[..self.cables]);
+        events.state_functions(t, q, qd, &mut out[self.cables..]);
+    }
+
+    fn function_name(&self, index: usize) -> String {
+        if index < self.cables {
+            self.scene
+                .springs
+                .iter()
+                .filter(|s| s.tension_only)
+                .nth(index)
+                .map_or_else(String::new, |s| s.name.clone())
+        } else {
+            format!("events[{}]", index - self.cables)
+        }
+    }
+
+    /// Constraint residuals and energy at `(t, self.q, self.qd)`; returns (‖Φ‖∞, energy).
+    fn check_state<I: Inputs + ?Sized>(&mut self, t: f64, inputs: &I) -> (f64, f64) {
+        let layout = self.model.layout();
+        let joints = layout.joint_constraints();
+        self.model.constraints(&self.q, t, &mut self.phi);
+        self.model.jacobian_values(&self.q, t, &mut self.jac_values);
+        jacobian_times(self.model, &self.jac_values, &self.qd, &mut self.rows);
+        let d = &mut self.diagnostics;
+        let joint_residual = max_abs(&self.phi[..joints]);
+        d.max_constraint_residual = d.max_constraint_residual.max(joint_residual);
+        d.max_norm_error = d.max_norm_error.max(max_abs(&self.phi[joints..]));
+        d.max_velocity_residual = d.max_velocity_residual.max(max_abs(&self.rows));
+        let (kinetic, mut energy) = scene_energy(
+            self.model,
+            self.scene,
+            &self.q,
+            &self.qd,
+            &mut self.mass_blocks,
+        );
+        if let Some(p) = inputs.potential(self.scene, &self.q) {
+            energy += p;
+        }
+        self.max_kinetic = self.max_kinetic.max(kinetic);
+        if let Some(e) = &mut self.diagnostics.energy {
+            e.max_drift = e.max_drift.max((energy - e.initial).abs());
+            e.relative_drift = e.max_drift / self.max_kinetic;
+        }
+        (max_abs(&self.phi), energy)
+    }
+}
+
+/// Simulates `model` (built from `scene`) from `start` to `settings.t_end`, with the run's
+/// inputs and events `events`, handing output samples to `observer`. The initial state is first
+/// projected onto the constraints (positions and velocities). On failure the error names the time and
+/// the reason and carries the last good state; everything handed to the observer is finite.
+pub fn simulate<M: Model + ?Sized>(
+    model: &M,
+    scene: &Scene,
+    events: &mut dyn Events,
+    start: &State,
+    settings: &SimulationSettings,
+    observer: &mut dyn Observer,
+) -> Result<RunState, Box<SimulationFailure>> {
+    let (t0, q0, qd0) = (start.t, &start.q, &start.qd);
+    let wall = Instant::now();
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let cables = scene.springs.iter().filter(|s| s.tension_only).count();
+    let mut run = Run {
+        model,
+        scene,
+        settings: *settings,
+        cables,
+        q: q0.to_vec(),
+        qd: qd0.to_vec(),
+        u: vec![0.0; layout.actuators()],
+        phi: vec![0.0; m],
+        jac_values: vec![0.0; model.jacobian_pattern().len()],
+        rows: vec![0.0; m],
+        mass_blocks: vec![0.0; 16 * layout.bodies()],
+        g: Vec::new(),
+        diagnostics: Diagnostics {
+            integrator: Stats::default(),
+            constraint_newton_iterations: 0,
+            restarts: 0,
+            repartitions: 0,
+            time_events: 0,
+            state_events: Vec::new(),
+            max_constraint_residual: 0.0,
+            max_velocity_residual: 0.0,
+            max_norm_error: 0.0,
+            conservative: false,
+            energy: None,
+            t_final: t0,
+            wall_time_s: 0.0,
+        },
+        max_kinetic: 0.0,
+    };
+    let fail = |run: &Run<M>, t: f64, error: SimulationError, stats: Option<&Stats>| {
+        let mut diagnostics = run.diagnostics.clone();
+        if let Some(stats) = stats {
+            diagnostics.integrator = *stats;
+        }
+        diagnostics.t_final = t;
+        diagnostics.wall_time_s = wall.elapsed().as_secs_f64();
+        Box::new(SimulationFailure {
+            error,
+            last_good: RunState {
+                state: State {
+                    t,
+                    q: run.q.clone(),
+                    qd: run.qd.clone(),
+                },
+                diagnostics,
+            },
+        })
+    };
+    let step_error = |t: f64, stats: &Stats, source: StepError| SimulationError::Step {
+        t,
+        steps: stats.accepted,
+        rhs_evaluations: stats.rhs_evaluations,
+        source,
+    };
+    let valid = settings.t_end > t0 && settings.output_interval > 0.0;
+    if !valid {
+        return Err(fail(
+            &run,
+            t0,
+            SimulationError::Settings(format!(
+                "need t_end > t0 ({} > {t0}) and a positive output interval ({})",
+                settings.t_end, settings.output_interval
+            )),
+            None,
+        ));
+    }
+    // consistent initial state
+    let mut projector = crate::constraint_handling::Projector::new(model);
+    if let Err(e) = projector.project(model, t0, &mut run.q, &mut run.qd) {
+        return Err(fail(&run, t0, step_error(t0, &Stats::default(), e), None));
+    }
+    let q_start = run.q.clone();
+    let mut ode = match MechanismOde::new(model, &mut *events, settings.handling, &q_start, t0) {
+        Ok(ode) => ode,
+        Err(e) => return Err(fail(&run, t0, step_error(t0, &Stats::default(), e), None)),
+    };
+    let dim = ode.state_len();
+    let mut integrator = settings.method.build(dim, settings.step);
+    let mut y = vec![0.0; dim];
+    let mut y_before = vec![0.0; dim];
+    let mut y_dense = vec![0.0; dim];
+    ode.state_of(&run.q, &run.qd, &mut y);
+    if let Err(e) = integrator.start(&mut ode, t0, &y) {
+        return Err(fail(&run, t0, step_error(t0, integrator.stats(), e), None));
+    }
+
+    // initial diagnostics, energy reference, first sample
+    run.diagnostics.conservative =
+        scene_is_conservative(scene) && ode.inputs_mut().potential(scene, &run.q).is_some();
+    let (residual, energy) = run.check_state(t0, ode.inputs_mut());
+    if run.diagnostics.conservative {
+        run.diagnostics.energy = Some(EnergyDrift {
+            initial: energy,
+            max_drift: 0.0,
+            relative_drift: 0.0,
+        });
+    }
+    let emit = |run: &mut Run<M>, inputs: &mut dyn Events, t: f64, observer: &mut dyn Observer| {
+        let (residual, energy) = run.check_state(t, inputs);
+        inputs.actuator_forces(t, &run.q, &run.qd, &mut run.u);
+        let sample = Sample {
+            t,
+            q: &run.q,
+            qd: &run.qd,
+            u: &run.u,
+            constraint_residual: residual,
+            energy,
+        };
+        observer
+            .sample(&sample)
+            .map_err(|source| SimulationError::Output { t, source })
+    };
+    let _ = residual;
+    if let Err(e) = emit(&mut run, ode.inputs_mut(), t0, observer) {
+        return Err(fail(&run, t0, e, Some(integrator.stats())));
+    }
+    let mut sample_index: u64 = 1;
+    let sample_time = |k: u64| t0 + k as f64 * settings.output_interval;
+
+    let count = run.function_count(ode.inputs_mut());
+    run.g = vec![0.0; count];
+    let mut g_new = vec![0.0; count];
+    let mut g_trial = vec![0.0; count];
+    let (q_now, qd_now) = (run.q.clone(), run.qd.clone());
+    let mut g0 = vec![0.0; count];
+    run.state_functions(ode.inputs_mut(), t0, &q_now, &qd_now, &mut g0);
+    // the side each function is on; a zero start takes the side of its first non-zero value
+    let mut side: Vec<i8> = g0.iter().map(|&v| sign(v)).collect();
+    let mut pending_root: Option<(usize, f64, i8)> = None;
+    let (mut q_tmp, mut qd_tmp) = (vec![0.0; n], vec![0.0; n]);
+
+    let t_end = settings.t_end;
+    let mut t = t0;
+    while t < t_end {
+        let mut t_stop = t_end;
+        if let Some(te) = ode.inputs_mut().next_time_event(t) {
+            if te > t && te < t_stop {
+                t_stop = te;
+            }
+        }
+        if let Some((_, tr, _)) = pending_root {
+            t_stop = t_stop.min(tr);
+        }
+        let t_before = integrator.t();
+        y_before.copy_from_slice(integrator.y());
+        if let Err(e) = integrator.step(&mut ode, t_stop) {
+            let stats = *integrator.stats();
+            return Err(fail(
+                &run,
+                t_before,
+                step_error(t_before, &stats, e),
+                Some(&stats),
+            ));
+        }
+        let t_new = integrator.t();
+        if let Err(e) = ode.full_state(t_new, integrator.y(), &mut q_tmp, &mut qd_tmp) {
+            let stats = *integrator.stats();
+            return Err(fail(
+                &run,
+                t_before,
+                step_error(t_new, &stats, e),
+                Some(&stats),
+            ));
+        }
+        if !q_tmp.iter().chain(&qd_tmp).all(|v| v.is_finite()) {
+            let stats = *integrator.stats();
+            return Err(fail(
+                &run,
+                t_before,
+                step_error(t_new, &stats, StepError::NonFinite { t: t_new }),
+                Some(&stats),
+            ));
+        }
+        let landed_on_root = matches!(pending_root, Some((_, tr, _)) if tr == t_new);
+        run.state_functions(ode.inputs_mut(), t_new, &q_tmp, &qd_tmp, &mut g_new);
+        // earliest sign change other than the one this step was aimed at
+        let mut earliest: Option<(usize, f64, i8)> = None;
+        for i in 0..count {
+            let s_new = sign(g_new[i]);
+            if side[i] == 0 {
+                side[i] = s_new;
+                continue;
+            }
+            let aimed = landed_on_root && pending_root.map(|p| p.0) == Some(i);
+            if s_new == 0 || s_new == side[i] || aimed {
+                continue;
+            }
+            let g_before = run.g[i];
+            let root = match locate_root(
+                &mut run,
+                &mut ode,
+                integrator.as_ref(),
+                i,
+                (t_before, g_before),
+                (t_new, g_new[i]),
+                &mut y_dense,
+                (&mut q_tmp, &mut qd_tmp),
+                &mut g_trial,
+            ) {
+                Ok(root) => root,
+                Err(e) => {
+                    let stats = *integrator.stats();
+                    return Err(fail(
+                        &run,
+                        t_before,
+                        step_error(t_new, &stats, e),
+                        Some(&stats),
+                    ));
+                }
+            };
+            if earliest.is_none_or(|(_, te, _)| root < te) {
+                earliest = Some((i, root, s_new));
+            }
+        }
+        if let Some((i, root, new_side)) = earliest {
+            if t_new - root > settings.event_tolerance {
+                // discard the step: re-integrate from its start up to the root
+                pending_root = Some((i, root, new_side));
+                if let Err(e) = integrator.start(&mut ode, t_before, &y_before) {
+                    let stats = *integrator.stats();
+                    return Err(fail(
+                        &run,
+                        t_before,
+                        step_error(t_before, &stats, e),
+                        Some(&stats),
+                    ));
+                }
+                run.diagnostics.restarts += 1;
+                continue;
+            }
+            // the root is at the step end
+            pending_root = Some((i, t_new, new_side));
+        }
+        // the step stands: output samples inside it, then the state at its end
+        while sample_time(sample_index) <= t_new + 1e-9 * settings.output_interval {
+            let ts = sample_time(sample_index).min(t_new);
+            if ts > t_end {
+                break;
+            }
+            integrator.interpolate(ts, &mut y_dense);
+            if let Err(e) = ode.full_state(ts, &y_dense, &mut run.q, &mut run.qd) {
+                let stats = *integrator.stats();
+                return Err(fail(
+                    &run,
+                    t_before,
+                    step_error(ts, &stats, e),
+                    Some(&stats),
+                ));
+            }
+            if let Err(e) = emit(&mut run, ode.inputs_mut(), ts, observer) {
+                return Err(fail(&run, ts, e, Some(integrator.stats())));
+            }
+            sample_index += 1;
+        }
+        ode.full_state(t_new, integrator.y(), &mut run.q, &mut run.qd)
+            .map_err(|e| {
+                fail(
+                    &run,
+                    t_before,
+                    step_error(t_new, integrator.stats(), e),
+                    Some(integrator.stats()),
+                )
+            })?;
+        run.check_state(t_new, ode.inputs_mut());
+        t = t_new;
+        run.diagnostics.t_final = t;
+        let mut restart = false;
+        if let Some((i, tr, new_side)) = pending_root {
+            if tr == t_new {
+                side[i] = new_side;
+                if i >= run.cables {
+                    ode.inputs_mut()
+                        .apply_state_event(i - run.cables, t, &mut run.q, &mut run.qd);
+                }
+                run.diagnostics.state_events.push(StateEvent {
+                    t,
+                    name: run.function_name(i),
+                    rising: new_side > 0,
+                });
+                pending_root = None;
+                restart = true;
+            }
+        }
+        if t < t_end
+            && ode
+                .inputs_mut()
+                .next_time_event(t_before)
+                .is_some_and(|te| te == t)
+        {
+            ode.inputs_mut()
+                .apply_time_event(t, &mut run.q, &mut run.qd);
+            run.diagnostics.time_events += 1;
+            if let Err(e) = projector.project(model, t, &mut run.q, &mut run.qd) {
+                return Err(fail(
+                    &run,
+                    t,
+                    step_error(t, integrator.stats(), e),
+                    Some(integrator.stats()),
+                ));
+            }
+            restart = true;
+        }
+        if ode.needs_repartition() {
+            if let Err(e) = ode.repartition(&run.q, t) {
+                return Err(fail(
+                    &run,
+                    t,
+                    step_error(t, integrator.stats(), e),
+                    Some(integrator.stats()),
+                ));
+            }
+            run.diagnostics.repartitions += 1;
+            restart = true;
+        }
+        run.g.copy_from_slice(&g_new);
+        if restart && t < t_end {
+            ode.state_of(&run.q, &run.qd, &mut y);
+            if let Err(e) = integrator.start(&mut ode, t, &y) {
+                return Err(fail(
+                    &run,
+                    t,
+                    step_error(t, integrator.stats(), e),
+                    Some(integrator.stats()),
+                ));
+            }
+            run.diagnostics.restarts += 1;
+            // an event may have moved the state: start the functions from where it is now
+            let (q_now, qd_now) = (run.q.clone(), run.qd.clone());
+            run.state_functions(ode.inputs_mut(), t, &q_now, &qd_now, &mut g_trial);
+            for i in 0..count {
+                if sign(g_trial[i]) != 0
+                    && sign(g_trial[i]) != sign(run.g[i])
+                    && sign(run.g[i]) == side[i]
+                {
+                    side[i] = sign(g_trial[i]);
+                }
+            }
+            run.g.copy_from_slice(&g_trial);
+        }
+    }
+    // a final sample at t_end when the grid missed it
+    let last_sample = sample_time(sample_index - 1);
+    if t_end - last_sample > 1e-9 * settings.output_interval {
+        if let Err(e) = emit(&mut run, ode.inputs_mut(), t_end, observer) {
+            return Err(fail(&run, t_end, e, Some(integrator.stats())));
+        }
+    }
+    run.diagnostics.integrator = *integrator.stats();
+    run.diagnostics.constraint_newton_iterations =
+        ode.newton_iterations() + projector.newton_iterations();
+    run.diagnostics.wall_time_s = wall.elapsed().as_secs_f64();
+    Ok(RunState {
+        state: State {
+            t,
+            q: run.q,
+            qd: run.qd,
+        },
+        diagnostics: run.diagnostics,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraint_handling::ConstantInputs;
+    use crate::test_scenes::{body, pendulum, scene};
+    use crate::ReferenceModel;
+    use model_spec::Spring;
+    use nalgebra::Vector4;
+
+    /// Keeps every sample (time and coordinates).
+    #[derive(Default)]
+    struct Recorder {
+        samples: Vec<(f64, Vec<f64>)>,
+    }
+
+    impl Observer for Recorder {
+        fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+            self.samples.push((s.t, s.q.to_vec()));
+            Ok(())
+        }
+    }
+
+    fn tight(method: Method, t_end: f64) -> SimulationSettings {
+        SimulationSettings {
+            method,
+            step: StepSettings {
+                rtol: 1e-10,
+                atol: 1e-10,
+                ..StepSettings::default()
+            },
+            t_end,
+            ..SimulationSettings::default()
+        }
+    }
+
+    #[test]
+    fn conservative_pendulum_keeps_its_energy_with_the_adaptive_methods() {
+        let (model, q0, qd0) = pendulum(0.8, 1.5);
+        let scene = model.scene().clone();
+        for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
+            let mut inputs = ConstantInputs { u: vec![] };
+            let out = simulate(
+                &model,
+                &scene,
+                &mut inputs,
+                &State {
+                    t: 0.0,
+                    q: q0.clone(),
+                    qd: qd0.clone(),
+                },
+                &tight(method, 20.0),
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let d = &out.diagnostics;
+            let e = d.energy.expect("a conservative scene");
+            eprintln!(
+                "{}: energy drift {:.2e} J (relative {:.2e}), |Φ| {:.1e}, |Φq q̇| {:.1e}, {} steps, {} f",
+                method.name(),
+                e.max_drift,
+                e.relative_drift,
+                d.max_constraint_residual,
+                d.max_velocity_residual,
+                d.integrator.accepted,
+                d.integrator.rhs_evaluations
+            );
+            assert!(d.conservative);
+            assert!(e.relative_drift < 1e-7, "{}: drift {e:?}", method.name());
+            assert!(d.max_constraint_residual <= 1e-10);
+            assert!(d.max_velocity_residual <= 1e-10);
+        }
+    }
+
+    /// Constant (zero) inputs with a velocity kick at given times.
+    struct Kicks {
+        times: Vec<f64>,
+        kick: f64,
+    }
+
+    impl Inputs for Kicks {
+        fn actuator_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _u: &mut [f64]) {}
+    }
+
+    impl Events for Kicks {
+        fn next_time_event(&self, t: f64) -> Option<f64> {
+            self.times.iter().copied().find(|&te| te > t)
+        }
+        fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], qd: &mut [f64]) {
+            qd[1] += self.kick;
+        }
+    }
+
+    #[test]
+    fn an_event_at_one_second_equals_two_chained_runs() {
+        let (model, q0, qd0) = pendulum(0.5, 1.0);
+        let scene = model.scene().clone();
+        for method in [Method::Dopri5, Method::Adams, Method::Rk4] {
+            let mut settings = tight(method, 2.0);
+            settings.step.fixed_step = (method == Method::Rk4).then_some(1e-3);
+            let mut with_event = Kicks {
+                times: vec![1.0],
+                kick: 0.4,
+            };
+            let one = simulate(
+                &model,
+                &scene,
+                &mut with_event,
+                &State {
+                    t: 0.0,
+                    q: q0.clone(),
+                    qd: qd0.clone(),
+                },
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            assert_eq!(one.diagnostics.time_events, 1);
+            let mut none = Kicks {
+                times: vec![],
+                kick: 0.0,
+            };
+            settings.t_end = 1.0;
+            let first = simulate(
+                &model,
+                &scene,
+                &mut none,
+                &State {
+                    t: 0.0,
+                    q: q0.clone(),
+                    qd: qd0.clone(),
+                },
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let (q1, mut qd1) = (first.state.q.clone(), first.state.qd.clone());
+            with_event.apply_time_event(1.0, &mut q1.clone(), &mut qd1);
+            settings.t_end = 2.0;
+            let second = simulate(
+                &model,
+                &scene,
+                &mut none,
+                &State {
+                    t: 1.0,
+                    q: q1.clone(),
+                    qd: qd1.clone(),
+                },
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let diff = one
+                .state
+                .q
+                .iter()
+                .chain(&one.state.qd)
+                .zip(second.state.q.iter().chain(&second.state.qd))
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            eprintln!(
+                "{}: event run vs chained runs differ by {diff:.1e}",
+                method.name()
+            );
+            assert!(diff <= 1e-12, "{}: {diff}", method.name());
+        }
+    }
+
+    /// A 2 kg point-like body hanging on a tension-only spring (k = 800 N/m, l0 = 1 m) from the
+    /// origin, at equilibrium and thrown upwards at `v0`.
+    fn thrown_on_a_cable(v0: f64) -> (ReferenceModel, Vec<f64>, Vec<f64>, [f64; 2]) {
+        let (m, k, l0, g) = (2.0, 800.0, 1.0, 9.81);
+        let z_eq = -l0 - m * g / k;
+        let mut bob = body(
+            "bob",
+            m,
+            Vector3::new(0.0, 0.0, z_eq),
+            Vector4::new(1.0, 0.0, 0.0, 0.0),
+        );
+        bob.inertia = nalgebra::Matrix3::identity() * 0.01;
+        let mut sc = scene(vec![bob], vec![]);
+        sc.springs.push(Spring {
+            name: "cable".to_string(),
+            body_i: BodyRef::Ground,
+            point_i: Vector3::zeros(),
+            body_j: BodyRef::Body(0),
+            point_j: Vector3::zeros(),
+            stiffness: k,
+            damping: 0.0,
+            rest_length: l0,
+            tension_only: true,
+        });
+        let q0 = vec![0.0, 0.0, z_eq, 1.0, 0.0, 0.0, 0.0];
+        let mut qd0 = vec![0.0; 7];
+        qd0[2] = v0;
+        // taut: z − z_eq = (v0/ω) sin ωt reaches m g / k (l = l0); then a free flight back to l = l0
+        let omega = (k / m).sqrt();
+        let slack = (m * g / k * omega / v0).asin() / omega;
+        let v_slack = v0 * (omega * slack).cos();
+        let taut = slack + 2.0 * v_slack / g;
+        (ReferenceModel::new(&sc), q0, qd0, [slack, taut])
+    }
+
+    #[test]
+    fn a_thrown_mass_goes_slack_and_taut_at_the_exact_times() {
+        let (model, q0, qd0, exact) = thrown_on_a_cable(1.5);
+        let scene = model.scene().clone();
+        for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
+            let mut inputs = ConstantInputs { u: vec![] };
+            let mut settings = tight(method, exact[1] + 0.1);
+            settings.step.rtol = 1e-11;
+            settings.step.atol = 1e-11;
+            let out = simulate(
+                &model,
+                &scene,
+                &mut inputs,
+                &State {
+                    t: 0.0,
+                    q: q0.clone(),
+                    qd: qd0.clone(),
+                },
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let events = &out.diagnostics.state_events;
+            eprintln!("{}: events {events:?}, exact {exact:?}", method.name());
+            assert_eq!(events.len(), 2, "{}: {events:?}", method.name());
+            assert!(!events[0].rising && events[1].rising);
+            for (e, t) in events.iter().zip(exact) {
+                assert!((e.t - t).abs() <= 1e-8, "{}: {} vs {t}", method.name(), e.t);
+            }
+            // an undamped cable is conservative (its potential is C¹ at the slack point)
+            let drift = out.diagnostics.energy.expect("conservative").relative_drift;
+            assert!(drift < 1e-8, "{}: energy drift {drift}", method.name());
+        }
+    }
+
+    #[test]
+    fn an_absurd_step_stops_with_an_error_and_finite_output() {
+        let (model, q0, qd0) = pendulum(0.5, 1.0);
+        let scene = model.scene().clone();
+        let mut settings = SimulationSettings {
+            method: Method::Rk4,
+            t_end: 100.0,
+            ..SimulationSettings::default()
+        };
+        settings.step.fixed_step = Some(3.0);
+        settings.step.max_step = 10.0;
+        let mut inputs = ConstantInputs { u: vec![] };
+        let mut recorder = Recorder::default();
+        let failure = simulate(
+            &model,
+            &scene,
+            &mut inputs,
+            &State {
+                t: 0.0,
+                q: q0.clone(),
+                qd: qd0.clone(),
+            },
+            &settings,
+            &mut recorder,
+        )
+        .expect_err("diverges");
+        eprintln!("{failure}");
+        let SimulationError::Step { t, .. } = failure.error else {
+            panic!("a step error: {failure}")
+        };
+        assert!(t < 100.0 && t == failure.last_good.state.t);
+        assert!(failure.last_good.state.q.iter().all(|v| v.is_finite()));
+        assert!(recorder
+            .samples
+            .iter()
+            .all(|(t, q)| t.is_finite() && q.iter().all(|v| v.is_finite())));
+    }
+}
