@@ -26,9 +26,11 @@
 // Index loops over several parallel arrays read closer to the formulas than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
+use crate::forces::{add_point_force, add_torque};
 use crate::integrate::linalg::{DenseLu, SingularMatrix};
 use crate::integrate::{OdeSystem, StepError};
 use crate::Model;
+use model_spec::{BodyRef, Load};
 
 /// Tolerance of the Newton iterations on `Φ = 0` (max-norm of Φ; the rows are in m, m² or
 /// dimensionless).
@@ -101,11 +103,23 @@ pub trait Inputs {
     }
 }
 
-/// Constant actuator forces and nothing else (the `held` and `free` runs).
+/// Constant actuator forces and constant loads (the `held` and `free` runs of a scene).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConstantInputs {
     /// Actuator forces, N.
     pub u: Vec<f64>,
+    /// Loads beside the scene's own (a run's `loads`).
+    pub loads: Vec<Load>,
+}
+
+impl ConstantInputs {
+    /// Constant actuator forces `u` (N) and no extra loads.
+    pub fn new(u: Vec<f64>) -> Self {
+        ConstantInputs {
+            u,
+            loads: Vec::new(),
+        }
+    }
 }
 
 impl Inputs for ConstantInputs {
@@ -113,8 +127,35 @@ impl Inputs for ConstantInputs {
         u.copy_from_slice(&self.u);
     }
 
+    fn add_forces(&mut self, _t: f64, q: &[f64], _qd: &[f64], out: &mut [f64]) {
+        for load in &self.loads {
+            match load {
+                Load::Force {
+                    body, point, force, ..
+                } => add_point_force(q, BodyRef::Body(*body), point, force, out),
+                Load::Torque { body, torque, .. } => {
+                    add_torque(q, BodyRef::Body(*body), torque, out)
+                }
+            }
+        }
+    }
+
     fn potential(&self, scene: &model_spec::Scene, q: &[f64]) -> Option<f64> {
-        Some(crate::simulate::actuator_potential(scene, q, &self.u))
+        let mut potential = crate::simulate::actuator_potential(scene, q, &self.u);
+        for load in &self.loads {
+            let Load::Force {
+                body, point, force, ..
+            } = load
+            else {
+                return None;
+            };
+            potential -= force.dot(&crate::simulate::world_point(
+                q,
+                BodyRef::Body(*body),
+                point,
+            ));
+        }
+        Some(potential)
     }
 }
 
@@ -698,7 +739,7 @@ mod tests {
     ) -> (Vec<f64>, f64, f64) {
         let (model, q0, mut qd0) = pendulum(0.4, 2.0);
         qd0[0] += 0.3; // a kick along x, not consistent with the joint: made consistent below
-        let mut inputs = ConstantInputs { u: vec![] };
+        let mut inputs = ConstantInputs::new(vec![]);
         let mut ode = MechanismOde::new(&model, &mut inputs, handling, &q0, 0.0).unwrap();
         // consistent initial velocities: project q̇0 onto Φ_q q̇ = 0
         let mut y_full = [q0.clone(), qd0.clone()].concat();

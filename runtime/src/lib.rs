@@ -11,6 +11,7 @@ pub mod constraint_handling;
 pub mod forces;
 pub mod integrate;
 pub mod model;
+pub mod output;
 pub mod reactions;
 pub mod reference;
 pub mod simulate;

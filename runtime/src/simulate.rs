@@ -20,7 +20,7 @@ use model_spec::{BodyRef, Load, Scene};
 use nalgebra::Vector3;
 
 use crate::constraint_handling::{
-    jacobian_times, max_abs, ConstraintHandling, Inputs, MechanismOde,
+    jacobian_times, max_abs, ConstantInputs, ConstraintHandling, Inputs, MechanismOde,
 };
 use crate::integrate::{Integrator, Method, Stats, StepError, StepSettings};
 use crate::reference::{b_matrix, body_parameters, body_position};
@@ -80,7 +80,7 @@ pub trait Events: Inputs {
     fn apply_state_event(&mut self, _index: usize, _t: f64, _q: &mut [f64], _qd: &mut [f64]) {}
 }
 
-impl Events for crate::constraint_handling::ConstantInputs {}
+impl Events for ConstantInputs {}
 
 /// One output sample.
 #[derive(Clone, Copy, Debug)]
@@ -401,6 +401,53 @@ fn locate_root<M: Model + ?Sized, E: Events + ?Sized>(
         }
     }
     Ok(b)
+}
+
+/// A scene's named run, ready for [`simulate`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedRun {
+    /// The run's name.
+    pub name: String,
+    /// Initial state at t = 0: the scene's pose, the run's initial velocities.
+    pub start: State,
+    /// Actuator forces (held: the static forces of the initial pose; free: zero) and the run's loads.
+    pub inputs: ConstantInputs,
+    /// The run's end time, s.
+    pub t_end: f64,
+}
+
+/// Sets up the run `run` of `scene` for `model`: world linear and angular initial velocities become
+/// `ṙ` and `ṗ = ½ Eᵀ ω`; `held` actuators get the static forces of
+/// [`crate::statics::static_actuator_forces`] at the initial pose.
+pub fn prepare_run<M: Model + ?Sized>(
+    model: &M,
+    scene: &Scene,
+    run: &model_spec::settings::Run,
+) -> Result<PreparedRun, crate::ModelError> {
+    let q = scene.initial_coordinates();
+    let mut qd = vec![0.0; q.len()];
+    for v in &run.initial_velocity {
+        let k = v.body;
+        let e = model_spec::kinematics::e_matrix(&body_parameters(&q, k));
+        let pd = 0.5 * e.transpose() * v.angular;
+        qd[7 * k..7 * k + 3].copy_from_slice(v.linear.as_slice());
+        qd[7 * k + 3..7 * k + 7].copy_from_slice(pd.as_slice());
+    }
+    let u = match run.actuators {
+        model_spec::settings::ActuatorMode::Held => {
+            crate::statics::static_actuator_forces(model, &q, 0.0)?.forces
+        }
+        model_spec::settings::ActuatorMode::Free => vec![0.0; model.layout().actuators()],
+    };
+    Ok(PreparedRun {
+        name: run.name.clone(),
+        start: State { t: 0.0, q, qd },
+        inputs: ConstantInputs {
+            u,
+            loads: run.loads.clone(),
+        },
+        t_end: run.t_end,
+    })
 }
 
 /// Workspaces and bookkeeping of one run.
@@ -864,7 +911,6 @@ pub fn simulate<M: Model + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::constraint_handling::ConstantInputs;
     use crate::test_scenes::{body, pendulum, scene};
     use crate::ReferenceModel;
     use model_spec::Spring;
@@ -901,7 +947,7 @@ mod tests {
         let (model, q0, qd0) = pendulum(0.8, 1.5);
         let scene = model.scene().clone();
         for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
-            let mut inputs = ConstantInputs { u: vec![] };
+            let mut inputs = ConstantInputs::new(vec![]);
             let out = simulate(
                 &model,
                 &scene,
@@ -1068,7 +1114,7 @@ mod tests {
         let (model, q0, qd0, exact) = thrown_on_a_cable(1.5);
         let scene = model.scene().clone();
         for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
-            let mut inputs = ConstantInputs { u: vec![] };
+            let mut inputs = ConstantInputs::new(vec![]);
             let mut settings = tight(method, exact[1] + 0.1);
             settings.step.rtol = 1e-11;
             settings.step.atol = 1e-11;
@@ -1109,7 +1155,7 @@ mod tests {
         };
         settings.step.fixed_step = Some(3.0);
         settings.step.max_step = 10.0;
-        let mut inputs = ConstantInputs { u: vec![] };
+        let mut inputs = ConstantInputs::new(vec![]);
         let mut recorder = Recorder::default();
         let failure = simulate(
             &model,
@@ -1134,5 +1180,75 @@ mod tests {
             .samples
             .iter()
             .all(|(t, q)| t.is_finite() && q.iter().all(|v| v.is_finite())));
+    }
+}
+
+#[cfg(test)]
+mod fast_cabin_tests {
+    use super::*;
+    use crate::ReferenceModel;
+
+    fn fast_cabin() -> Scene {
+        let path = model_spec::find_scene("fast-cabin").expect("shipped scene");
+        Scene::load(&path).expect("valid scene")
+    }
+
+    /// The `held` run with a kick: the base moves at 0.2 m/s along x and turns at 0.02 rad/s about
+    /// y (projected onto the constraints by [`simulate`]).
+    fn kicked_held<M: Model + ?Sized>(model: &M, scene: &Scene) -> PreparedRun {
+        let held = scene
+            .settings
+            .runs
+            .iter()
+            .find(|r| r.name == "held")
+            .expect("a held run");
+        let mut prepared = prepare_run(model, scene, held).expect("statics");
+        let base = scene.body_index("base").expect("a base");
+        let e = model_spec::kinematics::e_matrix(&body_parameters(&prepared.start.q, base));
+        prepared.start.qd[7 * base] = 0.2;
+        let pd = 0.5 * e.transpose() * Vector3::new(0.0, 0.02, 0.0);
+        prepared.start.qd[7 * base + 3..7 * base + 7].copy_from_slice(pd.as_slice());
+        prepared
+    }
+
+    #[test]
+    fn held_fast_cabin_with_the_reference_model_keeps_its_constraints() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        for handling in [
+            ConstraintHandling::Partitioning,
+            ConstraintHandling::Projection,
+        ] {
+            let mut prepared = kicked_held(&model, &scene);
+            let settings = SimulationSettings {
+                method: Method::Adams,
+                handling,
+                t_end: 1.0,
+                ..SimulationSettings::default()
+            };
+            let out = simulate(
+                &model,
+                &scene,
+                &mut prepared.inputs,
+                &prepared.start,
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let d = &out.diagnostics;
+            eprintln!(
+                "{}: {} steps, {} f, |Φ| {:.1e}, |Φq q̇| {:.1e}, |pᵀp − 1| {:.1e}, wall {:.2} s, energy {:?}",
+                handling.name(),
+                d.integrator.accepted,
+                d.integrator.rhs_evaluations,
+                d.max_constraint_residual,
+                d.max_velocity_residual,
+                d.max_norm_error,
+                d.wall_time_s,
+                d.energy
+            );
+            assert!(d.max_constraint_residual <= 1e-10);
+            assert!(d.max_norm_error <= 1e-12);
+        }
     }
 }

@@ -3,6 +3,7 @@
 
 mod check;
 mod eval;
+mod run;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Check(check::Args),
     /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
     Eval(eval::Args),
+    /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
+    Run(run::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -77,6 +80,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,174 @@
+//! What a run writes: `trajectory.csv` (one row per output sample, flushed as it goes) and
+//! `summary.json` (settings, diagnostics, outcome and crate version), in one output directory.
+//!
+//! CSV columns: `t` (s); per body `NAME.x NAME.y NAME.z` (centre of mass, m) and
+//! `NAME.rx NAME.ry NAME.rz` (rotation vector of `A(t)`, rad, from the Euler parameters); for a scene
+//! with a hexapod per leg `legI.length` (m), `legI.rate` (m/s), `legI.force` (N, positive lengthens);
+//! then `phi_max` (max-norm of Φ) and `energy` (J).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use model_spec::{BodyRef, Scene};
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::reference::{body_parameters, body_position};
+use crate::simulate::{line_length_and_rate, Diagnostics, Observer, Sample, SimulationSettings};
+
+/// The rotation vector (axis times angle, rad, angle in `[0, π]`) of the Euler parameters `p`.
+pub fn rotation_vector(p: &nalgebra::Vector4<f64>) -> Vector3<f64> {
+    let p = if p[0] < 0.0 { -p } else { *p };
+    let e = Vector3::new(p[1], p[2], p[3]);
+    let s = e.norm();
+    if s < 1e-300 {
+        return Vector3::zeros();
+    }
+    let angle = 2.0 * s.atan2(p[0]);
+    e * (angle / s)
+}
+
+/// One leg of a hexapod as the CSV reports it.
+#[derive(Clone, Debug)]
+struct Leg {
+    base: (BodyRef, Vector3<f64>),
+    platform: (BodyRef, Vector3<f64>),
+    actuator: usize,
+}
+
+/// Writes the trajectory CSV (an [`Observer`]).
+pub struct TrajectoryCsv<W: Write> {
+    out: W,
+    bodies: usize,
+    legs: Vec<Leg>,
+    line: String,
+}
+
+impl TrajectoryCsv<BufWriter<File>> {
+    /// Creates `path` and writes the header for `scene`.
+    pub fn create(path: &Path, scene: &Scene) -> std::io::Result<Self> {
+        TrajectoryCsv::new(BufWriter::new(File::create(path)?), scene)
+    }
+}
+
+impl<W: Write> TrajectoryCsv<W> {
+    /// Writes the header for `scene` to `out`.
+    pub fn new(mut out: W, scene: &Scene) -> std::io::Result<Self> {
+        let mut header = vec!["t".to_string()];
+        for b in &scene.bodies {
+            for c in ["x", "y", "z", "rx", "ry", "rz"] {
+                header.push(format!("{}.{c}", b.name));
+            }
+        }
+        let mut legs = Vec::new();
+        if let Some(h) = &scene.hexapod {
+            for (i, (&a, &b)) in h.base_points.iter().zip(&h.platform_points).enumerate() {
+                let name = &scene.actuators[h.actuators[i]].name;
+                for c in ["length", "rate", "force"] {
+                    header.push(format!("{name}.{c}"));
+                }
+                legs.push(Leg {
+                    base: (h.base, a),
+                    platform: (BodyRef::Body(h.platform), b),
+                    actuator: h.actuators[i],
+                });
+            }
+        }
+        header.push("phi_max".to_string());
+        header.push("energy".to_string());
+        writeln!(out, "{}", header.join(","))?;
+        out.flush()?;
+        Ok(TrajectoryCsv {
+            out,
+            bodies: scene.bodies.len(),
+            legs,
+            line: String::new(),
+        })
+    }
+
+    /// The writer (e.g. to read back what an in-memory CSV holds).
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+impl<W: Write> Observer for TrajectoryCsv<W> {
+    fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+        use std::fmt::Write as _;
+        let line = &mut self.line;
+        line.clear();
+        let mut push = |v: f64| {
+            let _ = write!(line, ",{v}");
+        };
+        for k in 0..self.bodies {
+            let r = body_position(s.q, k);
+            let rv = rotation_vector(&body_parameters(s.q, k));
+            r.iter().chain(rv.iter()).for_each(|&v| push(v));
+        }
+        for leg in &self.legs {
+            let (l, rate) = line_length_and_rate(
+                s.q,
+                s.qd,
+                (leg.base.0, &leg.base.1),
+                (leg.platform.0, &leg.platform.1),
+            );
+            push(l);
+            push(rate);
+            push(s.u[leg.actuator]);
+        }
+        push(s.constraint_residual);
+        push(s.energy);
+        writeln!(self.out, "{}{}", s.t, self.line)?;
+        self.out.flush()
+    }
+}
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Scene name.
+    pub scene: &'a str,
+    /// Run name.
+    pub run: &'a str,
+    /// Which model evaluated Eq. (3) (`generated` or `reference`).
+    pub model: &'a str,
+    /// Version of the `runtime` crate.
+    pub crate_version: &'static str,
+    /// The settings of the run.
+    pub settings: &'a SimulationSettings,
+    /// `ok`, or the error that stopped the run.
+    pub outcome: String,
+    /// Diagnostics (up to the failure, if any).
+    pub diagnostics: &'a Diagnostics,
+}
+
+/// Writes `summary` as pretty JSON to `path`.
+pub fn write_summary(path: &Path, summary: &Summary<'_>) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
+    std::fs::write(path, text + "\n")
+}
+
+/// The files of an output directory.
+pub fn output_files(dir: &Path) -> (PathBuf, PathBuf) {
+    (dir.join("trajectory.csv"), dir.join("summary.json"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model_spec::kinematics::{from_axis_angle, rotation};
+
+    #[test]
+    fn rotation_vector_inverts_axis_angle() {
+        let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
+        for angle in [1e-9, 0.3, 2.0, 3.1] {
+            let p = from_axis_angle(&axis, angle);
+            let rv = rotation_vector(&p);
+            assert!((rv - axis * angle).norm() < 1e-12, "{angle}: {rv}");
+            // and −p is the same rotation
+            assert!((rotation_vector(&-p) - rv).norm() < 1e-12);
+            assert!((rotation(&p) - rotation(&-p)).norm() < 1e-15);
+        }
+    }
+}
