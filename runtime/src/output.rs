@@ -99,7 +99,8 @@ impl<W: Write> Observer for TrajectoryCsv<W> {
         let line = &mut self.line;
         line.clear();
         let mut push = |v: f64| {
-            let _ = write!(line, ",{v}");
+            // `{:?}` is the shortest round-trip form, with an exponent for large and small values
+            let _ = write!(line, ",{v:?}");
         };
         for k in 0..self.bodies {
             let r = body_position(s.q, k);
@@ -119,7 +120,7 @@ impl<W: Write> Observer for TrajectoryCsv<W> {
         }
         push(s.constraint_residual);
         push(s.energy);
-        writeln!(self.out, "{}{}", s.t, self.line)?;
+        writeln!(self.out, "{:?}{}", s.t, self.line)?;
         self.out.flush()
     }
 }

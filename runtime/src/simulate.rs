@@ -173,7 +173,8 @@ pub enum SimulationError {
     /// The integrator or the constraint solver failed.
     #[error("at t = {t} s after {steps} steps and {rhs_evaluations} evaluations: {source}")]
     Step {
-        /// Time of the last good state, s.
+        /// Time at which the failure showed, s (the last good state, kept in
+        /// [`SimulationFailure::last_good`], is at or before it).
         t: f64,
         /// Accepted steps.
         steps: usize,
@@ -458,6 +459,9 @@ struct Run<'s, M: Model + ?Sized> {
     cables: usize,
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// The state of the output sample being written (kept apart from the last good state).
+    sample_q: Vec<f64>,
+    sample_qd: Vec<f64>,
     u: Vec<f64>,
     phi: Vec<f64>,
     jac_values: Vec<f64>,
@@ -498,26 +502,27 @@ impl<M: Model + ?Sized> Run<'_, M> {
         }
     }
 
-    /// Constraint residuals and energy at `(t, self.q, self.qd)`; returns (‖Φ‖∞, energy).
-    fn check_state<I: Inputs + ?Sized>(&mut self, t: f64, inputs: &I) -> (f64, f64) {
+    /// Constraint residuals and energy at `t` of the last good state (or, with `sample`, of the
+    /// sample state); returns (‖Φ‖∞, energy).
+    fn check_state<I: Inputs + ?Sized>(&mut self, t: f64, inputs: &I, sample: bool) -> (f64, f64) {
+        let (q, qd) = if sample {
+            (&self.sample_q, &self.sample_qd)
+        } else {
+            (&self.q, &self.qd)
+        };
         let layout = self.model.layout();
         let joints = layout.joint_constraints();
-        self.model.constraints(&self.q, t, &mut self.phi);
-        self.model.jacobian_values(&self.q, t, &mut self.jac_values);
-        jacobian_times(self.model, &self.jac_values, &self.qd, &mut self.rows);
+        self.model.constraints(q, t, &mut self.phi);
+        self.model.jacobian_values(q, t, &mut self.jac_values);
+        jacobian_times(self.model, &self.jac_values, qd, &mut self.rows);
         let d = &mut self.diagnostics;
         let joint_residual = max_abs(&self.phi[..joints]);
         d.max_constraint_residual = d.max_constraint_residual.max(joint_residual);
         d.max_norm_error = d.max_norm_error.max(max_abs(&self.phi[joints..]));
         d.max_velocity_residual = d.max_velocity_residual.max(max_abs(&self.rows));
-        let (kinetic, mut energy) = scene_energy(
-            self.model,
-            self.scene,
-            &self.q,
-            &self.qd,
-            &mut self.mass_blocks,
-        );
-        if let Some(p) = inputs.potential(self.scene, &self.q) {
+        let (kinetic, mut energy) =
+            scene_energy(self.model, self.scene, q, qd, &mut self.mass_blocks);
+        if let Some(p) = inputs.potential(self.scene, q) {
             energy += p;
         }
         self.max_kinetic = self.max_kinetic.max(kinetic);
@@ -553,6 +558,8 @@ pub fn simulate<M: Model + ?Sized>(
         cables,
         q: q0.to_vec(),
         qd: qd0.to_vec(),
+        sample_q: vec![0.0; n],
+        sample_qd: vec![0.0; n],
         u: vec![0.0; layout.actuators()],
         phi: vec![0.0; m],
         jac_values: vec![0.0; model.jacobian_pattern().len()],
@@ -636,7 +643,7 @@ pub fn simulate<M: Model + ?Sized>(
     // initial diagnostics, energy reference, first sample
     run.diagnostics.conservative =
         scene_is_conservative(scene) && ode.inputs_mut().potential(scene, &run.q).is_some();
-    let (residual, energy) = run.check_state(t0, ode.inputs_mut());
+    let (_, energy) = run.check_state(t0, ode.inputs_mut(), false);
     if run.diagnostics.conservative {
         run.diagnostics.energy = Some(EnergyDrift {
             initial: energy,
@@ -644,13 +651,27 @@ pub fn simulate<M: Model + ?Sized>(
             relative_drift: 0.0,
         });
     }
-    let emit = |run: &mut Run<M>, inputs: &mut dyn Events, t: f64, observer: &mut dyn Observer| {
-        let (residual, energy) = run.check_state(t, inputs);
-        inputs.actuator_forces(t, &run.q, &run.qd, &mut run.u);
+    // writes the sample state (`run.sample_q`, `run.sample_qd`) unless something in it is not finite
+    let emit = |run: &mut Run<M>,
+                inputs: &mut dyn Events,
+                t: f64,
+                observer: &mut dyn Observer,
+                stats: &Stats| {
+        let (residual, energy) = run.check_state(t, inputs, true);
+        inputs.actuator_forces(t, &run.sample_q, &run.sample_qd, &mut run.u);
+        let finite = [residual, energy]
+            .iter()
+            .chain(&run.sample_q)
+            .chain(&run.sample_qd)
+            .chain(&run.u)
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(step_error(t, stats, StepError::NonFinite { t }));
+        }
         let sample = Sample {
             t,
-            q: &run.q,
-            qd: &run.qd,
+            q: &run.sample_q,
+            qd: &run.sample_qd,
             u: &run.u,
             constraint_residual: residual,
             energy,
@@ -659,8 +680,9 @@ pub fn simulate<M: Model + ?Sized>(
             .sample(&sample)
             .map_err(|source| SimulationError::Output { t, source })
     };
-    let _ = residual;
-    if let Err(e) = emit(&mut run, ode.inputs_mut(), t0, observer) {
+    run.sample_q.copy_from_slice(&run.q);
+    run.sample_qd.copy_from_slice(&run.qd);
+    if let Err(e) = emit(&mut run, ode.inputs_mut(), t0, observer, integrator.stats()) {
         return Err(fail(&run, t0, e, Some(integrator.stats())));
     }
     let mut sample_index: u64 = 1;
@@ -787,7 +809,7 @@ pub fn simulate<M: Model + ?Sized>(
                 break;
             }
             integrator.interpolate(ts, &mut y_dense);
-            if let Err(e) = ode.full_state(ts, &y_dense, &mut run.q, &mut run.qd) {
+            if let Err(e) = ode.full_state(ts, &y_dense, &mut run.sample_q, &mut run.sample_qd) {
                 let stats = *integrator.stats();
                 return Err(fail(
                     &run,
@@ -796,21 +818,34 @@ pub fn simulate<M: Model + ?Sized>(
                     Some(&stats),
                 ));
             }
-            if let Err(e) = emit(&mut run, ode.inputs_mut(), ts, observer) {
-                return Err(fail(&run, ts, e, Some(integrator.stats())));
+            if let Err(e) = emit(&mut run, ode.inputs_mut(), ts, observer, integrator.stats()) {
+                return Err(fail(&run, t_before, e, Some(integrator.stats())));
             }
             sample_index += 1;
         }
-        ode.full_state(t_new, integrator.y(), &mut run.q, &mut run.qd)
-            .map_err(|e| {
-                fail(
-                    &run,
-                    t_before,
-                    step_error(t_new, integrator.stats(), e),
-                    Some(integrator.stats()),
-                )
-            })?;
-        run.check_state(t_new, ode.inputs_mut());
+        // the step-end state, checked before it becomes the last good one
+        if let Err(e) = ode.full_state(t_new, integrator.y(), &mut run.sample_q, &mut run.sample_qd)
+        {
+            let stats = *integrator.stats();
+            return Err(fail(
+                &run,
+                t_before,
+                step_error(t_new, &stats, e),
+                Some(&stats),
+            ));
+        }
+        let (_, energy) = run.check_state(t_new, ode.inputs_mut(), true);
+        if !energy.is_finite() {
+            let stats = *integrator.stats();
+            return Err(fail(
+                &run,
+                t_before,
+                step_error(t_new, &stats, StepError::NonFinite { t: t_new }),
+                Some(&stats),
+            ));
+        }
+        run.q.copy_from_slice(&run.sample_q);
+        run.qd.copy_from_slice(&run.sample_qd);
         t = t_new;
         run.diagnostics.t_final = t;
         let mut restart = false;
@@ -890,7 +925,15 @@ pub fn simulate<M: Model + ?Sized>(
     // a final sample at t_end when the grid missed it
     let last_sample = sample_time(sample_index - 1);
     if t_end - last_sample > 1e-9 * settings.output_interval {
-        if let Err(e) = emit(&mut run, ode.inputs_mut(), t_end, observer) {
+        run.sample_q.copy_from_slice(&run.q);
+        run.sample_qd.copy_from_slice(&run.qd);
+        if let Err(e) = emit(
+            &mut run,
+            ode.inputs_mut(),
+            t_end,
+            observer,
+            integrator.stats(),
+        ) {
             return Err(fail(&run, t_end, e, Some(integrator.stats())));
         }
     }
@@ -915,19 +958,6 @@ mod tests {
     use crate::ReferenceModel;
     use model_spec::Spring;
     use nalgebra::Vector4;
-
-    /// Keeps every sample (time and coordinates).
-    #[derive(Default)]
-    struct Recorder {
-        samples: Vec<(f64, Vec<f64>)>,
-    }
-
-    impl Observer for Recorder {
-        fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
-            self.samples.push((s.t, s.q.to_vec()));
-            Ok(())
-        }
-    }
 
     fn tight(method: Method, t_end: f64) -> SimulationSettings {
         SimulationSettings {
@@ -1148,15 +1178,18 @@ mod tests {
     fn an_absurd_step_stops_with_an_error_and_finite_output() {
         let (model, q0, qd0) = pendulum(0.5, 1.0);
         let scene = model.scene().clone();
+        // RK4 at h ω ≈ 3.5 (beyond its stability limit 2.8), no constraint handling: grows until the
+        // model's system matrix breaks down or the numbers overflow
         let mut settings = SimulationSettings {
             method: Method::Rk4,
-            t_end: 100.0,
+            handling: ConstraintHandling::None,
+            t_end: 1000.0,
             ..SimulationSettings::default()
         };
-        settings.step.fixed_step = Some(3.0);
+        settings.step.fixed_step = Some(0.8);
         settings.step.max_step = 10.0;
         let mut inputs = ConstantInputs::new(vec![]);
-        let mut recorder = Recorder::default();
+        let mut csv = crate::output::TrajectoryCsv::new(Vec::new(), &scene).unwrap();
         let failure = simulate(
             &model,
             &scene,
@@ -1167,19 +1200,24 @@ mod tests {
                 qd: qd0.clone(),
             },
             &settings,
-            &mut recorder,
+            &mut csv,
         )
         .expect_err("diverges");
         eprintln!("{failure}");
         let SimulationError::Step { t, .. } = failure.error else {
             panic!("a step error: {failure}")
         };
-        assert!(t < 100.0 && t == failure.last_good.state.t);
+        assert!(t > 0.0 && t < 1000.0 && t >= failure.last_good.state.t);
         assert!(failure.last_good.state.q.iter().all(|v| v.is_finite()));
-        assert!(recorder
-            .samples
-            .iter()
-            .all(|(t, q)| t.is_finite() && q.iter().all(|v| v.is_finite())));
+        let text = String::from_utf8(csv.into_inner()).unwrap();
+        let rows: Vec<&str> = text.lines().skip(1).collect();
+        assert!(!rows.is_empty(), "the samples before the failure are kept");
+        for row in rows {
+            for field in row.split(',') {
+                let v: f64 = field.parse().expect("a number");
+                assert!(v.is_finite(), "{row}");
+            }
+        }
     }
 }
 
@@ -1188,8 +1226,8 @@ mod fast_cabin_tests {
     use super::*;
     use crate::ReferenceModel;
 
-    fn fast_cabin() -> Scene {
-        let path = model_spec::find_scene("fast-cabin").expect("shipped scene");
+    fn shipped(name: &str) -> Scene {
+        let path = model_spec::find_scene(name).expect("shipped scene");
         Scene::load(&path).expect("valid scene")
     }
 
@@ -1213,7 +1251,7 @@ mod fast_cabin_tests {
 
     #[test]
     fn held_fast_cabin_with_the_reference_model_keeps_its_constraints() {
-        let scene = fast_cabin();
+        let scene = shipped("fast-cabin");
         let model = ReferenceModel::new(&scene);
         for handling in [
             ConstraintHandling::Partitioning,
@@ -1249,6 +1287,49 @@ mod fast_cabin_tests {
             );
             assert!(d.max_constraint_residual <= 1e-10);
             assert!(d.max_norm_error <= 1e-12);
+        }
+    }
+
+    #[test]
+    fn conservative_scene_keeps_its_energy_with_the_adaptive_methods() {
+        let scene = shipped("conservative");
+        let model = ReferenceModel::new(&scene);
+        let kick = &scene.settings.runs[0];
+        for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
+            let mut prepared = prepare_run(&model, &scene, kick).expect("run");
+            let settings = SimulationSettings {
+                method,
+                step: StepSettings {
+                    rtol: 1e-10,
+                    atol: 1e-10,
+                    ..StepSettings::default()
+                },
+                t_end: 3.0,
+                ..SimulationSettings::default()
+            };
+            let out = simulate(
+                &model,
+                &scene,
+                &mut prepared.inputs,
+                &prepared.start,
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let d = &out.diagnostics;
+            let e = d.energy.expect("conservative");
+            eprintln!(
+                "{}: {} steps, {} f, energy drift {:.2e} J ({:.2e} of the kinetic energy), |Φ| {:.1e}, wall {:.2} s",
+                method.name(),
+                d.integrator.accepted,
+                d.integrator.rhs_evaluations,
+                e.max_drift,
+                e.relative_drift,
+                d.max_constraint_residual,
+                d.wall_time_s
+            );
+            assert!(d.conservative);
+            assert!(e.relative_drift < 1e-6, "{}: {e:?}", method.name());
         }
     }
 }
