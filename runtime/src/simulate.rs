@@ -809,7 +809,13 @@ pub fn simulate<M: Model + ?Sized>(
                 break;
             }
             integrator.interpolate(ts, &mut y_dense);
-            if let Err(e) = ode.full_state(ts, &y_dense, &mut run.sample_q, &mut run.sample_qd) {
+            let mut sampled = ode.full_state(ts, &y_dense, &mut run.sample_q, &mut run.sample_qd);
+            if settings.handling == ConstraintHandling::Projection && sampled.is_ok() {
+                // the interpolant between projected step ends is off the manifold by about the
+                // tolerance: samples are projected as the step ends are
+                sampled = projector.project(model, ts, &mut run.sample_q, &mut run.sample_qd);
+            }
+            if let Err(e) = sampled {
                 let stats = *integrator.stats();
                 return Err(fail(
                     &run,
@@ -1249,45 +1255,86 @@ mod fast_cabin_tests {
         prepared
     }
 
-    #[test]
-    fn held_fast_cabin_with_the_reference_model_keeps_its_constraints() {
-        let scene = shipped("fast-cabin");
-        let model = ReferenceModel::new(&scene);
+    /// Runs the kicked `held` fast-cabin to `t_end` with Adams (the paper's method) and `handling`.
+    fn kicked_run<M: Model + ?Sized>(
+        model: &M,
+        scene: &Scene,
+        handling: ConstraintHandling,
+        t_end: f64,
+    ) -> Diagnostics {
+        let mut prepared = kicked_held(model, scene);
+        let settings = SimulationSettings {
+            method: Method::Adams,
+            handling,
+            t_end,
+            ..SimulationSettings::default()
+        };
+        let out = simulate(
+            model,
+            scene,
+            &mut prepared.inputs,
+            &prepared.start,
+            &settings,
+            &mut NoOutput,
+        )
+        .expect("runs");
+        let d = out.diagnostics;
+        eprintln!(
+            "{} to {t_end} s: {} steps, {} f, |Φ| {:.1e}, |Φq q̇| {:.1e}, |pᵀp − 1| {:.1e}, wall {:.2} s",
+            handling.name(),
+            d.integrator.accepted,
+            d.integrator.rhs_evaluations,
+            d.max_constraint_residual,
+            d.max_velocity_residual,
+            d.max_norm_error,
+            d.wall_time_s,
+        );
+        d
+    }
+
+    /// Partitioning and projection hold ‖Φ‖ ≤ 1e-10 and |pᵀp − 1| ≤ 1e-12 over `t_end`; without
+    /// handling the drift exceeds 1e-9 by `t_end` and grows (from `t_end / 4`).
+    pub(crate) fn constraints_hold_and_drift_without_handling<M: Model + ?Sized>(
+        model: &M,
+        scene: &Scene,
+        t_end: f64,
+    ) {
         for handling in [
             ConstraintHandling::Partitioning,
             ConstraintHandling::Projection,
         ] {
-            let mut prepared = kicked_held(&model, &scene);
-            let settings = SimulationSettings {
-                method: Method::Adams,
-                handling,
-                t_end: 1.0,
-                ..SimulationSettings::default()
-            };
-            let out = simulate(
-                &model,
-                &scene,
-                &mut prepared.inputs,
-                &prepared.start,
-                &settings,
-                &mut NoOutput,
-            )
-            .expect("runs");
-            let d = &out.diagnostics;
-            eprintln!(
-                "{}: {} steps, {} f, |Φ| {:.1e}, |Φq q̇| {:.1e}, |pᵀp − 1| {:.1e}, wall {:.2} s, energy {:?}",
-                handling.name(),
-                d.integrator.accepted,
-                d.integrator.rhs_evaluations,
-                d.max_constraint_residual,
-                d.max_velocity_residual,
-                d.max_norm_error,
-                d.wall_time_s,
-                d.energy
+            let d = kicked_run(model, scene, handling, t_end);
+            assert!(
+                d.max_constraint_residual <= 1e-10,
+                "{}: {d:?}",
+                handling.name()
             );
-            assert!(d.max_constraint_residual <= 1e-10);
-            assert!(d.max_norm_error <= 1e-12);
+            assert!(
+                d.max_velocity_residual <= 1e-10,
+                "{}: {d:?}",
+                handling.name()
+            );
+            assert!(d.max_norm_error <= 1e-12, "{}: {d:?}", handling.name());
         }
+        let drift = |t: f64| {
+            let d = kicked_run(model, scene, ConstraintHandling::None, t);
+            d.max_constraint_residual.max(d.max_norm_error)
+        };
+        let (early, late) = (drift(0.25 * t_end), drift(t_end));
+        assert!(
+            late > 1e-9,
+            "no handling drifts beyond the handled bounds: {late:e}"
+        );
+        assert!(
+            late > 2.0 * early,
+            "and the drift grows: {early:e} → {late:e}"
+        );
+    }
+
+    #[test]
+    fn kicked_fast_cabin_with_the_reference_model_keeps_its_constraints() {
+        let scene = shipped("fast-cabin");
+        constraints_hold_and_drift_without_handling(&ReferenceModel::new(&scene), &scene, 20.0);
     }
 
     #[test]
