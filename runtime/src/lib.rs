@@ -8,16 +8,19 @@
 
 pub mod cli;
 pub mod constraint_handling;
+pub mod controller;
 pub mod forces;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod simulate;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;
+pub mod wind;
 
 pub use model::{Layout, Model, ModelError};
 pub use reactions::{joint_reactions, JointReaction};
