@@ -89,8 +89,15 @@ impl ConstraintHandling {
 
 /// What a run adds to the model's own forces, evaluated at every right-hand side.
 pub trait Inputs {
-    /// The actuator forces `u` (N, one per actuator) at `(t, q, q̇)`.
-    fn actuator_forces(&mut self, t: f64, q: &[f64], qd: &[f64], u: &mut [f64]);
+    /// The actuator forces `u` (N, one per actuator) at `(t, q, q̇)`; an error (e.g. a controller
+    /// asked past the event it waits for) stops the run with [`StepError::Inputs`].
+    fn actuator_forces(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &mut [f64],
+    ) -> Result<(), String>;
 
     /// Adds further generalized forces (wind, …) to `out` (n entries). Default: none.
     fn add_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
@@ -123,8 +130,15 @@ impl ConstantInputs {
 }
 
 impl Inputs for ConstantInputs {
-    fn actuator_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], u: &mut [f64]) {
+    fn actuator_forces(
+        &mut self,
+        _t: f64,
+        _q: &[f64],
+        _qd: &[f64],
+        u: &mut [f64],
+    ) -> Result<(), String> {
         u.copy_from_slice(&self.u);
+        Ok(())
     }
 
     fn add_forces(&mut self, _t: f64, q: &[f64], _qd: &[f64], out: &mut [f64]) {
@@ -624,7 +638,9 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
 
     /// `q̈` at `(t, q, q̇)` into `self.qdd`.
     fn accelerations(&mut self, t: f64, q: &[f64], qd: &[f64]) -> Result<(), StepError> {
-        self.inputs.actuator_forces(t, q, qd, &mut self.u);
+        self.inputs
+            .actuator_forces(t, q, qd, &mut self.u)
+            .map_err(|message| StepError::Inputs { t, message })?;
         self.model
             .applied_forces(q, qd, t, &self.u, &mut self.forces);
         self.inputs.add_forces(t, q, qd, &mut self.forces);

@@ -65,8 +65,11 @@ pub trait Events: Inputs {
     }
 
     /// Applies the event at `t` (the integrator has stopped there); may change `q` and `q̇` (the loop
-    /// re-projects them onto the constraints before restarting).
-    fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], _qd: &mut [f64]) {}
+    /// re-projects them onto the constraints before restarting). An error stops the run with
+    /// [`SimulationError::Event`].
+    fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], _qd: &mut [f64]) -> Result<(), String> {
+        Ok(())
+    }
 
     /// Number of state functions of [`Events::state_functions`].
     fn state_function_count(&self) -> usize {
@@ -76,8 +79,16 @@ pub trait Events: Inputs {
     /// The state functions at `(t, q, q̇)`; a sign change is an event.
     fn state_functions(&self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
 
-    /// Applies the state event of function `index` at its root `t`.
-    fn apply_state_event(&mut self, _index: usize, _t: f64, _q: &mut [f64], _qd: &mut [f64]) {}
+    /// Applies the state event of function `index` at its root `t` (as [`Events::apply_time_event`]).
+    fn apply_state_event(
+        &mut self,
+        _index: usize,
+        _t: f64,
+        _q: &mut [f64],
+        _qd: &mut [f64],
+    ) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 impl Events for ConstantInputs {}
@@ -182,6 +193,14 @@ pub enum SimulationError {
         rhs_evaluations: usize,
         /// What failed.
         source: StepError,
+    },
+    /// An event handler failed.
+    #[error("event at t = {t} s failed: {message}")]
+    Event {
+        /// Time of the event, s.
+        t: f64,
+        /// What the handler reported.
+        message: String,
     },
     /// The observer could not write.
     #[error("writing the output at t = {t} s: {source}")]
@@ -658,7 +677,9 @@ pub fn simulate<M: Model + ?Sized>(
                 observer: &mut dyn Observer,
                 stats: &Stats| {
         let (residual, energy) = run.check_state(t, inputs, true);
-        inputs.actuator_forces(t, &run.sample_q, &run.sample_qd, &mut run.u);
+        inputs
+            .actuator_forces(t, &run.sample_q, &run.sample_qd, &mut run.u)
+            .map_err(|message| step_error(t, stats, StepError::Inputs { t, message }))?;
         let finite = [residual, energy]
             .iter()
             .chain(&run.sample_q)
@@ -855,12 +876,17 @@ pub fn simulate<M: Model + ?Sized>(
         t = t_new;
         run.diagnostics.t_final = t;
         let mut restart = false;
+        let mut applied: Result<(), String> = Ok(());
         if let Some((i, tr, new_side)) = pending_root {
             if tr == t_new {
                 side[i] = new_side;
                 if i >= run.cables {
-                    ode.inputs_mut()
-                        .apply_state_event(i - run.cables, t, &mut run.q, &mut run.qd);
+                    applied = ode.inputs_mut().apply_state_event(
+                        i - run.cables,
+                        t,
+                        &mut run.q,
+                        &mut run.qd,
+                    );
                 }
                 run.diagnostics.state_events.push(StateEvent {
                     t,
@@ -871,15 +897,27 @@ pub fn simulate<M: Model + ?Sized>(
                 restart = true;
             }
         }
-        if t < t_end
-            && ode
+        let time_event = ode
+            .inputs_mut()
+            .next_time_event(t_before)
+            .is_some_and(|te| te == t);
+        if applied.is_ok() && t < t_end && time_event {
+            applied = ode
                 .inputs_mut()
-                .next_time_event(t_before)
-                .is_some_and(|te| te == t)
-        {
-            ode.inputs_mut()
                 .apply_time_event(t, &mut run.q, &mut run.qd);
             run.diagnostics.time_events += 1;
+            restart = true;
+        }
+        if let Err(message) = applied {
+            return Err(fail(
+                &run,
+                t,
+                SimulationError::Event { t, message },
+                Some(integrator.stats()),
+            ));
+        }
+        if restart {
+            // an event may have moved the state off the constraints
             if let Err(e) = projector.project(model, t, &mut run.q, &mut run.qd) {
                 return Err(fail(
                     &run,
@@ -888,7 +926,6 @@ pub fn simulate<M: Model + ?Sized>(
                     Some(integrator.stats()),
                 ));
             }
-            restart = true;
         }
         if ode.needs_repartition() {
             if let Err(e) = ode.repartition(&run.q, t) {
@@ -1023,15 +1060,29 @@ mod tests {
     }
 
     impl Inputs for Kicks {
-        fn actuator_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _u: &mut [f64]) {}
+        fn actuator_forces(
+            &mut self,
+            _t: f64,
+            _q: &[f64],
+            _qd: &[f64],
+            _u: &mut [f64],
+        ) -> Result<(), String> {
+            Ok(())
+        }
     }
 
     impl Events for Kicks {
         fn next_time_event(&self, t: f64) -> Option<f64> {
             self.times.iter().copied().find(|&te| te > t)
         }
-        fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], qd: &mut [f64]) {
+        fn apply_time_event(
+            &mut self,
+            _t: f64,
+            _q: &mut [f64],
+            qd: &mut [f64],
+        ) -> Result<(), String> {
             qd[1] += self.kick;
+            Ok(())
         }
     }
 
@@ -1079,7 +1130,9 @@ mod tests {
             )
             .expect("runs");
             let (q1, mut qd1) = (first.state.q.clone(), first.state.qd.clone());
-            with_event.apply_time_event(1.0, &mut q1.clone(), &mut qd1);
+            with_event
+                .apply_time_event(1.0, &mut q1.clone(), &mut qd1)
+                .unwrap();
             settings.t_end = 2.0;
             let second = simulate(
                 &model,

@@ -178,7 +178,7 @@ impl Adams {
             self.h = self
                 .settings
                 .fixed_step
-                .unwrap_or_else(|| (self.t - self.t_prev).min(self.starter.proposed_step()));
+                .unwrap_or((self.t - self.t_prev).min(self.starter.proposed_step()));
         }
         Ok(())
     }

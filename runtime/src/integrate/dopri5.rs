@@ -176,28 +176,32 @@ impl Integrator for Dopri5 {
             c.fill(0.0);
         }
         self.cont[0].copy_from_slice(y);
-        self.h = match (self.settings.fixed_step, self.settings.initial_step) {
-            (Some(h), _) | (None, Some(h)) => h,
-            (None, None) => {
-                let [k1, k2, ..] = &mut self.k;
-                initial_step(
-                    sys,
-                    t,
-                    &self.y,
-                    k1,
-                    5,
-                    &self.settings,
-                    &mut self.stage,
-                    k2,
-                    &mut self.stats,
-                )?
-            }
-        };
+        // NaN: chosen by the first step, which knows how far it may look ahead
+        self.h = self
+            .settings
+            .fixed_step
+            .or(self.settings.initial_step)
+            .unwrap_or(f64::NAN);
         Ok(())
     }
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError> {
         let s = self.settings;
+        if self.h.is_nan() {
+            let [k1, k2, ..] = &mut self.k;
+            self.h = initial_step(
+                sys,
+                self.t,
+                &self.y,
+                k1,
+                5,
+                t_stop - self.t,
+                &s,
+                &mut self.stage,
+                k2,
+                &mut self.stats,
+            )?;
+        }
         let mut rejected_in_a_row = 0;
         loop {
             let (h, lands) = clip_step(self.t, self.h.min(s.max_step), t_stop);

@@ -97,6 +97,14 @@ pub enum StepError {
         /// Consecutive failures.
         failures: usize,
     },
+    /// The run's inputs (actuator forces) could not be evaluated.
+    #[error("inputs failed at t = {t} s: {message}")]
+    Inputs {
+        /// Time, s.
+        t: f64,
+        /// What the inputs reported.
+        message: String,
+    },
     /// The state or its derivative became NaN or infinite.
     #[error("non-finite state or derivative at t = {t} s")]
     NonFinite {
@@ -193,6 +201,8 @@ pub trait Integrator {
     fn name(&self) -> &'static str;
 
     /// (Re)starts at `(t, y)`, discarding any history (a multistep method starts over with its starter).
+    /// Evaluates `f` at `t` only; the first step size is chosen in the first [`Integrator::step`],
+    /// which never evaluates `f` beyond its `t_stop` (event handlers rely on this).
     fn start(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError>;
 
     /// Takes one accepted step, never beyond `t_stop`; a step that reaches `t_stop` ends on it exactly.
@@ -284,7 +294,8 @@ fn check_finite(t: f64, v: &[f64]) -> Result<(), StepError> {
 }
 
 /// Hairer's starting-step estimate (`hinit` of DOPRI5) for a method of order `order`: uses `f0` and one
-/// more evaluation, written into `scratch_y`/`scratch_f`.
+/// more evaluation (at most `horizon` ahead of `t`, so that nothing is evaluated past the next stop),
+/// written into `scratch_y`/`scratch_f`.
 #[allow(clippy::too_many_arguments)]
 fn initial_step(
     sys: &mut dyn OdeSystem,
@@ -292,6 +303,7 @@ fn initial_step(
     y: &[f64],
     f0: &[f64],
     order: i32,
+    horizon: f64,
     s: &StepSettings,
     scratch_y: &mut [f64],
     scratch_f: &mut [f64],
@@ -312,7 +324,7 @@ fn initial_step(
     } else {
         0.01 * d0 / d1
     };
-    h = h.min(s.max_step);
+    h = h.min(s.max_step).min(horizon);
     for i in 0..y.len() {
         scratch_y[i] = y[i] + h * f0[i];
     }

@@ -311,26 +311,32 @@ impl Integrator for Radau5 {
         self.last_rejected = false;
         self.jacobian_valid = false;
         self.eta = 1.0;
-        self.h = match (self.settings.fixed_step, self.settings.initial_step) {
-            (Some(h), _) | (None, Some(h)) => h,
-            (None, None) => initial_step(
-                sys,
-                t,
-                y,
-                &self.f0,
-                5,
-                &self.settings,
-                &mut self.stage_y,
-                &mut self.scratch,
-                &mut self.stats,
-            )?,
-        };
+        // NaN: chosen by the first step, which knows how far it may look ahead
+        self.h = self
+            .settings
+            .fixed_step
+            .or(self.settings.initial_step)
+            .unwrap_or(f64::NAN);
         Ok(())
     }
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError> {
         let s = self.settings;
         let n = self.dim();
+        if self.h.is_nan() {
+            self.h = initial_step(
+                sys,
+                self.t,
+                &self.y,
+                &self.f0,
+                5,
+                t_stop - self.t,
+                &s,
+                &mut self.stage_y,
+                &mut self.scratch,
+                &mut self.stats,
+            )?;
+        }
         let mut rejected_in_a_row = 0;
         loop {
             let (h, lands) = clip_step(self.t, self.h.min(s.max_step), t_stop);

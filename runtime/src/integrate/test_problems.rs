@@ -222,4 +222,46 @@ mod tests {
         // an explicit method needs about |λ| t / 3.3 ≈ 3e6 steps here
         assert!(st.accepted < 500, "{} steps", st.accepted);
     }
+
+    /// [`Smooth`], remembering the latest time it was evaluated at.
+    struct Watched {
+        latest: f64,
+    }
+
+    impl OdeSystem for Watched {
+        fn dim(&self) -> usize {
+            4
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StepError> {
+            self.latest = self.latest.max(t);
+            Smooth.rhs(t, y, dy)
+        }
+    }
+
+    #[test]
+    fn no_method_evaluates_past_its_stop() {
+        for method in Method::ALL {
+            let settings = StepSettings {
+                max_step: 10.0,
+                ..StepSettings::default()
+            };
+            let mut integ = method.build(4, settings);
+            let mut sys = Watched { latest: 0.0 };
+            let stops = [1e-4, 0.3, 0.30001, 2.0];
+            integ.start(&mut sys, 0.0, &Smooth::exact(0.0)).unwrap();
+            for stop in stops {
+                while integ.t() < stop {
+                    integ.step(&mut sys, stop).unwrap();
+                    assert!(
+                        sys.latest <= stop * (1.0 + 1e-15),
+                        "{}: {} > {stop}",
+                        method.name(),
+                        sys.latest
+                    );
+                }
+                assert_eq!(integ.t(), stop);
+                integ.start(&mut sys, stop, &integ.y().to_vec()).unwrap();
+            }
+        }
+    }
 }
