@@ -179,13 +179,12 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         let d = diagnostics;
         let s = &d.integrator;
         println!(
-            "{} / {}: {} to t = {} s ({} with {})",
+            "{} / {} with {} and {}: reached t = {} s",
             scene.name,
             run.name,
-            outcome,
-            d.t_final,
             method.name(),
-            handling.name()
+            handling.name(),
+            d.t_final
         );
         println!(
             "  steps {} accepted, {} rejected; {} evaluations; step {:.3e} … {:.3e} s; wall {:.2} s",

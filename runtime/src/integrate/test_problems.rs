@@ -260,7 +260,8 @@ mod tests {
                     );
                 }
                 assert_eq!(integ.t(), stop);
-                integ.start(&mut sys, stop, &integ.y().to_vec()).unwrap();
+                let y = integ.y().to_owned();
+                integ.start(&mut sys, stop, &y).unwrap();
             }
         }
     }
