@@ -1053,6 +1053,55 @@ mod tests {
         }
     }
 
+    #[test]
+    fn partitioning_repartitions_a_wide_swing_and_agrees_with_projection() {
+        // tilted by 1.3 rad and spinning: the pendulum sweeps through poses where the first choice
+        // of dependent coordinates becomes ill-conditioned
+        let (model, q0, qd0) = pendulum(1.3, 4.0);
+        let scene = model.scene().clone();
+        let start = State {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+        };
+        let mut finals = Vec::new();
+        for handling in [
+            ConstraintHandling::Partitioning,
+            ConstraintHandling::Projection,
+        ] {
+            let mut settings = tight(Method::Dopri5, 10.0);
+            settings.handling = handling;
+            let mut inputs = ConstantInputs::new(vec![]);
+            let out = simulate(
+                &model,
+                &scene,
+                &mut inputs,
+                &start,
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            eprintln!(
+                "{}: {} repartitions, |Φ| {:.1e}",
+                handling.name(),
+                out.diagnostics.repartitions,
+                out.diagnostics.max_constraint_residual
+            );
+            if handling == ConstraintHandling::Partitioning {
+                assert!(out.diagnostics.repartitions > 0);
+            }
+            assert!(out.diagnostics.max_constraint_residual <= 1e-10);
+            finals.push(out.state.q);
+        }
+        let diff = finals[0]
+            .iter()
+            .zip(&finals[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!("partitioning vs projection after 10 s: {diff:.1e}");
+        assert!(diff < 1e-6, "{diff}");
+    }
+
     /// Constant (zero) inputs with a velocity kick at given times.
     struct Kicks {
         times: Vec<f64>,

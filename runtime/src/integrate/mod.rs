@@ -120,7 +120,7 @@ pub struct StepSettings {
     pub rtol: f64,
     /// Absolute tolerance (same units as `y`). Default `1e-10`.
     pub atol: f64,
-    /// Fixed step size, s. RK4 always steps with it (default `1e-3` s when `None`); for the adaptive
+    /// Fixed step size, s. RK4 always steps with it (default `1e-2` s when `None`); for the adaptive
     /// methods it switches the error control off (convergence studies). Default `None`.
     pub fixed_step: Option<f64>,
     /// First step, s; `None` lets the integrator choose (Hairer's starting-step estimate). Default `None`.

@@ -4,7 +4,7 @@ use super::{check_finite, clip_step, Integrator, OdeSystem, Stats, StepError, St
 
 /// Fixed-step RK4 (4 evaluations of `f` per step, one more when a projection moves the state).
 /// Dense output: the cubic Hermite interpolant of the step's end values and slopes (order 3, error
-/// `O(h⁴)`). The step is [`StepSettings::fixed_step`] (default `1e-3` s), shortened to land on stops.
+/// `O(h⁴)`). The step is [`StepSettings::fixed_step`] (default `1e-2` s), shortened to land on stops.
 #[derive(Clone, Debug)]
 pub struct Rk4 {
     h: f64,
@@ -26,7 +26,7 @@ impl Rk4 {
     pub fn new(dim: usize, settings: StepSettings) -> Self {
         let v = || vec![0.0; dim];
         Rk4 {
-            h: settings.fixed_step.unwrap_or(1e-3),
+            h: settings.fixed_step.unwrap_or(1e-2),
             t: 0.0,
             t_prev: 0.0,
             y: v(),
