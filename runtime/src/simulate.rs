@@ -59,7 +59,9 @@ impl Default for SimulationSettings {
 /// Discontinuities of a run beyond the model: known-time events and state functions. Every
 /// [`Events`] is also the run's [`Inputs`], so an event can change the actuator forces.
 pub trait Events: Inputs {
-    /// The first event time strictly after `t`, s (None: no more).
+    /// The time of the next event not yet applied, at or after `t`, s (None: no more). The loop
+    /// integrates up to it, lands on it exactly and calls [`Events::apply_time_event`], after which
+    /// this must name a later time. An event at the start time is applied before the first step.
     fn next_time_event(&self, _t: f64) -> Option<f64> {
         None
     }
@@ -723,7 +725,84 @@ pub fn simulate<M: Model + ?Sized>(
 
     let t_end = settings.t_end;
     let mut t = t0;
-    while t < t_end {
+    let mut restart = false;
+    loop {
+        // known-time events due now (the start included), each applied once
+        let mut due = 0;
+        while t < t_end {
+            match ode.inputs_mut().next_time_event(t) {
+                Some(te) if te <= t => {}
+                _ => break,
+            }
+            due += 1;
+            let applied = if due > 100 {
+                Err(
+                    "next_time_event keeps returning the same time: the event is never consumed"
+                        .to_string(),
+                )
+            } else {
+                ode.inputs_mut()
+                    .apply_time_event(t, &mut run.q, &mut run.qd)
+            };
+            if let Err(message) = applied {
+                return Err(fail(
+                    &run,
+                    t,
+                    SimulationError::Event { t, message },
+                    Some(integrator.stats()),
+                ));
+            }
+            run.diagnostics.time_events += 1;
+            restart = true;
+        }
+        if restart && t < t_end {
+            // an event may have moved the state off the constraints
+            if let Err(e) = projector.project(model, t, &mut run.q, &mut run.qd) {
+                return Err(fail(
+                    &run,
+                    t,
+                    step_error(t, integrator.stats(), e),
+                    Some(integrator.stats()),
+                ));
+            }
+            if ode.needs_repartition() {
+                if let Err(e) = ode.repartition(&run.q, t) {
+                    return Err(fail(
+                        &run,
+                        t,
+                        step_error(t, integrator.stats(), e),
+                        Some(integrator.stats()),
+                    ));
+                }
+                run.diagnostics.repartitions += 1;
+            }
+            ode.state_of(&run.q, &run.qd, &mut y);
+            if let Err(e) = integrator.start(&mut ode, t, &y) {
+                return Err(fail(
+                    &run,
+                    t,
+                    step_error(t, integrator.stats(), e),
+                    Some(integrator.stats()),
+                ));
+            }
+            run.diagnostics.restarts += 1;
+            // an event may have moved the state: the functions start from where it is now
+            let (q_now, qd_now) = (run.q.clone(), run.qd.clone());
+            run.state_functions(ode.inputs_mut(), t, &q_now, &qd_now, &mut g_trial);
+            for i in 0..count {
+                if sign(g_trial[i]) != 0
+                    && sign(g_trial[i]) != sign(run.g[i])
+                    && sign(run.g[i]) == side[i]
+                {
+                    side[i] = sign(g_trial[i]);
+                }
+            }
+            run.g.copy_from_slice(&g_trial);
+        }
+        restart = false;
+        if t >= t_end {
+            break;
+        }
         let mut t_stop = t_end;
         if let Some(te) = ode.inputs_mut().next_time_event(t) {
             if te > t && te < t_stop {
@@ -875,7 +954,6 @@ pub fn simulate<M: Model + ?Sized>(
         run.qd.copy_from_slice(&run.sample_qd);
         t = t_new;
         run.diagnostics.t_final = t;
-        let mut restart = false;
         let mut applied: Result<(), String> = Ok(());
         if let Some((i, tr, new_side)) = pending_root {
             if tr == t_new {
@@ -897,17 +975,6 @@ pub fn simulate<M: Model + ?Sized>(
                 restart = true;
             }
         }
-        let time_event = ode
-            .inputs_mut()
-            .next_time_event(t_before)
-            .is_some_and(|te| te == t);
-        if applied.is_ok() && t < t_end && time_event {
-            applied = ode
-                .inputs_mut()
-                .apply_time_event(t, &mut run.q, &mut run.qd);
-            run.diagnostics.time_events += 1;
-            restart = true;
-        }
         if let Err(message) = applied {
             return Err(fail(
                 &run,
@@ -916,54 +983,8 @@ pub fn simulate<M: Model + ?Sized>(
                 Some(integrator.stats()),
             ));
         }
-        if restart {
-            // an event may have moved the state off the constraints
-            if let Err(e) = projector.project(model, t, &mut run.q, &mut run.qd) {
-                return Err(fail(
-                    &run,
-                    t,
-                    step_error(t, integrator.stats(), e),
-                    Some(integrator.stats()),
-                ));
-            }
-        }
-        if ode.needs_repartition() {
-            if let Err(e) = ode.repartition(&run.q, t) {
-                return Err(fail(
-                    &run,
-                    t,
-                    step_error(t, integrator.stats(), e),
-                    Some(integrator.stats()),
-                ));
-            }
-            run.diagnostics.repartitions += 1;
-            restart = true;
-        }
+        restart |= ode.needs_repartition();
         run.g.copy_from_slice(&g_new);
-        if restart && t < t_end {
-            ode.state_of(&run.q, &run.qd, &mut y);
-            if let Err(e) = integrator.start(&mut ode, t, &y) {
-                return Err(fail(
-                    &run,
-                    t,
-                    step_error(t, integrator.stats(), e),
-                    Some(integrator.stats()),
-                ));
-            }
-            run.diagnostics.restarts += 1;
-            // an event may have moved the state: start the functions from where it is now
-            let (q_now, qd_now) = (run.q.clone(), run.qd.clone());
-            run.state_functions(ode.inputs_mut(), t, &q_now, &qd_now, &mut g_trial);
-            for i in 0..count {
-                if sign(g_trial[i]) != 0
-                    && sign(g_trial[i]) != sign(run.g[i])
-                    && sign(run.g[i]) == side[i]
-                {
-                    side[i] = sign(g_trial[i]);
-                }
-            }
-            run.g.copy_from_slice(&g_trial);
-        }
     }
     // a final sample at t_end when the grid missed it
     let last_sample = sample_time(sample_index - 1);
@@ -1105,6 +1126,7 @@ mod tests {
     /// Constant (zero) inputs with a velocity kick at given times.
     struct Kicks {
         times: Vec<f64>,
+        applied: usize,
         kick: f64,
     }
 
@@ -1122,7 +1144,10 @@ mod tests {
 
     impl Events for Kicks {
         fn next_time_event(&self, t: f64) -> Option<f64> {
-            self.times.iter().copied().find(|&te| te > t)
+            self.times[self.applied..]
+                .iter()
+                .copied()
+                .find(|&te| te >= t)
         }
         fn apply_time_event(
             &mut self,
@@ -1131,19 +1156,22 @@ mod tests {
             qd: &mut [f64],
         ) -> Result<(), String> {
             qd[1] += self.kick;
+            self.applied += 1;
             Ok(())
         }
     }
 
     #[test]
-    fn an_event_at_one_second_equals_two_chained_runs() {
+    fn events_at_the_start_and_at_one_second_equal_chained_runs() {
         let (model, q0, qd0) = pendulum(0.5, 1.0);
         let scene = model.scene().clone();
         for method in [Method::Dopri5, Method::Adams, Method::Rk4] {
             let mut settings = tight(method, 2.0);
             settings.step.fixed_step = (method == Method::Rk4).then_some(1e-3);
+            // kicks at the start and at 1 s
             let mut with_event = Kicks {
-                times: vec![1.0],
+                times: vec![0.0, 1.0],
+                applied: 0,
                 kick: 0.4,
             };
             let one = simulate(
@@ -1159,9 +1187,12 @@ mod tests {
                 &mut NoOutput,
             )
             .expect("runs");
-            assert_eq!(one.diagnostics.time_events, 1);
+            assert_eq!(one.diagnostics.time_events, 2);
+            let mut qd_kicked = qd0.clone();
+            qd_kicked[1] += 0.4;
             let mut none = Kicks {
                 times: vec![],
+                applied: 0,
                 kick: 0.0,
             };
             settings.t_end = 1.0;
@@ -1172,7 +1203,7 @@ mod tests {
                 &State {
                     t: 0.0,
                     q: q0.clone(),
-                    qd: qd0.clone(),
+                    qd: qd_kicked,
                 },
                 &settings,
                 &mut NoOutput,
