@@ -729,11 +729,12 @@ pub fn simulate<M: Model + ?Sized>(
     loop {
         // known-time events due now (the start included), each applied once
         let mut due = 0;
-        while t < t_end {
-            match ode.inputs_mut().next_time_event(t) {
-                Some(te) if te <= t => {}
-                _ => break,
-            }
+        while t < t_end
+            && ode
+                .inputs_mut()
+                .next_time_event(t)
+                .is_some_and(|te| te <= t)
+        {
             due += 1;
             let applied = if due > 100 {
                 Err(
