@@ -150,7 +150,7 @@ pub struct EnergyDrift {
 }
 
 /// What a run did.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Diagnostics {
     /// Integrator counters (summed over restarts).
     pub integrator: Stats,

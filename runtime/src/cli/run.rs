@@ -149,6 +149,18 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         bar,
         t_start: prepared.start.t,
     };
+    // a summary from the start, so that an interrupted run still says what it was
+    let nothing_yet = crate::simulate::Diagnostics::default();
+    let running = Summary {
+        scene: &scene.name,
+        run: &run.name,
+        model: &args.model,
+        crate_version: env!("CARGO_PKG_VERSION"),
+        settings: &settings,
+        outcome: "running".to_string(),
+        diagnostics: &nothing_yet,
+    };
+    write_summary(&summary_path, &running).map_err(io(&summary_path))?;
     let start = prepared.start.clone();
     let result = simulate(
         model.as_ref(),
@@ -166,13 +178,9 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         Err(failure) => (failure.to_string(), &failure.last_good.diagnostics, true),
     };
     let summary = Summary {
-        scene: &scene.name,
-        run: &run.name,
-        model: &args.model,
-        crate_version: env!("CARGO_PKG_VERSION"),
-        settings: &settings,
         outcome: outcome.clone(),
         diagnostics,
+        ..running
     };
     write_summary(&summary_path, &summary).map_err(io(&summary_path))?;
     if !args.quiet {
