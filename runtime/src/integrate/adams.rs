@@ -15,9 +15,11 @@
 //!
 //! All integrals are exact integrals of polynomials in `x = (s − t_n)/h`, so any step sequence is
 //! handled without interpolating back to equal spacing. The same estimates for orders `k − 1` and
-//! `k + 1` choose the next order (raised only after `k + 1` steps at the current one); the step ratio
-//! stays within `[0.5, 2]` on accepted steps. Dense output integrates the corrector's interpolant
-//! back from `t_{n+1}`.
+//! `k + 1` choose the next order (raised only after `k + 1` steps at the current one). The step
+//! follows Shampine & Gordon: kept constant while the estimate lies between 2^-(k+2) and 1/2, doubled
+//! below, reduced (by 0.5–0.9) above; a rejection retries with the better of orders `k` and `k − 1`,
+//! and with the lowest order after three in a row. Dense output integrates the corrector's
+//! interpolant back from `t_{n+1}`.
 
 use super::dopri5::Dopri5;
 use super::{
@@ -289,15 +291,25 @@ impl Integrator for Adams {
                 0.0
             };
             if err > 1.0 {
-                self.scratch = scratch;
+                // retry with the order (k or k − 1) whose estimate allows the larger step; after
+                // three failures in a row fall back to the lowest order (Shampine–Gordon)
                 self.own.rejected += 1;
                 rejected_in_a_row += 1;
-                let factor = (0.9 * err.powf(-1.0 / (k as f64 + 1.0))).clamp(0.1, 0.9);
-                self.h = h * factor;
-                if rejected_in_a_row >= 2 && k > self.min_order {
-                    self.order = k - 1;
+                let mut ratio = err.powf(-1.0 / (k as f64 + 1.0));
+                if k > self.min_order {
+                    let lower = err_of(self, k - 1, &mut scratch).powf(-1.0 / k as f64);
+                    if lower > ratio {
+                        ratio = lower;
+                        self.order = k - 1;
+                        self.steps_at_order = 0;
+                    }
+                }
+                if rejected_in_a_row >= 3 {
+                    self.order = self.min_order;
                     self.steps_at_order = 0;
                 }
+                self.scratch = scratch;
+                self.h = h * (0.9 * ratio).clamp(0.1, 0.9);
                 continue;
             }
             // order and step for the next step, from the predicted-point differences
@@ -344,10 +356,17 @@ impl Integrator for Adams {
                 self.steps_at_order = 0;
             }
             if adaptive {
-                let mut factor = (0.9 * best).clamp(0.5, 2.0);
-                if (1.0..1.2).contains(&factor) {
-                    factor = 1.0;
-                }
+                // Shampine–Gordon: keep h unless the estimate for the next order, aimed at half
+                // the tolerance, allows doubling it or asks for less
+                let p = self.order as f64 + 1.0;
+                let half = 0.5f64.powf(1.0 / p);
+                let factor = if best * half >= 2.0 {
+                    2.0
+                } else if best * half < 1.0 {
+                    (0.9 * best * half).clamp(0.5, 0.9)
+                } else {
+                    1.0
+                };
                 let shortened = h < self.h;
                 self.h = if shortened {
                     self.h.max(h * factor)
