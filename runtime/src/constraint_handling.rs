@@ -37,6 +37,9 @@ use model_spec::{BodyRef, Load};
 pub const POSITION_TOLERANCE: f64 = 1e-13;
 /// Tolerance on `Φ_q q̇` relative to `1 + ‖q̇‖∞` (m/s or 1/s).
 pub const VELOCITY_TOLERANCE: f64 = 1e-13;
+/// A Newton correction this small relative to `1 + ‖q‖∞` means the residual is at round-off level
+/// (for scenes whose coordinates are too large for [`POSITION_TOLERANCE`] to be reachable).
+const ROUNDOFF: f64 = 4.0 * f64::EPSILON;
 /// Newton iterations before a [`StepError::ConstraintNewton`].
 const MAX_NEWTON: usize = 20;
 /// Re-partition when Φ_u's pivot ratio falls below this fraction of its value at partition time.
@@ -185,6 +188,7 @@ pub struct Projector {
     jac_values: Vec<f64>,
     jac: Vec<f64>,
     rows: Vec<f64>,
+    correction: Vec<f64>,
     normal_lu: DenseLu,
     newton_iterations: usize,
 }
@@ -201,6 +205,7 @@ impl Projector {
             jac_values: vec![0.0; model.jacobian_pattern().len()],
             jac: vec![0.0; m * n],
             rows: vec![0.0; m],
+            correction: vec![0.0; n],
             normal_lu: DenseLu::new(m),
             newton_iterations: 0,
         }
@@ -237,10 +242,17 @@ impl Projector {
             }
             self.factor_normal(model, q, t)?;
             self.normal_lu.solve(&mut self.phi);
+            self.correction.fill(0.0);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
-                q[c] -= v * self.phi[r];
+                self.correction[c] += v * self.phi[r];
+            }
+            for (q, dq) in q.iter_mut().zip(&self.correction) {
+                *q -= dq;
             }
             self.newton_iterations += 1;
+            if max_abs(&self.correction) <= ROUNDOFF * (1.0 + max_abs(q)) {
+                break;
+            }
         }
         // velocities with Φ_q at the corrected positions
         self.factor_normal(model, q, t)?;
@@ -598,6 +610,9 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
                 self.q[c] -= self.phi[j];
             }
             self.newton_iterations += 1;
+            if max_abs(&self.phi) <= ROUNDOFF * (1.0 + max_abs(&self.q)) {
+                break;
+            }
         }
         // velocities: Φ_u u̇ = −Φ_v v̇, refined against the exact Φ_q
         let q = std::mem::take(&mut self.q);
