@@ -13,6 +13,23 @@
 //!   (not discarded) steps, handed to an [`Observer`] together with diagnostics.
 //!
 //! Diagnostics (max ‖Φ‖, ‖Φ_q q̇‖, |pᵀp − 1|, energy) are evaluated at every accepted step end.
+//!
+//! ```
+//! use runtime::simulate::{prepare_run, simulate, NoOutput, SimulationSettings};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let scene = model_spec::Scene::load(&model_spec::find_scene("pendulum")?)?;
+//! let model = runtime::ReferenceModel::new(&scene);
+//! let mut run = prepare_run(&model, &scene, &scene.settings.runs[0])?;
+//! let settings = SimulationSettings { t_end: 1.0, ..SimulationSettings::default() };
+//! let done = simulate(&model, &scene, &mut run.inputs, &run.start, &settings, &mut NoOutput)?;
+//! assert_eq!(done.state.t, 1.0);
+//! assert!(done.diagnostics.max_constraint_residual <= 1e-10);
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! A controller plugs in by implementing [`Events`] (and so [`Inputs`]): its samples and lags are
+//! time events, its forces come from [`Inputs::actuator_forces`], the wind from [`Inputs::add_forces`].
 
 use std::time::Instant;
 
