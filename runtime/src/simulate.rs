@@ -1141,6 +1141,65 @@ mod tests {
         assert!(diff < 1e-6, "{diff}");
     }
 
+    #[test]
+    fn radau5_steps_over_a_stiff_damper_that_slows_the_explicit_methods() {
+        // the pendulum with a stiff, heavily damped spring from its bob to the ground: a fast mode
+        // of about −c/m = −3000 1/s that an explicit method must resolve for stability
+        let (model, q0, qd0) = pendulum(0.4, 0.0);
+        let mut scene = model.scene().clone();
+        let bob = Vector3::new(q0[0], q0[1], q0[2]);
+        scene.springs.push(Spring {
+            name: "stiff".to_string(),
+            body_i: BodyRef::Ground,
+            point_i: bob + Vector3::new(0.0, 1.0, 0.0),
+            body_j: BodyRef::Body(0),
+            point_j: Vector3::zeros(),
+            stiffness: 1e5,
+            damping: 1e4,
+            rest_length: 1.0,
+            tension_only: false,
+        });
+        let model = ReferenceModel::new(&scene);
+        let start = State {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+        };
+        let mut steps = Vec::new();
+        for method in [Method::Dopri5, Method::Radau5] {
+            let mut settings = tight(method, 2.0);
+            settings.step.rtol = 1e-6;
+            settings.step.atol = 1e-6;
+            let mut inputs = ConstantInputs::new(vec![]);
+            let out = simulate(
+                &model,
+                &scene,
+                &mut inputs,
+                &start,
+                &settings,
+                &mut NoOutput,
+            )
+            .expect("runs");
+            let st = out.diagnostics.integrator;
+            eprintln!(
+                "{}: {} steps, {} rejected, {} f, {} Newton, {} Jacobians",
+                method.name(),
+                st.accepted,
+                st.rejected,
+                st.rhs_evaluations,
+                st.newton_iterations,
+                st.jacobian_evaluations
+            );
+            steps.push(st.accepted);
+        }
+        assert!(
+            steps[1] * 10 < steps[0],
+            "radau5 {} vs dopri5 {} steps",
+            steps[1],
+            steps[0]
+        );
+    }
+
     /// Constant (zero) inputs with a velocity kick at given times.
     struct Kicks {
         times: Vec<f64>,
