@@ -166,6 +166,27 @@ pub struct EnergyDrift {
     pub relative_drift: f64,
 }
 
+/// The hexapod's leg lengths over a run (SCENE.md: a report flags any excursion from the stroke).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StrokeReport {
+    /// The stroke limits, m.
+    pub limits: [f64; 2],
+    /// Shortest leg length seen, m.
+    pub min_length: f64,
+    /// Longest leg length seen, m.
+    pub max_length: f64,
+    /// Whether some leg left the stroke.
+    pub excursion: bool,
+}
+
+impl StrokeReport {
+    fn record(&mut self, length: f64) {
+        self.min_length = self.min_length.min(length);
+        self.max_length = self.max_length.max(length);
+        self.excursion |= length < self.limits[0] || length > self.limits[1];
+    }
+}
+
 /// What a run did.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Diagnostics {
@@ -191,6 +212,8 @@ pub struct Diagnostics {
     pub conservative: bool,
     /// Energy drift when conservative.
     pub energy: Option<EnergyDrift>,
+    /// Leg lengths against the stroke limits, for a scene with a hexapod.
+    pub stroke: Option<StrokeReport>,
     /// Time reached, s.
     pub t_final: f64,
     /// Wall-clock time, s.
@@ -564,6 +587,12 @@ impl<M: Model + ?Sized> Run<'_, M> {
             energy += p;
         }
         self.max_kinetic = self.max_kinetic.max(kinetic);
+        if let (Some(h), Some(stroke)) = (&self.scene.hexapod, &mut self.diagnostics.stroke) {
+            for (a, b) in h.base_points.iter().zip(&h.platform_points) {
+                let d = world_point(q, h.base, a) - world_point(q, BodyRef::Body(h.platform), b);
+                stroke.record(d.norm());
+            }
+        }
         if let Some(e) = &mut self.diagnostics.energy {
             e.max_drift = e.max_drift.max((energy - e.initial).abs());
             e.relative_drift = e.max_drift / self.max_kinetic;
@@ -616,6 +645,12 @@ pub fn simulate<M: Model + ?Sized>(
             max_norm_error: 0.0,
             conservative: false,
             energy: None,
+            stroke: scene.hexapod.as_ref().map(|h| StrokeReport {
+                limits: h.stroke,
+                min_length: f64::INFINITY,
+                max_length: 0.0,
+                excursion: false,
+            }),
             t_final: t0,
             wall_time_s: 0.0,
         },

@@ -92,6 +92,9 @@ fn run_writes_the_trajectory_and_the_summary() {
             <= 1e-10
     );
     assert!(summary["crate_version"].is_string());
+    let stroke = &summary["diagnostics"]["stroke"];
+    assert_eq!(stroke["excursion"], false);
+    assert!((stroke["max_length"].as_f64().unwrap() - 7.8085).abs() < 1e-3);
 }
 
 #[test]
