@@ -212,6 +212,20 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 e.max_drift, e.relative_drift
             );
         }
+        if let Some(st) = &d.stroke {
+            println!(
+                "  leg lengths {:.4} … {:.4} m (stroke {} … {} m){}",
+                st.min_length,
+                st.max_length,
+                st.limits[0],
+                st.limits[1],
+                if st.excursion {
+                    ": OUTSIDE THE STROKE"
+                } else {
+                    ""
+                }
+            );
+        }
         println!(
             "  wrote {} and {}",
             csv_path.display(),
