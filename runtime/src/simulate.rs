@@ -764,7 +764,6 @@ pub fn simulate<M: Model + ?Sized>(
     let sample_time = |k: u64| t0 + k as f64 * settings.output_interval;
 
     let count = run.function_count(ode.inputs_mut());
-    run.g = vec![0.0; count];
     let mut g_new = vec![0.0; count];
     let mut g_trial = vec![0.0; count];
     let (q_now, qd_now) = (run.q.clone(), run.qd.clone());
@@ -772,6 +771,7 @@ pub fn simulate<M: Model + ?Sized>(
     run.state_functions(ode.inputs_mut(), t0, &q_now, &qd_now, &mut g0);
     // the side each function is on; a zero start takes the side of its first non-zero value
     let mut side: Vec<i8> = g0.iter().map(|&v| sign(v)).collect();
+    run.g = g0;
     let mut pending_root: Option<(usize, f64, i8)> = None;
     let (mut q_tmp, mut qd_tmp) = (vec![0.0; n], vec![0.0; n]);
 
@@ -1007,6 +1007,8 @@ pub fn simulate<M: Model + ?Sized>(
         run.qd.copy_from_slice(&run.sample_qd);
         t = t_new;
         run.diagnostics.t_final = t;
+        run.diagnostics.constraint_newton_iterations =
+            ode.newton_iterations() + projector.newton_iterations();
         let mut applied: Result<(), String> = Ok(());
         if let Some((i, tr, new_side)) = pending_root {
             if tr == t_new {
@@ -1423,6 +1425,35 @@ mod tests {
             let drift = out.diagnostics.energy.expect("conservative").relative_drift;
             assert!(drift < 1e-8, "{}: energy drift {drift}", method.name());
         }
+    }
+
+    #[test]
+    fn a_root_in_the_first_step_of_a_fixed_step_run_is_located() {
+        // RK4 at h = 0.05 s: the slack point (0.0167 s) lies inside the very first step
+        let (model, q0, qd0, exact) = thrown_on_a_cable(1.5);
+        let scene = model.scene().clone();
+        let mut settings = tight(Method::Rk4, 0.1);
+        settings.step.fixed_step = Some(0.05);
+        let mut inputs = ConstantInputs::new(vec![]);
+        let start = State {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+        };
+        let out = simulate(
+            &model,
+            &scene,
+            &mut inputs,
+            &start,
+            &settings,
+            &mut NoOutput,
+        )
+        .expect("runs");
+        let events = &out.diagnostics.state_events;
+        eprintln!("rk4 h = 0.05: {events:?}, exact {}", exact[0]);
+        assert_eq!(events.len(), 1);
+        // no error control: the root is as good as the cubic interpolant of the straddling step
+        assert!((events[0].t - exact[0]).abs() < 1e-3, "{events:?}");
     }
 
     #[test]
