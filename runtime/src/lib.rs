@@ -7,13 +7,17 @@
 #![forbid(unsafe_code)]
 
 pub mod cli;
+pub mod constraint_handling;
 pub mod controller;
 pub mod forces;
+pub mod integrate;
 pub mod model;
+pub mod output;
 pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod report;
+pub mod simulate;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;

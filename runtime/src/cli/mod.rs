@@ -4,6 +4,7 @@
 mod check;
 mod eval;
 mod report;
+mod run;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -27,6 +28,8 @@ enum Command {
     Check(check::Args),
     /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
     Eval(eval::Args),
+    /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
+    Run(run::Args),
     /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
     Report(report::Args),
 }
@@ -80,6 +83,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::Report(args) => report::run(&args),
     };
     match result {
