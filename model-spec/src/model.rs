@@ -262,7 +262,8 @@ impl Scene {
 
     /// Degrees of freedom for a constraint set of full rank.
     pub fn degrees_of_freedom(&self) -> usize {
-        self.coordinates().saturating_sub(self.constraint_equations())
+        self.coordinates()
+            .saturating_sub(self.constraint_equations())
     }
 
     /// Names of the coordinates, `base.x`, `base.e0`, …
