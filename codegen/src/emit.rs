@@ -36,7 +36,13 @@ pub struct Kernel {
     pub fallible: bool,
 }
 
-/// Emits `kernel` as a function, and counts its operations.
+/// Most `let`s in one emitted function. rustc nests a scope per `let` and recurses through them: a
+/// function of ~5 000 `let`s overflows its stack in debug builds. Longer kernels are split into
+/// parts that pass the values they share through a stack array.
+pub const MAX_LETS_PER_FUNCTION: usize = 400;
+
+/// Emits `kernel` as a function (and, if it is long, the private parts it calls), and counts its
+/// operations.
 pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (TokenStream, OpCounts) {
     let roots: Vec<Node> = kernel
         .outputs
@@ -51,43 +57,85 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (TokenStream, OpCounts) {
         counts.count(&graph.op(node));
     }
 
-    let mut body = Vec::new();
-    for &(arg, len) in &kernel.inputs {
-        if arg != Arg::T && plan.uses_arg(graph, arg) {
-            let name = ident(arg.name());
-            let len = index(len);
-            body.push(quote! { let #name = &#name[..#len]; });
+    let lets: Vec<Node> = plan.lets().collect();
+    let chunks: Vec<&[Node]> = if lets.len() > MAX_LETS_PER_FUNCTION {
+        lets.chunks(MAX_LETS_PER_FUNCTION).collect()
+    } else {
+        Vec::new()
+    };
+
+    // What each part and the final section (the output statements) read.
+    let mut part_refs = Vec::new();
+    for chunk in &chunks {
+        let mut refs = Refs::default();
+        for &node in *chunk {
+            plan.visit(graph, node, true, &mut refs);
+            for guard in kernel.guards.iter().filter(|g| g.value == node) {
+                plan.visit(graph, guard.bound, false, &mut refs);
+            }
+        }
+        part_refs.push(refs);
+    }
+    let mut final_refs = Refs::default();
+    if chunks.is_empty() {
+        for &node in &lets {
+            plan.visit(graph, node, true, &mut final_refs);
+            for guard in kernel.guards.iter().filter(|g| g.value == node) {
+                plan.visit(graph, guard.bound, false, &mut final_refs);
+            }
         }
     }
-    for (name, values) in &kernel.outputs {
-        let name = ident(name);
-        let len = index(values.len());
-        body.push(quote! { let #name = &mut #name[..#len]; });
-    }
-    for node in plan.lets() {
-        let name = ident(&node.to_string());
-        let value = plan.expr(graph, node, true).tokens;
-        body.push(quote! { let #name = #value; });
-        for guard in kernel.guards.iter().filter(|g| g.value == node) {
-            let bound = plan.expr(graph, guard.bound, false).tokens;
-            let row = index(guard.row);
-            body.push(quote! {
-                if !(#name > #bound) {
-                    return Err(Singular { row: #row });
-                }
-            });
-        }
-    }
-    for (name, values) in &kernel.outputs {
-        let name = ident(name);
-        for (i, &value) in values.iter().enumerate() {
-            let i = index(i);
-            let value = plan.expr(graph, value, false).tokens;
-            body.push(quote! { #name[#i] = #value; });
+    for (_, values) in &kernel.outputs {
+        for &value in values {
+            plan.visit(graph, value, false, &mut final_refs);
         }
     }
 
-    let params = kernel
+    // Values a later part (or the final section) reads from an earlier part go through `scratch`.
+    let mut part_of = std::collections::HashMap::new();
+    for (k, chunk) in chunks.iter().enumerate() {
+        for &node in *chunk {
+            part_of.insert(node, k);
+        }
+    }
+    let mut slots = std::collections::BTreeMap::new();
+    for (k, refs) in part_refs
+        .iter()
+        .enumerate()
+        .chain([(chunks.len(), &final_refs)])
+    {
+        for node in &refs.bound {
+            if part_of.get(node).is_some_and(|&p| p < k) {
+                let next = slots.len();
+                slots.entry(*node).or_insert(next);
+            }
+        }
+    }
+    let import = |refs: &Refs, k: usize| -> Vec<TokenStream> {
+        refs.bound
+            .iter()
+            .filter(|n| part_of.get(n).is_some_and(|&p| p < k))
+            .map(|n| {
+                let name = ident(&n.to_string());
+                let slot = index(slots[n]);
+                quote! { let #name = scratch[#slot]; }
+            })
+            .collect()
+    };
+
+    let reslice_inputs = |refs: &Refs| -> Vec<TokenStream> {
+        kernel
+            .inputs
+            .iter()
+            .filter(|(arg, _)| *arg != Arg::T && refs.args.contains(arg))
+            .map(|&(arg, len)| {
+                let name = ident(arg.name());
+                let len = index(len);
+                quote! { let #name = &#name[..#len]; }
+            })
+            .collect()
+    };
+    let input_params: Vec<TokenStream> = kernel
         .inputs
         .iter()
         .map(|&(arg, _)| {
@@ -98,29 +146,98 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (TokenStream, OpCounts) {
                 quote! { #name: &[f64] }
             }
         })
+        .collect();
+    let input_names: Vec<Ident> = kernel
+        .inputs
+        .iter()
+        .map(|(arg, _)| ident(arg.name()))
+        .collect();
+    let returns = if kernel.fallible {
+        quote! { -> Result<(), Singular> }
+    } else {
+        quote! {}
+    };
+    let ok = if kernel.fallible {
+        quote! { Ok(()) }
+    } else {
+        quote! {}
+    };
+    let call_suffix = if kernel.fallible {
+        quote! { ? }
+    } else {
+        quote! {}
+    };
+    let scratch_len = index(slots.len());
+
+    let mut parts = Vec::new();
+    let mut calls = Vec::new();
+    for (k, chunk) in chunks.iter().enumerate() {
+        let part = ident(&format!("{}_part{}", kernel.name, k + 1));
+        let mut body = reslice_inputs(&part_refs[k]);
+        body.extend(import(&part_refs[k], k));
+        body.extend(plan.let_statements(graph, chunk, &kernel.guards));
+        for node in chunk.iter().filter(|n| slots.contains_key(n)) {
+            let name = ident(&node.to_string());
+            let slot = index(slots[node]);
+            body.push(quote! { scratch[#slot] = #name; });
+        }
+        let doc = format!(" Part {} of `{}`.", k + 1, kernel.name);
+        parts.push(quote! {
+            #[doc = #doc]
+            fn #part(#(#input_params,)* scratch: &mut [f64; #scratch_len]) #returns {
+                #(#body)*
+                #ok
+            }
+        });
+        calls.push(quote! { #part(#(#input_names,)* &mut scratch) #call_suffix; });
+    }
+
+    let mut body = reslice_inputs(&final_refs);
+    for (name, values) in &kernel.outputs {
+        let name = ident(name);
+        let len = index(values.len());
+        body.push(quote! { let #name = &mut #name[..#len]; });
+    }
+    if chunks.is_empty() {
+        body.extend(plan.let_statements(graph, &lets, &kernel.guards));
+    } else {
+        body.push(quote! { let mut scratch = [0.0; #scratch_len]; });
+        body.extend(calls);
+        body.extend(import(&final_refs, chunks.len()));
+    }
+    for (name, values) in &kernel.outputs {
+        let name = ident(name);
+        for (i, &value) in values.iter().enumerate() {
+            let i = index(i);
+            let value = plan.expr(graph, value, false).tokens;
+            body.push(quote! { #name[#i] = #value; });
+        }
+    }
+    let params = input_params
+        .iter()
+        .cloned()
         .chain(kernel.outputs.iter().map(|(name, _)| {
             let name = ident(name);
             quote! { #name: &mut [f64] }
         }));
     let name = ident(&kernel.name);
     let doc = &kernel.doc;
-    let tokens = if kernel.fallible {
-        quote! {
-            #[doc = #doc]
-            pub fn #name(#(#params),*) -> Result<(), Singular> {
-                #(#body)*
-                Ok(())
-            }
+    let tokens = quote! {
+        #[doc = #doc]
+        pub fn #name(#(#params),*) #returns {
+            #(#body)*
+            #ok
         }
-    } else {
-        quote! {
-            #[doc = #doc]
-            pub fn #name(#(#params),*) {
-                #(#body)*
-            }
-        }
+        #(#parts)*
     };
     (tokens, counts)
+}
+
+/// What a piece of emitted code reads: `let`-bound nodes and arguments.
+#[derive(Default)]
+struct Refs {
+    bound: std::collections::BTreeSet<Node>,
+    args: std::collections::BTreeSet<Arg>,
 }
 
 /// Which nodes a kernel needs and which of them are bound by `let`.
@@ -191,9 +308,42 @@ impl Plan {
             .map(Node::from_index)
     }
 
-    fn uses_arg(&self, graph: &Graph, arg: Arg) -> bool {
-        self.reachable()
-            .any(|n| matches!(graph.op(n), Op::Var(v) if v.arg == arg))
+    /// Records what the expression of `node` reads (its own definition if `define`).
+    fn visit(&self, graph: &Graph, node: Node, define: bool, refs: &mut Refs) {
+        if self.bound[node.index()] && !define {
+            refs.bound.insert(node);
+            return;
+        }
+        match graph.op(node) {
+            Op::Var(var) => {
+                refs.args.insert(var.arg);
+            }
+            op => {
+                for child in op.children() {
+                    self.visit(graph, child, false, refs);
+                }
+            }
+        }
+    }
+
+    /// `let xN = …;` for `lets`, each guard right after its value.
+    fn let_statements(&self, graph: &Graph, lets: &[Node], guards: &[Guard]) -> Vec<TokenStream> {
+        let mut body = Vec::new();
+        for &node in lets {
+            let name = ident(&node.to_string());
+            let value = self.expr(graph, node, true).tokens;
+            body.push(quote! { let #name = #value; });
+            for guard in guards.iter().filter(|g| g.value == node) {
+                let bound = self.expr(graph, guard.bound, false).tokens;
+                let row = index(guard.row);
+                body.push(quote! {
+                    if !(#name > #bound) {
+                        return Err(Singular { row: #row });
+                    }
+                });
+            }
+        }
+        body
     }
 
     /// The expression of `node`: its name if it is bound (unless `define`), else its operation with

@@ -170,6 +170,7 @@ impl fmt::Display for OpCounts {
 pub struct Graph {
     nodes: IndexSet<Op>,
     derivatives: HashMap<(Node, Var), Node>,
+    rates: HashMap<Node, Node>,
 }
 
 impl Graph {
@@ -287,8 +288,18 @@ impl Graph {
             let minus_c = self.constant(-c);
             return self.mul(x, minus_c);
         }
-        if let (Some(x), Some(y)) = (self.neg_inner(a), self.neg_inner(b)) {
-            return self.mul(x, y);
+        // (−x)·y → −(x·y): the sign moves up to where a sum can absorb it as a subtraction
+        match (self.neg_inner(a), self.neg_inner(b)) {
+            (Some(x), Some(y)) => return self.mul(x, y),
+            (Some(x), None) => {
+                let p = self.mul(x, b);
+                return self.neg(p);
+            }
+            (None, Some(y)) => {
+                let p = self.mul(a, y);
+                return self.neg(p);
+            }
+            (None, None) => {}
         }
         self.intern(Op::Mul(a, b))
     }
@@ -418,6 +429,44 @@ impl Graph {
         d
     }
 
+    /// The total time derivative of `node` along the motion, `Σₖ ∂node/∂qₖ q̇ₖ + ∂node/∂t`, with
+    /// `q̇`, `u` and `forces` held constant (so applied twice to Φ it gives `−γ`: the `q̈` term is left
+    /// out). Forward mode through the same table of local partials as [`Graph::derivative`],
+    /// memoized per node.
+    ///
+    /// # Panics
+    /// On a `max` node that depends on `q` or `t`.
+    pub fn time_derivative(&mut self, node: Node) -> Node {
+        if let Some(&d) = self.rates.get(&node) {
+            return d;
+        }
+        let d = match self.op(node) {
+            Op::Const(_) => self.zero(),
+            Op::Var(v) => match v.arg {
+                Arg::Q => self.var(Arg::Qd, v.index as usize),
+                Arg::T => self.constant(1.0),
+                Arg::Qd | Arg::U | Arg::Forces => self.zero(),
+            },
+            _ => {
+                let mut total = self.zero();
+                for (child, partial) in self.local_partials(node) {
+                    let dchild = self.time_derivative(child);
+                    if self.is_zero(dchild) {
+                        continue;
+                    }
+                    let partial = partial.unwrap_or_else(|| {
+                        panic!("time derivative through max node {node} is not defined")
+                    });
+                    let term = self.mul(partial, dchild);
+                    total = self.add(total, term);
+                }
+                total
+            }
+        };
+        self.rates.insert(node, d);
+        d
+    }
+
     /// The local partial derivative of `node` with respect to each child, in child order (`None` for
     /// `max`, which has none here). The one place that knows the calculus of each operation.
     fn local_partials(&mut self, node: Node) -> Vec<(Node, Option<Node>)> {
@@ -464,17 +513,6 @@ impl Graph {
             }
             Op::Max(a, b) => vec![(a, None), (b, None)],
         }
-    }
-
-    /// The directional derivative `Σₖ ∂node/∂varₖ · directionₖ` (e.g. a time derivative along q̇).
-    pub fn directional(&mut self, node: Node, vars: &[Var], direction: &[Node]) -> Node {
-        let mut total = self.zero();
-        for (&var, &dir) in vars.iter().zip(direction) {
-            let d = self.derivative(node, var);
-            let term = self.mul(d, dir);
-            total = self.add(total, term);
-        }
-        total
     }
 
     /// Evaluates every node up to the largest of `outputs` with the inputs given by `input`, and
@@ -632,6 +670,35 @@ mod tests {
                 "d/dq{k}: {exact} vs {fd}"
             );
         }
+    }
+
+    /// The time derivative against a central difference along `q + τ q̇`, `t + τ` (relative 1e-7).
+    #[test]
+    fn time_derivative_matches_finite_differences() {
+        let mut g = Graph::new();
+        let a = g.var(Arg::Q, 0);
+        let b = g.var(Arg::Q, 1);
+        let t = g.var(Arg::T, 0);
+        let ab = g.mul(a, b);
+        let s = g.sqrt(ab);
+        let st = g.div(s, t);
+        let f = g.sub(st, b);
+        let df = g.time_derivative(f);
+        let (q, qd, t0) = ([1.3, 0.7], [0.4, -0.9], 2.0);
+        let input = |tau: f64| {
+            move |v: Var| match v.arg {
+                Arg::Q => q[v.index as usize] + tau * qd[v.index as usize],
+                Arg::Qd => qd[v.index as usize],
+                _ => t0 + tau,
+            }
+        };
+        let exact = g.eval(&[df], input(0.0))[0];
+        let h = 1e-6;
+        let fd = (g.eval(&[f], input(h))[0] - g.eval(&[f], input(-h))[0]) / (2.0 * h);
+        assert!(
+            (exact - fd).abs() <= 1e-7 * exact.abs().max(1.0),
+            "{exact} vs {fd}"
+        );
     }
 
     #[test]

@@ -7,3 +7,8 @@
 
 pub mod emit;
 pub mod expr;
+pub mod generate;
+pub mod mechanics;
+pub mod solve;
+
+pub use generate::{generate, module_name, Generated};
