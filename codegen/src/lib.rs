@@ -11,4 +11,4 @@ pub mod generate;
 pub mod mechanics;
 pub mod solve;
 
-pub use generate::{generate, module_name, Generated};
+pub use generate::{generate, generate_file, module_name, registry, Generated};

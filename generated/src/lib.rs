@@ -1,1 +1,107 @@
-//! x
+//! `generated` holds the kernels of Eq. (3) that `codegen` emits at build time, one module per scene
+//! (every `*.toml` of `model-spec/scenes/` and the files listed in `STEWART_SCENES`): Φ, Φ_q, γ,
+//! mass blocks, velocity terms, applied forces and a structured solve for `q̈` and `λ`, unrolled and
+//! specialised to the scene. [`SCENES`] lists them as [`Kernels`] tables; `runtime::generated_model`
+//! wraps one into a `runtime::Model`. This crate has no dependencies so that it compiles fast.
+//!
+//! Conventions are those of `runtime::model`: `q`, `q̇` with 7 entries per moving body, constraint
+//! rows joint rows first then one normalization per body, `M q̈ + Φ_qᵀ λ = Q`.
+
+#![forbid(unsafe_code)]
+
+/// A pivot of the factorization in `accelerations` was not positive (relative to its diagonal): the
+/// constraint set is singular or redundant at this state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Singular {
+    /// The constraint row whose pivot failed.
+    pub row: usize,
+}
+
+/// Floating-point operations of one kernel, as the generator counted them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OpCount {
+    /// Kernel name (`constraints`, `jacobian`, `gamma`, `mass_blocks`, `velocity_terms`,
+    /// `applied_forces`, `accelerations`).
+    pub kernel: &'static str,
+    /// Additions and subtractions.
+    pub adds: usize,
+    /// Multiplications.
+    pub muls: usize,
+    /// Divisions and reciprocals.
+    pub divs: usize,
+    /// Square roots.
+    pub sqrts: usize,
+}
+
+impl OpCount {
+    /// Adds, muls, divs and sqrts together.
+    pub fn flops(&self) -> usize {
+        self.adds + self.muls + self.divs + self.sqrts
+    }
+}
+
+/// `applied_forces(q, qd, t, u, out)`.
+pub type AppliedForcesFn = fn(&[f64], &[f64], f64, &[f64], &mut [f64]);
+
+/// `accelerations(q, qd, t, forces, qdd, lambda)`.
+pub type AccelerationsFn =
+    fn(&[f64], &[f64], f64, &[f64], &mut [f64], &mut [f64]) -> Result<(), Singular>;
+
+/// The kernels and metadata of one generated scene. Slices passed to the functions must have at
+/// least the sizes given here (`n` = `coordinates`, `m` = `constraint_rows`); they panic on shorter
+/// ones.
+#[derive(Debug)]
+pub struct Kernels {
+    /// Scene name, e.g. `fast-cabin`.
+    pub name: &'static str,
+    /// Number of coordinates `n` (7 per moving body).
+    pub coordinates: usize,
+    /// Number of constraint rows `m` (joint rows, then one normalization per body).
+    pub constraint_rows: usize,
+    /// Number of joint rows.
+    pub joint_rows: usize,
+    /// Moving bodies in coordinate order.
+    pub body_names: &'static [&'static str],
+    /// Body masses, kg.
+    pub body_masses: &'static [f64],
+    /// Coordinate names (`base.x`, …).
+    pub coordinate_names: &'static [&'static str],
+    /// Constraint row names (`U1.sph.x`, …, `base.norm`).
+    pub constraint_names: &'static [&'static str],
+    /// Joint names in row order.
+    pub joint_names: &'static [&'static str],
+    /// Rows `(start, end)` of each joint.
+    pub joint_row_ranges: &'static [(usize, usize)],
+    /// Actuator names, in the order of `u`.
+    pub actuator_names: &'static [&'static str],
+    /// Row of each structurally non-zero Φ_q entry that `jacobian` writes.
+    pub jacobian_rows: &'static [usize],
+    /// Column of each of those entries.
+    pub jacobian_cols: &'static [usize],
+    /// Operation counts per kernel.
+    pub op_counts: &'static [OpCount],
+    /// Relative pivot threshold of `accelerations`: a pivot of the joint-row Schur complement `S`
+    /// must be above this times its diagonal entry `Sₖₖ`.
+    pub pivot_tolerance: f64,
+    /// `constraints(q, t, out)`: Φ(q, t), `m` entries.
+    pub constraints: fn(&[f64], f64, &mut [f64]),
+    /// `jacobian(q, t, values)`: Φ_q at the entries of `jacobian_rows`/`jacobian_cols`.
+    pub jacobian: fn(&[f64], f64, &mut [f64]),
+    /// `gamma(q, qd, t, out)`: γ, `m` entries.
+    pub gamma: fn(&[f64], &[f64], f64, &mut [f64]),
+    /// `mass_blocks(q, out)`: `4 Gᵀ J′ G`, 16 per body (row-major).
+    pub mass_blocks: fn(&[f64], &mut [f64]),
+    /// `velocity_terms(q, qd, out)`: `8 Ġᵀ J′ Ġ p`, 4 per body.
+    pub velocity_terms: fn(&[f64], &[f64], &mut [f64]),
+    /// `applied_forces(q, qd, t, u, out)`: generalized applied forces, `n` entries; `u` in N.
+    pub applied_forces: AppliedForcesFn,
+    /// `accelerations(q, qd, t, forces, qdd, lambda)`: `q̈` (`n`) and `λ, λᵖ` (`m`) of Eq. (3).
+    pub accelerations: AccelerationsFn,
+}
+
+include!(concat!(env!("OUT_DIR"), "/scenes.rs"));
+
+/// The generated scene called `name`, if it was compiled in.
+pub fn find(name: &str) -> Option<&'static Kernels> {
+    SCENES.iter().copied().find(|k| k.name == name)
+}

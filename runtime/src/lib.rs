@@ -8,6 +8,7 @@
 
 pub mod cli;
 pub mod forces;
+pub mod generated_model;
 pub mod model;
 pub mod reactions;
 pub mod reference;
@@ -15,6 +16,7 @@ pub mod statics;
 #[cfg(test)]
 mod test_scenes;
 
+pub use generated_model::GeneratedModel;
 pub use model::{Layout, Model, ModelError};
 pub use reactions::{joint_reactions, JointReaction};
 pub use reference::ReferenceModel;

@@ -1,0 +1,27 @@
+//! `cargo run -p codegen -- SCENE`: prints the generated source of a scene (a path, or the name of a
+//! shipped scene) on standard output and its operation counts per kernel on standard error.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [scene] = args.as_slice() else {
+        eprintln!("usage: codegen SCENE   (a scene file, or a name in model-spec/scenes/)");
+        return ExitCode::FAILURE;
+    };
+    let generated = model_spec::find_scene(scene).and_then(|path| codegen::generate_file(&path));
+    match generated {
+        Ok(generated) => {
+            print!("{}", generated.source);
+            eprintln!("operation counts of {}:", generated.scene);
+            for (kernel, counts) in &generated.op_counts {
+                eprintln!("  {kernel:<15} {counts}");
+            }
+            ExitCode::SUCCESS
+        }
+        Err(errors) => {
+            eprintln!("{errors}");
+            ExitCode::FAILURE
+        }
+    }
+}

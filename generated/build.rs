@@ -1,0 +1,71 @@
+//! Runs the generator on every `*.toml` of `model_spec::scenes_dir()` and on the files listed in
+//! `STEWART_SCENES` (separated as in `PATH`), writing `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs`
+//! (each only if its contents changed). An invalid spec prints the same errors `stewart check` gives
+//! and fails the build without a backtrace.
+
+use std::path::{Path, PathBuf};
+
+fn main() {
+    let dir = model_spec::scenes_dir();
+    println!("cargo:rerun-if-changed={}", dir.display());
+    println!("cargo:rerun-if-env-changed=STEWART_SCENES");
+    let mut specs: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+                .collect()
+        })
+        .unwrap_or_default();
+    specs.sort();
+    if let Some(extra) = std::env::var_os("STEWART_SCENES") {
+        specs.extend(std::env::split_paths(&extra).filter(|p| !p.as_os_str().is_empty()));
+    }
+    let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_default());
+
+    let mut generated: Vec<codegen::Generated> = Vec::new();
+    let mut failed = false;
+    for spec in &specs {
+        println!("cargo:rerun-if-changed={}", spec.display());
+        match codegen::generate_file(spec) {
+            Ok(g) => match generated.iter().find(|other| other.module == g.module) {
+                Some(other) if other.source != g.source => {
+                    eprintln!(
+                        "{}: scene `{}` has the module name `{}` of scene `{}` compiled before",
+                        spec.display(),
+                        g.scene,
+                        g.module,
+                        other.scene
+                    );
+                    failed = true;
+                }
+                Some(_) => {} // the same scene listed twice
+                None => generated.push(g),
+            },
+            Err(errors) => {
+                eprintln!("{errors}");
+                failed = true;
+            }
+        }
+    }
+    if failed {
+        std::process::exit(1);
+    }
+    for g in &generated {
+        write_if_changed(&out_dir.join(format!("{}.rs", g.module)), &g.source);
+    }
+    write_if_changed(&out_dir.join("scenes.rs"), &codegen::registry(&generated));
+}
+
+/// Writes `contents` to `path` unless it already holds exactly that (so that rustc's inputs keep
+/// their timestamps when nothing changed).
+fn write_if_changed(path: &Path, contents: &str) {
+    if std::fs::read_to_string(path).is_ok_and(|old| old == contents) {
+        return;
+    }
+    if let Err(e) = std::fs::write(path, contents) {
+        eprintln!("{}: cannot write: {e}", path.display());
+        std::process::exit(1);
+    }
+}
