@@ -75,7 +75,7 @@ fn dense_jacobian(system: &System, state: &State, m: usize) -> DMatrix<f64> {
 fn scenes() -> Vec<Scene> {
     vec![
         common::chain(Vector3::new(0.0, 0.0, -9.81)),
-        common::fast_cabin(4.9, false),
+        Scene::load(&model_spec::scenes_dir().join("fast-cabin.toml")).expect("valid scene"),
     ]
 }
 
