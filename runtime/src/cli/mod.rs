@@ -1,6 +1,7 @@
 //! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
 //! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
 
+mod bench;
 mod check;
 mod eval;
 
@@ -26,6 +27,8 @@ enum Command {
     Check(check::Args),
     /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
     Eval(eval::Args),
+    /// Time the generated kernels of a compiled scene against the reference assembler.
+    Bench(bench::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -77,6 +80,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(code) => code,

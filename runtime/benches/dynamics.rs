@@ -1,0 +1,98 @@
+//! Generated kernels against the reference assembler on fast-cabin: each kernel, and the full
+//! evaluation "state → q̈, λ" (applied forces, then the solve of Eq. (3)). A `flop_rate` group times
+//! the mul-add chains of `runtime::bench` so that each kernel's time can be set against its op-count
+//! limit (flops ÷ rate); the limits are printed before the groups run.
+//!
+//! `cargo bench -p runtime --bench dynamics`
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use model_spec::{find_scene, Scene};
+use runtime::bench::{flop_rate, mul_add_chains, FLOPS_PER_ITERATION};
+use runtime::reference::ReferenceModel;
+use runtime::{GeneratedModel, Model};
+
+const SCENE: &str = "fast-cabin";
+
+fn models() -> (GeneratedModel, ReferenceModel, Scene) {
+    let path = find_scene(SCENE).expect("fast-cabin is shipped");
+    let scene = Scene::load(&path).expect("fast-cabin is valid");
+    let generated = GeneratedModel::find(SCENE).expect("fast-cabin is compiled in");
+    let reference = ReferenceModel::new(&scene);
+    (generated, reference, scene)
+}
+
+fn kernels(c: &mut Criterion) {
+    let (generated, reference, scene) = models();
+    let rate = flop_rate(Duration::from_millis(500));
+    println!("scalar rate: {rate:.2} flops/ns; op-count limits:");
+    for op in generated.kernels().op_counts {
+        println!(
+            "  {:<15} {:>6} flops  {:>8.0} ns",
+            op.kernel,
+            op.flops(),
+            op.flops() as f64 / rate
+        );
+    }
+    let layout = generated.layout().clone();
+    let (n, m, nb) = (layout.coordinates(), layout.constraints(), layout.bodies());
+    let q = scene.initial_coordinates();
+    let qd: Vec<f64> = (0..n).map(|i| 0.01 * ((i % 7) as f64 - 3.0)).collect();
+    let u = vec![-8_900.0; layout.actuators()];
+    let t = 0.0;
+    for (label, model) in [
+        ("generated", &generated as &dyn Model),
+        ("reference", &reference),
+    ] {
+        let mut group = c.benchmark_group(label);
+        let mut out = vec![0.0; m];
+        let mut values = vec![0.0; model.jacobian_pattern().len()];
+        let mut blocks = vec![0.0; 16 * nb];
+        let mut terms = vec![0.0; 4 * nb];
+        let mut forces = vec![0.0; n];
+        let mut qdd = vec![0.0; n];
+        let mut lambda = vec![0.0; m];
+        group.bench_function("constraints", |b| {
+            b.iter(|| model.constraints(black_box(&q), t, &mut out))
+        });
+        group.bench_function("jacobian", |b| {
+            b.iter(|| model.jacobian_values(black_box(&q), t, &mut values))
+        });
+        group.bench_function("gamma", |b| {
+            b.iter(|| model.gamma(black_box(&q), &qd, t, &mut out))
+        });
+        group.bench_function("mass_blocks", |b| {
+            b.iter(|| model.mass_blocks(black_box(&q), &mut blocks))
+        });
+        group.bench_function("velocity_terms", |b| {
+            b.iter(|| model.velocity_terms(black_box(&q), &qd, &mut terms))
+        });
+        group.bench_function("applied_forces", |b| {
+            b.iter(|| model.applied_forces(black_box(&q), &qd, t, &u, &mut forces))
+        });
+        group.bench_function("state_to_qdd_lambda", |b| {
+            b.iter(|| {
+                model.applied_forces(black_box(&q), &qd, t, &u, &mut forces);
+                model.accelerations(&q, &qd, t, &forces, &mut qdd, &mut lambda)
+            })
+        });
+        group.finish();
+    }
+}
+
+fn rate(c: &mut Criterion) {
+    let iterations = 10_000;
+    let mut group = c.benchmark_group("flop_rate");
+    group.throughput(criterion::Throughput::Elements(
+        (iterations * FLOPS_PER_ITERATION) as u64,
+    ));
+    group.bench_function("mul_add_chains", |b| {
+        b.iter(|| mul_add_chains(black_box(iterations)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, rate, kernels);
+criterion_main!(benches);

@@ -1,0 +1,302 @@
+//! A quick timing of a generated model against the reference without criterion (what
+//! `stewart bench` prints): per kernel the generator's operation count, the time per call of each
+//! model, their ratio, and the op-count limit, the time the kernel's flops take at this machine's
+//! measured scalar floating-point rate. The full evaluation "state → q̈, λ" (applied forces, then
+//! the solve of Eq. (3)) is reported as `accelerations`.
+//!
+//! Times are medians of several batches, each long enough to make the clock's resolution
+//! negligible; they vary with the machine's load, so they are a report, never a test.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use generated::OpCount;
+use serde::Serialize;
+
+use crate::model::Model;
+
+/// One kernel's timing.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct KernelTiming {
+    /// Kernel name; `accelerations` is the full evaluation (applied forces + solve).
+    pub kernel: String,
+    /// Floating-point operations of the generated kernel (adds, muls, divs, sqrts).
+    pub flops: usize,
+    /// Generated model, ns per call.
+    pub generated_ns: f64,
+    /// Reference model, ns per call.
+    pub reference_ns: f64,
+    /// `reference_ns / generated_ns`.
+    pub speedup: f64,
+    /// The op-count limit `flops / flop_rate`, ns.
+    pub limit_ns: f64,
+    /// `generated_ns / limit_ns` (1 would be the machine's peak scalar rate).
+    pub over_limit: f64,
+}
+
+/// What [`compare`] measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Scene name.
+    pub scene: String,
+    /// Measured scalar floating-point rate, flops per ns (see [`flop_rate`]).
+    pub flop_rate: f64,
+    /// Per kernel, in the order of the `Model` trait, then `accelerations`.
+    pub kernels: Vec<KernelTiming>,
+}
+
+/// Independent chains in [`mul_add_chains`]: enough to hide the latency of a multiply-add.
+const CHAINS: usize = 12;
+
+/// Floating-point operations of one iteration of [`mul_add_chains`].
+pub const FLOPS_PER_ITERATION: usize = 2 * CHAINS;
+
+/// `iterations` rounds of `xᵢ ← xᵢ c + d` on independent chains (a multiply and an add each, no
+/// dependency between chains): the peak rate of scalar arithmetic without memory traffic. Returns
+/// a sum so that nothing is optimised away.
+pub fn mul_add_chains(iterations: usize) -> f64 {
+    let c = black_box(0.999_999_9);
+    let d = black_box(1e-9);
+    let mut x: [f64; CHAINS] = std::array::from_fn(|i| black_box(1.0 + i as f64));
+    for _ in 0..iterations {
+        for xi in &mut x {
+            *xi = *xi * c + d;
+        }
+    }
+    x.iter().sum()
+}
+
+/// The machine's scalar floating-point rate, flops per ns, from [`mul_add_chains`] run for about
+/// `budget`.
+pub fn flop_rate(budget: Duration) -> f64 {
+    let iterations = 100_000;
+    let ns = time_per_call(budget, || {
+        black_box(mul_add_chains(black_box(iterations)));
+    });
+    (iterations * FLOPS_PER_ITERATION) as f64 / ns
+}
+
+/// Median ns per call of `f` over batches that together take about `budget`.
+pub fn time_per_call(budget: Duration, mut f: impl FnMut()) -> f64 {
+    const BATCHES: usize = 7;
+    f(); // warm up caches and branch predictors
+    let mut calls = 1usize;
+    loop {
+        let start = Instant::now();
+        for _ in 0..calls {
+            f();
+        }
+        if start.elapsed() * (BATCHES as u32) >= budget / 4 || calls >= 1 << 30 {
+            break;
+        }
+        calls *= 2;
+    }
+    let mut samples: Vec<f64> = (0..BATCHES)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f();
+            }
+            start.elapsed().as_nanos() as f64 / calls as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[BATCHES / 2]
+}
+
+/// A fixed state for timing: `q` as given, velocities and actuator forces small and non-zero.
+struct BenchState {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl BenchState {
+    fn new(model: &dyn Model, q: &[f64]) -> Self {
+        let layout = model.layout();
+        let n = layout.coordinates();
+        BenchState {
+            q: q.to_vec(),
+            qd: (0..n).map(|i| 0.01 * ((i % 7) as f64 - 3.0)).collect(),
+            u: (0..layout.actuators())
+                .map(|i| -8_900.0 + i as f64)
+                .collect(),
+        }
+    }
+}
+
+/// Times one model's kernels at `state`: `(kernel, ns per call)` in report order.
+fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&'static str, f64)> {
+    let layout = model.layout();
+    let (n, m, nb) = (layout.coordinates(), layout.constraints(), layout.bodies());
+    let (q, qd, u, t) = (&state.q[..], &state.qd[..], &state.u[..], 0.0);
+    let mut out_m = vec![0.0; m];
+    let mut values = vec![0.0; model.jacobian_pattern().len()];
+    let mut blocks = vec![0.0; 16 * nb];
+    let mut terms = vec![0.0; 4 * nb];
+    let mut forces = vec![0.0; n];
+    let mut qdd = vec![0.0; n];
+    let mut lambda = vec![0.0; m];
+    let budget = budget / 7;
+    vec![
+        (
+            "constraints",
+            time_per_call(budget, || model.constraints(black_box(q), t, &mut out_m)),
+        ),
+        (
+            "jacobian",
+            time_per_call(budget, || {
+                model.jacobian_values(black_box(q), t, &mut values)
+            }),
+        ),
+        (
+            "gamma",
+            time_per_call(budget, || model.gamma(black_box(q), qd, t, &mut out_m)),
+        ),
+        (
+            "mass_blocks",
+            time_per_call(budget, || model.mass_blocks(black_box(q), &mut blocks)),
+        ),
+        (
+            "velocity_terms",
+            time_per_call(budget, || {
+                model.velocity_terms(black_box(q), qd, &mut terms)
+            }),
+        ),
+        (
+            "applied_forces",
+            time_per_call(budget, || {
+                model.applied_forces(black_box(q), qd, t, u, &mut forces)
+            }),
+        ),
+        (
+            "accelerations",
+            time_per_call(budget, || {
+                model.applied_forces(black_box(q), qd, t, u, &mut forces);
+                // a singular state only changes what is timed, never the report's validity
+                black_box(model.accelerations(q, qd, t, &forces, &mut qdd, &mut lambda)).ok();
+            }),
+        ),
+    ]
+}
+
+/// Times `generated` against `reference` (the same scene) at the coordinates `q`, in about
+/// `budget` in all, with the generator's operation counts `ops`. The full evaluation's count is
+/// that of `applied_forces` plus `accelerations`.
+pub fn compare(
+    generated: &dyn Model,
+    reference: &dyn Model,
+    q: &[f64],
+    ops: &[OpCount],
+    budget: Duration,
+) -> BenchReport {
+    let state = BenchState::new(generated, q);
+    let flop_rate = flop_rate(budget / 10);
+    let gen = time_model(generated, &state, budget * 2 / 10);
+    let reference_times = time_model(reference, &state, budget * 7 / 10);
+    let count = |kernel: &str| {
+        ops.iter()
+            .find(|c| c.kernel == kernel)
+            .map_or(0, OpCount::flops)
+    };
+    let kernels = gen
+        .iter()
+        .zip(&reference_times)
+        .map(|(&(kernel, generated_ns), &(_, reference_ns))| {
+            let flops = match kernel {
+                "accelerations" => count("applied_forces") + count("accelerations"),
+                _ => count(kernel),
+            };
+            let limit_ns = flops as f64 / flop_rate;
+            KernelTiming {
+                kernel: kernel.to_string(),
+                flops,
+                generated_ns,
+                reference_ns,
+                speedup: reference_ns / generated_ns,
+                limit_ns,
+                over_limit: generated_ns / limit_ns,
+            }
+        })
+        .collect();
+    BenchReport {
+        scene: generated.layout().scene.clone(),
+        flop_rate,
+        kernels,
+    }
+}
+
+impl std::fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{}: scalar rate {:.2} flops/ns (mul-add chains)",
+            self.scene, self.flop_rate
+        )?;
+        writeln!(
+            f,
+            "{:<15} {:>7} {:>12} {:>12} {:>9} {:>10} {:>9}",
+            "kernel", "flops", "generated ns", "reference ns", "speedup", "limit ns", "× limit"
+        )?;
+        for k in &self.kernels {
+            writeln!(
+                f,
+                "{:<15} {:>7} {:>12.0} {:>12.0} {:>9.1} {:>10.0} {:>9.2}",
+                k.kernel,
+                k.flops,
+                k.generated_ns,
+                k.reference_ns,
+                k.speedup,
+                k.limit_ns,
+                k.over_limit
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generated_model::GeneratedModel;
+    use crate::reference::ReferenceModel;
+
+    #[test]
+    fn report_covers_every_kernel_with_its_op_count() {
+        let model = GeneratedModel::find("pendulum").expect("compiled in");
+        let path = model_spec::find_scene("pendulum").expect("shipped");
+        let scene = model_spec::Scene::load(&path).expect("valid");
+        let reference = ReferenceModel::new(&scene);
+        let ops = model.kernels().op_counts;
+        let report = compare(
+            &model,
+            &reference,
+            &scene.initial_coordinates(),
+            ops,
+            Duration::from_millis(20),
+        );
+        let names: Vec<&str> = report.kernels.iter().map(|k| k.kernel.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "constraints",
+                "jacobian",
+                "gamma",
+                "mass_blocks",
+                "velocity_terms",
+                "applied_forces",
+                "accelerations"
+            ]
+        );
+        let flops = |k: &str| ops.iter().find(|c| c.kernel == k).map_or(0, OpCount::flops);
+        assert_eq!(
+            report.kernels[6].flops,
+            flops("applied_forces") + flops("accelerations")
+        );
+        assert!(report
+            .kernels
+            .iter()
+            .all(|k| k.generated_ns > 0.0 && k.reference_ns > 0.0));
+        assert!(report.flop_rate > 0.0);
+    }
+}
