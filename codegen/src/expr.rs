@@ -397,7 +397,7 @@ impl Graph {
     }
 
     /// The partial derivative `∂node/∂var`, memoized. One table of local partials per operation
-    /// ([`Graph::local_partials`]) feeds this one chain rule.
+    /// (`Graph::local_partials`) feeds this one chain rule.
     ///
     /// # Panics
     /// On a `max` node that depends on `var` (the generator never differentiates through one).

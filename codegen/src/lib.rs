@@ -1,7 +1,46 @@
 //! `codegen` is the build-time generator of stewart-gen: from a resolved [`model_spec::Scene`] it
 //! builds the constraint equations Φ(q, t) of every joint symbolically, differentiates them to get
 //! Φ_q and γ, adds the mass blocks, velocity terms and applied forces, derives a solve of Eq. (3)
-//! specialised to the scene, and emits it all as straight-line Rust (crate `generated` compiles it).
+//! specialised to the scene, and emits it all as straight-line Rust that the `generated` crate
+//! compiles (its `build.rs` calls [`generate_file`] on every scene and [`registry`] once).
+//!
+//! The pieces, in dependency order:
+//!
+//! - [`expr`]: the expression graph (interned nodes, folding and safe identities at construction,
+//!   memoized derivatives through one table of local partials, an interpreter for checks);
+//! - [`mechanics`]: the scene as expressions. Φ from Haug's four primitives and the normalizations;
+//!   Φ_q by partial derivatives, γ as minus the second time derivative of Φ along the motion with
+//!   `q̈ = 0`, which is `−(Φ_q q̇)_q q̇ − 2Φ_qt q̇ − Φ_tt` (forward mode: 2.8 k flops for fast-cabin
+//!   where the Hessian route took 7.6 k); mass blocks `4GᵀJ′G`, velocity terms `8ĠᵀJ′Ġp`, applied
+//!   forces;
+//! - [`solve`]: the structured solve of Eq. (3), as expressions in the same graph (per-body
+//!   elimination, then the joint-row Schur complement factored by a sparse `L D Lᵀ` in a
+//!   minimum-degree order chosen at generation time);
+//! - [`emit`]: straight-line Rust with `let`s for shared nodes, formatted with prettyplease;
+//! - [`generate`](mod@generate): one scene's file (metadata constants, kernels, `KERNELS`).
+//!
+//! `cargo run -p codegen -- fast-cabin` prints a scene's generated source and its operation counts.
+//! Counts for the shipped scenes (adds + muls + divs + sqrts):
+//!
+//! | kernel | fast-cabin | rigid-base |
+//! |---|---|---|
+//! | constraints | 1 039 | 841 |
+//! | jacobian | 2 130 | 1 487 |
+//! | gamma | 2 821 | 2 152 |
+//! | mass_blocks | 812 | 754 |
+//! | velocity_terms | 616 | 572 |
+//! | applied_forces | 1 749 | 990 |
+//! | accelerations | 37 611 | 18 507 |
+//!
+//! Why this solve: the dense route (the reference) factors the 178 × 178 KKT matrix of fast-cabin,
+//! about 1.9 M flops. Eliminating each body analytically leaves the 66 × 66 Schur complement
+//! `S = C W Cᵀ` of the joint rows; each row touches at most two bodies, so `S` has 699 non-zeros in
+//! its lower triangle and 951 after the fill of the minimum-degree order (leg rows first, then the
+//! U and S rows that couple base and platform). The whole `accelerations` kernel (Jacobian, γ,
+//! velocity terms, `S`, factorization, substitutions) is 37.6 k flops; measured in `--release` on
+//! the development machine, applied forces plus accelerations take about 10–13 µs against 1.2 ms
+//! for the reference, within 2.5× of the op-count limit at the machine's scalar rate
+//! (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).
 
 #![forbid(unsafe_code)]
 

@@ -249,3 +249,34 @@ fn structured_solve_matches_dense_kkt() {
         }
     }
 }
+
+/// A redundant constraint set (the chain's spherical joint listed twice) fails a pivot check, at a
+/// row of one of the two copies; the chain itself passes every check.
+#[test]
+fn redundant_constraints_fail_a_pivot_check() {
+    let mut rng = Rng(13);
+    let regular = common::chain(Vector3::new(0.0, 0.0, -9.81));
+    let mut redundant = regular.clone();
+    redundant.joints.insert(1, redundant.joints[0].clone());
+    for (scene, expect_failure) in [(regular, false), (redundant, true)] {
+        let mut system = System::new(&scene);
+        let solve = Solve::new(&scene, &mut system);
+        let state = random_state(&scene, &mut rng);
+        let nodes: Vec<_> = solve
+            .guards
+            .iter()
+            .flat_map(|g| [g.value, g.bound])
+            .collect();
+        let values = system.graph.eval(&nodes, input(&state));
+        let failed = solve
+            .guards
+            .iter()
+            .zip(values.chunks(2))
+            .find(|(_, v)| !(v[0] > v[1]))
+            .map(|(g, _)| g.row);
+        match failed {
+            Some(row) => assert!(expect_failure && row < 6, "row {row} failed"),
+            None => assert!(!expect_failure, "no pivot check failed"),
+        }
+    }
+}
