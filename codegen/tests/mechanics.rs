@@ -272,7 +272,7 @@ fn redundant_constraints_fail_a_pivot_check() {
             .guards
             .iter()
             .zip(values.chunks(2))
-            .find(|(_, v)| !(v[0] > v[1]))
+            .find(|(_, v)| v[0].partial_cmp(&v[1]) != Some(std::cmp::Ordering::Greater))
             .map(|(g, _)| g.row);
         match failed {
             Some(row) => assert!(expect_failure && row < 6, "row {row} failed"),
