@@ -8,14 +8,17 @@
 
 pub mod bench;
 pub mod cli;
+pub mod controller;
 pub mod forces;
 pub mod generated_model;
 pub mod model;
+pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod statics;
 #[cfg(test)]
 mod test_scenes;
+pub mod wind;
 
 pub use generated_model::GeneratedModel;
 pub use model::{Layout, Model, ModelError};
