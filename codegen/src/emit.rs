@@ -538,7 +538,7 @@ pub fn f(q: &[f64], t: f64, out: &mut [f64]) {
         let m = g.constant(-2.5);
         let p = g.mul(a, m);
         let (src, _) = emit(&g, vec![p, m]);
-        assert!(src.contains("out[0] = q[0] * -2.5;"), "{src}");
+        assert!(src.contains("out[0] = -(q[0] * 2.5);"), "{src}");
         assert!(src.contains("out[1] = -2.5;"), "{src}");
     }
 

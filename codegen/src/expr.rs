@@ -284,11 +284,13 @@ impl Graph {
             (None, Some(-1.0)) => return self.neg(a),
             _ => {}
         }
-        if let (Some(x), Some(c)) = (self.neg_inner(a), self.value(b)) {
-            let minus_c = self.constant(-c);
-            return self.mul(x, minus_c);
+        // x·(−c) → −(x·c) and (−x)·y → −(x·y): the sign moves up to where a sum absorbs it as a
+        // subtraction, and x·c is shared between both signs
+        if let Some(c) = self.value(b).filter(|&c| c < 0.0) {
+            let magnitude = self.constant(-c);
+            let p = self.mul(a, magnitude);
+            return self.neg(p);
         }
-        // (−x)·y → −(x·y): the sign moves up to where a sum can absorb it as a subtraction
         match (self.neg_inner(a), self.neg_inner(b)) {
             (Some(x), Some(y)) => return self.mul(x, y),
             (Some(x), None) => {
@@ -320,6 +322,10 @@ impl Graph {
         }
         if self.value(a) == Some(1.0) {
             return self.recip(b);
+        }
+        if let Some(x) = self.neg_inner(a) {
+            let q = self.div(x, b);
+            return self.neg(q);
         }
         self.intern(Op::Div(a, b))
     }
