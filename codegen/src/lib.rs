@@ -24,23 +24,29 @@
 //!
 //! | kernel | fast-cabin | rigid-base |
 //! |---|---|---|
-//! | constraints | 1 039 | 841 |
-//! | jacobian | 2 130 | 1 487 |
-//! | gamma | 2 821 | 2 152 |
-//! | mass_blocks | 812 | 754 |
+//! | constraints | 1 027 | 838 |
+//! | jacobian | 2 003 | 1 420 |
+//! | gamma | 2 803 | 2 149 |
+//! | mass_blocks | 756 | 702 |
 //! | velocity_terms | 616 | 572 |
-//! | applied_forces | 1 749 | 990 |
-//! | accelerations | 37 611 | 18 507 |
+//! | applied_forces | 1 737 | 990 |
+//! | accelerations | 37 409 | 18 377 |
 //!
 //! Why this solve: the dense route (the reference) factors the 178 × 178 KKT matrix of fast-cabin,
 //! about 1.9 M flops. Eliminating each body analytically leaves the 66 × 66 Schur complement
 //! `S = C W Cᵀ` of the joint rows; each row touches at most two bodies, so `S` has 699 non-zeros in
 //! its lower triangle and 951 after the fill of the minimum-degree order (leg rows first, then the
 //! U and S rows that couple base and platform). The whole `accelerations` kernel (Jacobian, γ,
-//! velocity terms, `S`, factorization, substitutions) is 37.6 k flops; measured in `--release` on
-//! the development machine, applied forces plus accelerations take about 10–13 µs against 1.2 ms
-//! for the reference, within 2.5× of the op-count limit at the machine's scalar rate
-//! (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).
+//! velocity terms, `S`, factorization, substitutions) is 37.4 k flops; measured in `--release` on
+//! the development machine, applied forces plus accelerations take 10–14 µs against 1.2–1.8 ms
+//! for the reference (about 90–130×), within 2.3× of the op-count limit at the machine's scalar
+//! rate (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).
+//!
+//! Compile time of the generated code: the `generated` crate with the four shipped scenes takes
+//! about 10 s (debug) and 24 s (release) from scratch, plus 2–5 s for the generator itself. Kernels
+//! longer than [`emit::MAX_LETS_PER_FUNCTION`] `let`s are split into parts, because LLVM's
+//! debug-info pass recurses once per nested `let` scope and overflowed rustc's stack on the
+//! 5 000-`let` solve of fast-cabin in debug builds.
 
 #![forbid(unsafe_code)]
 
