@@ -280,3 +280,35 @@ fn redundant_constraints_fail_a_pivot_check() {
         }
     }
 }
+
+fn counts(scene: &Scene, kernel: &str) -> codegen::expr::OpCounts {
+    let generated = codegen::generate(scene, "test");
+    generated
+        .op_counts
+        .iter()
+        .find(|(k, _)| k == kernel)
+        .map(|(_, c)| *c)
+        .expect("kernel generated")
+}
+
+/// What a scene does not need is not emitted: no gravity code when gravity is zero, no cable code
+/// without springs (a spring's length costs a square root).
+#[test]
+fn unneeded_terms_are_left_out() {
+    let with_gravity = counts(
+        &common::chain(Vector3::new(0.0, 0.0, -9.81)),
+        "applied_forces",
+    );
+    let without = counts(&common::chain(Vector3::zeros()), "applied_forces");
+    // b1 and b3 gain an add each (b2's weight folds into its constant load)
+    assert_eq!(with_gravity.adds, without.adds + 2);
+    let mut no_springs = common::chain(Vector3::zeros());
+    no_springs.springs.clear();
+    let bare = counts(&no_springs, "applied_forces");
+    assert_eq!(without.sqrts, 3, "two springs and one actuator");
+    assert_eq!(bare.sqrts, 1, "the actuator only");
+    assert_eq!(
+        counts(&no_springs, "constraints"),
+        counts(&common::chain(Vector3::zeros()), "constraints")
+    );
+}
