@@ -30,14 +30,16 @@
 //! | mass_blocks | 756 | 702 |
 //! | velocity_terms | 616 | 572 |
 //! | applied_forces | 1 737 | 990 |
-//! | accelerations | 37 409 | 18 377 |
+//! | accelerations | 37 046 | 18 242 |
 //!
 //! Why this solve: the dense route (the reference) factors the 178 × 178 KKT matrix of fast-cabin,
 //! about 1.9 M flops. Eliminating each body analytically leaves the 66 × 66 Schur complement
 //! `S = C W Cᵀ` of the joint rows; each row touches at most two bodies, so `S` has 699 non-zeros in
 //! its lower triangle and 951 after the fill of the minimum-degree order (leg rows first, then the
 //! U and S rows that couple base and platform). The whole `accelerations` kernel (Jacobian, γ,
-//! velocity terms, `S`, factorization, substitutions) is 37.4 k flops; measured in `--release` on
+//! velocity terms, `S`, factorization, substitutions) is 37.0 k flops: 4.9 k for Φ_q, γ and the
+//! velocity terms, 24.4 k for building and factoring `S` (its last 42 rows, the U and S rows, end
+//! up dense), 5.7 k for the right side and the substitutions, 2 k for `q̈` and `λᵖ`. Measured in `--release` on
 //! the development machine, applied forces plus accelerations take 10–14 µs against 1.2–1.8 ms
 //! for the reference (about 90–130×), within 2.3× of the op-count limit at the machine's scalar
 //! rate (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).

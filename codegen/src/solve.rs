@@ -119,20 +119,23 @@ impl Solve {
         // S = C W Cᵀ, lower triangle, summed over the bodies each pair of rows shares.
         let mut s = vec![vec![zero; rows]; rows];
         for (b, terms) in bodies.iter().enumerate() {
-            let projected: Vec<([Node; 3], [Node; 3])> = touches[b]
+            // per row: G c_p, and the row's image under W, (c_r/m, (4J′)⁻¹ G c_p / (pᵀp)²), so
+            // that each pair of rows costs two 3-vector dot products
+            let projected: Vec<([Node; 3], [Node; 3], [Node; 3])> = touches[b]
                 .iter()
-                .map(|(_, _, cp)| {
+                .map(|(_, ct, cp)| {
                     let gc = mat_vec(g, &terms.g, cp);
                     let h = mat3_vec(g, &terms.inv_inertia, gc);
-                    (gc, h)
+                    let h = h.map(|x| g.mul(x, terms.w));
+                    let ct = ct.map(|x| g.mul(x, terms.inv_mass));
+                    (gc, ct, h)
                 })
                 .collect();
             for (x, &(r, ct_r, _)) in touches[b].iter().enumerate() {
-                for (y, &(c, ct_c, _)) in touches[b].iter().enumerate().take(x + 1) {
+                for (y, &(c, _, _)) in touches[b].iter().enumerate().take(x + 1) {
+                    let (_, ct_c, h_c) = projected[y];
                     let tt = g.dot(&ct_r, &ct_c);
-                    let tt = g.mul(tt, terms.inv_mass);
-                    let rr = g.dot(&projected[x].0, &projected[y].1);
-                    let rr = g.mul(rr, terms.w);
+                    let rr = g.dot(&projected[x].0, &h_c);
                     let term = g.add(tt, rr);
                     s[r][c] = g.add(s[r][c], term);
                 }
