@@ -1,6 +1,7 @@
 //! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
 //! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
 
+mod bench;
 mod check;
 mod eval;
 mod report;
@@ -32,6 +33,8 @@ enum Command {
     Run(run::Args),
     /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
     Report(report::Args),
+    /// Time the generated kernels of a compiled scene against the reference assembler.
+    Bench(bench::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -85,6 +88,7 @@ pub fn main() -> ExitCode {
         Command::Eval(args) => eval::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Report(args) => report::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(code) => code,
