@@ -154,6 +154,22 @@ fn report_of_a_run_directory_prints_the_rms_table_and_writes_report_md() {
     );
     assert!(dir.join("report.md").is_file() && dir.join("motion.svg").is_file());
 
+    // a step run with a negative step: the platform's ideal X is −0.01 m, its deviations 0.01, 0.02
+    let step = json_of(&stewart(&[
+        "report",
+        &dir_text,
+        "--step",
+        "-0.01,0,0",
+        "--json",
+    ]));
+    assert_eq!(step["step"], true);
+    let platform_x = step["rms"]["platform"][0].as_f64().expect("number");
+    assert!(
+        (platform_x - (2.5e-4f64).sqrt()).abs() < 1e-12,
+        "{platform_x}"
+    );
+    assert!(dir.join("step-response.svg").is_file());
+
     let output = stewart(&["report", &dir_text]);
     assert!(output.status.success());
     let text = String::from_utf8_lossy(&output.stdout);

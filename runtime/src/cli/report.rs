@@ -28,7 +28,7 @@ pub struct Args {
     platform: Option<String>,
     /// A step run: the step of the platform's ideal position from its initial one, m, as X,Y,Z
     /// (e.g. 0.5,0,0 for step-x).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     step: Option<Vec<f64>>,
     /// The leg plotted alone (default: the first).
     #[arg(long)]
