@@ -12,14 +12,16 @@
 //!   through `a_i` and `b_i`.
 //!
 //! Bodies come in the order `upper1, lower1, upper2, …`, joints type by type `U1..UN, C1..CN,
-//! S1..SN`, actuators `leg1..legN`.
+//! S1..SN`, actuators `leg1..legN`. With `legs = "locked"` a distance joint `L_i` between the
+//! actuator's points (upper `(0, 0, off_u)`, lower `(0, 0, −off_l)`) follows, at the nominal length:
+//! the leg is then rigid but for the lower part's spin.
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{rotation, z_onto};
 use crate::model::{Actuator, Body, BodyRef, Hexapod, Joint, JointKind};
-use crate::raw::{RawHexapod, RawLegPart};
+use crate::raw::{LegMode, RawHexapod, RawLegPart};
 use crate::validate::body_properties;
 
 /// What a hexapod section adds to a scene.
@@ -123,6 +125,7 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
     };
     let mut bodies = Vec::with_capacity(2 * n);
     let (mut u_joints, mut c_joints, mut s_joints) = (Vec::new(), Vec::new(), Vec::new());
+    let mut l_joints = Vec::new();
     let mut actuators = Vec::with_capacity(n);
     let mut legs = Vec::with_capacity(n);
     for (k, (a, b)) in base_points.iter().zip(&platform_points).enumerate() {
@@ -214,6 +217,24 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
                 },
             ),
         ];
+        if raw.legs == LegMode::Locked {
+            match joint(
+                format!("L{leg}"),
+                JointKind::Distance,
+                up,
+                low,
+                JointGeometry {
+                    point_i: on_axis(off_u),
+                    point_j: on_axis(-off_l),
+                    axis_i: None,
+                    axis_j: None,
+                    length: None,
+                },
+            ) {
+                Ok(l) => l_joints.push(l),
+                Err(e) => errors.push(e),
+            }
+        }
         match built {
             [Ok(u), Ok(c), Ok(s)] => {
                 u_joints.push(u);
@@ -239,6 +260,7 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
         .into_iter()
         .chain(c_joints)
         .chain(s_joints)
+        .chain(l_joints)
         .collect();
     Ok(Expanded {
         bodies,

@@ -57,8 +57,16 @@
 //! [[runs]]
 //! name = "swing"
 //! t_end = 10.0                   # s
-//! actuators = "free"             # "held": static forces; "free": zero
+//! actuators = "free"             # "held" (default): static forces; "free": zero
 //! initial_velocity = [{ body = "bob", linear = [0, 1, 0], angular = [1, 0, 0] }]  # world, m/s, rad/s
+//! # wind = true                  # the [wind] section's force during the run (default false)
+//! # wind_scale = 1.0             # factor on the whole wind force; seed = 7 overrides [wind]'s seed
+//! # controller = true            # the [controller] drives the actuators (then no `actuators`)
+//! # period = 0.02                # overrides of [controller]: period, reference, servo,
+//! #                              # feedforward, measurement_noise
+//! # step = [0.5, 0, 0]           # controller runs: step of the platform's ideal position, m
+//! # scene = "fast-cabin-locked"  # simulate on this scene variant (wind, controller from here)
+//! # default = true               # run it when `stewart run SCENE` names no run
 //! ```
 //!
 //! A `[hexapod]` section expands a whole Gough–Stewart platform with UCS legs between two bodies
@@ -73,6 +81,7 @@
 //! platform_radius = 1.8          # m, at platform_z (default 0)
 //! platform_angles_deg = [-45, 45, 75, 165, 195, 285]
 //! stroke = [7.1, 8.6]            # m; the nominal leg lengths must lie inside
+//! # legs = "locked"              # a distance joint L_i per leg at its nominal length
 //! [hexapod.upper]                # bodies upper1..N, U joints at the base
 //! mass = 500.0
 //! inertia = [625.0, 625.0, 2.5]  # z along the leg
@@ -84,7 +93,8 @@
 //! ```
 //!
 //! It adds the bodies `upper1, lower1, upper2, …` after the listed bodies, the joints `U1..UN,
-//! C1..CN, S1..SN` (type by type) after the listed joints, and the actuators `leg1..legN`.
+//! C1..CN, S1..SN` (type by type; locked legs also `L1..LN`) after the listed joints, and the
+//! actuators `leg1..legN`.
 //! `[wind]` and `[controller]` hold the settings of SCENE.md (see [`RawWind`] and
 //! [`crate::settings::Controller`]).
 
@@ -257,6 +267,22 @@ pub struct RawHexapod {
     pub upper: RawLegPart,
     /// The lower leg part (at the platform); `com_offset` from the platform joint along the leg.
     pub lower: RawLegPart,
+    /// `actuated` (default) or `locked`: each leg also gets a distance joint `L_i` that holds it
+    /// at its nominal length (the uncontrolled baseline: the platform rides with the base).
+    #[serde(default)]
+    pub legs: LegMode,
+}
+
+/// What the hexapod's legs are.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LegMode {
+    /// Sliding legs driven by their actuators.
+    #[default]
+    Actuated,
+    /// Legs held at their nominal length by a distance joint per leg (the actuators stay, but
+    /// their force goes into the joint).
+    Locked,
 }
 
 /// One part of a hexapod leg.
@@ -279,14 +305,41 @@ pub struct RawRun {
     pub name: Name,
     /// End time, s (> 0).
     pub t_end: f64,
-    /// Actuator forces.
-    pub actuators: crate::settings::ActuatorMode,
+    /// Actuator forces without a controller (default `held`).
+    pub actuators: Option<Spanned<crate::settings::ActuatorMode>>,
     /// Initial velocities (others at rest).
     #[serde(default)]
     pub initial_velocity: Vec<RawInitialVelocity>,
     /// Extra constant loads during this run.
     #[serde(default)]
     pub loads: Vec<RawLoad>,
+    /// Switch the scene's `[wind]` on (default false).
+    #[serde(default)]
+    pub wind: bool,
+    /// Factor on the whole wind force (default 1).
+    pub wind_scale: Option<Spanned<f64>>,
+    /// Seed of the wind's phases, instead of the `[wind]` section's.
+    pub seed: Option<Spanned<u64>>,
+    /// Switch the scene's `[controller]` on (default false).
+    #[serde(default)]
+    pub controller: bool,
+    /// Controller override: sampling period, s.
+    pub period: Option<Spanned<f64>>,
+    /// Controller override: reference between updates.
+    pub reference: Option<Spanned<crate::settings::Reference>>,
+    /// Controller override: servo.
+    pub servo: Option<Spanned<crate::settings::Servo>>,
+    /// Controller override: feedforward.
+    pub feedforward: Option<Spanned<crate::settings::Feedforward>>,
+    /// Controller override: measurement noise, m.
+    pub measurement_noise: Option<Spanned<f64>>,
+    /// Step of the platform's ideal position, world, m (controller runs).
+    pub step: Option<Spanned<[f64; 3]>>,
+    /// The scene variant the run is simulated on.
+    pub scene: Option<String>,
+    /// Run it when `stewart run SCENE` names no run (default false).
+    #[serde(default)]
+    pub default: bool,
 }
 
 /// `{ body = .., linear = [..], angular = [..] }`.

@@ -13,8 +13,9 @@ use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{from_axis_angle, rotation, z_onto};
 use crate::model::{Actuator, Body, BodyRef, Joint, Load, Scene, Settings, Spring};
 use crate::raw::{Name, RawBody, RawLoad, RawPointPair, RawScene};
-use crate::settings::{InitialVelocity, Run, Wind};
+use crate::settings::{ActuatorMode, InitialVelocity, Run, Wind};
 use crate::validate::{body_properties, initial_pose};
+use toml::Spanned;
 
 /// The reserved name of the fixed world body.
 pub const GROUND: &str = "ground";
@@ -171,33 +172,6 @@ impl Resolver<'_, '_> {
 
     fn settings(&mut self, raw: &RawScene) -> Settings {
         let mut settings = Settings::default();
-        for run in &raw.runs {
-            let what = format!("run \"{}\"", run.name.get_ref());
-            if !(run.t_end > 0.0 && run.t_end.is_finite()) {
-                self.c
-                    .error(format!("{what}: t_end must be > 0, got {}", run.t_end));
-            }
-            let mut initial_velocity = Vec::new();
-            for v in &run.initial_velocity {
-                self.finite(&what, &[v.linear, v.angular].concat());
-                if let Some(body) = self.moving_body(&what, &v.body) {
-                    initial_velocity.push(InitialVelocity {
-                        body,
-                        linear: vector(v.linear),
-                        angular: vector(v.angular),
-                    });
-                }
-            }
-            let loads = self.loads(&run.loads, &format!("{what}: load"));
-            settings.runs.push(Run {
-                name: run.name.get_ref().clone(),
-                t_end: run.t_end,
-                actuators: run.actuators,
-                initial_velocity,
-                loads,
-            });
-        }
-        self.unique("run", spanned(&raw.runs, |r| &r.name));
         if let Some(w) = &raw.wind {
             self.finite("wind", &[w.mean, w.std].concat());
             let [f_lo, f_hi] = w.frequency_range;
@@ -228,25 +202,165 @@ impl Resolver<'_, '_> {
             }
         }
         if let Some(ctl) = &raw.controller {
-            let positive = [("period", ctl.period), ("kp", ctl.kp), ("kv", ctl.kv)];
-            for (key, value) in positive {
-                if !(value > 0.0 && value.is_finite()) {
-                    self.c
-                        .error(format!("controller: {key} must be > 0, got {value}"));
-                }
-            }
-            for (key, value) in [
-                ("lag", ctl.lag),
-                ("measurement_noise", ctl.measurement_noise),
-            ] {
-                if !(value >= 0.0 && value.is_finite()) {
-                    self.c
-                        .error(format!("controller: {key} must be ≥ 0, got {value}"));
-                }
-            }
+            self.controller_ranges("controller", ctl);
             settings.controller = Some(ctl.clone());
         }
+        for run in &raw.runs {
+            let resolved = self.run(run, &settings);
+            settings.runs.push(resolved);
+        }
+        self.unique("run", spanned(&raw.runs, |r| &r.name));
         settings
+    }
+
+    /// Range checks of a controller's numbers (`what` names the section or run in messages).
+    fn controller_ranges(&mut self, what: &str, ctl: &crate::settings::Controller) {
+        let positive = [("period", ctl.period), ("kp", ctl.kp), ("kv", ctl.kv)];
+        for (key, value) in positive {
+            if !(value > 0.0 && value.is_finite()) {
+                self.c
+                    .error(format!("{what}: {key} must be > 0, got {value}"));
+            }
+        }
+        for (key, value) in [
+            ("lag", ctl.lag),
+            ("measurement_noise", ctl.measurement_noise),
+        ] {
+            if !(value >= 0.0 && value.is_finite()) {
+                self.c
+                    .error(format!("{what}: {key} must be ≥ 0, got {value}"));
+            }
+        }
+        if ctl.lag > ctl.period && ctl.period > 0.0 {
+            self.c.error(format!(
+                "{what}: lag {} s must not exceed the period {} s",
+                ctl.lag, ctl.period
+            ));
+        }
+    }
+
+    /// One `[[runs]]` entry, with the scene's resolved wind and controller sections.
+    fn run(&mut self, run: &crate::raw::RawRun, scene: &Settings) -> Run {
+        let what = format!("run \"{}\"", run.name.get_ref());
+        if !(run.t_end > 0.0 && run.t_end.is_finite()) {
+            self.c
+                .error(format!("{what}: t_end must be > 0, got {}", run.t_end));
+        }
+        let mut initial_velocity = Vec::new();
+        for v in &run.initial_velocity {
+            self.finite(&what, &[v.linear, v.angular].concat());
+            if let Some(body) = self.moving_body(&what, &v.body) {
+                initial_velocity.push(InitialVelocity {
+                    body,
+                    linear: vector(v.linear),
+                    angular: vector(v.angular),
+                });
+            }
+        }
+        let loads = self.loads(&run.loads, &format!("{what}: load"));
+
+        // wind = true and its options
+        let mut wind = None;
+        if run.wind {
+            match &scene.wind {
+                Some(w) => {
+                    let mut w = w.clone();
+                    if let Some(seed) = &run.seed {
+                        w.seed = *seed.get_ref();
+                    }
+                    wind = Some(w);
+                }
+                None => self.c.error(format!(
+                    "{what}: wind = true, but the scene has no [wind] section"
+                )),
+            }
+        } else {
+            for (key, span) in [
+                ("wind_scale", run.wind_scale.as_ref().map(Spanned::span)),
+                ("seed", run.seed.as_ref().map(Spanned::span)),
+            ] {
+                if let Some(span) = span {
+                    self.c.at(span, format!("{what}: {key} needs wind = true"));
+                }
+            }
+        }
+        let wind_scale = run.wind_scale.as_ref().map_or(1.0, |s| *s.get_ref());
+        if !(wind_scale >= 0.0 && wind_scale.is_finite()) {
+            self.c
+                .error(format!("{what}: wind_scale must be ≥ 0, got {wind_scale}"));
+        }
+
+        // controller = true and its overrides
+        let mut controller = None;
+        let overrides = [
+            ("period", run.period.as_ref().map(Spanned::span)),
+            ("reference", run.reference.as_ref().map(Spanned::span)),
+            ("servo", run.servo.as_ref().map(Spanned::span)),
+            ("feedforward", run.feedforward.as_ref().map(Spanned::span)),
+            (
+                "measurement_noise",
+                run.measurement_noise.as_ref().map(Spanned::span),
+            ),
+            ("step", run.step.as_ref().map(Spanned::span)),
+        ];
+        if run.controller {
+            if let Some(actuators) = &run.actuators {
+                self.c.at(
+                    actuators.span(),
+                    format!("{what}: the controller drives the actuators; drop `actuators`"),
+                );
+            }
+            match &scene.controller {
+                Some(c) => {
+                    let mut c = c.clone();
+                    if let Some(v) = &run.period {
+                        c.period = *v.get_ref();
+                    }
+                    if let Some(v) = &run.reference {
+                        c.reference = *v.get_ref();
+                    }
+                    if let Some(v) = &run.servo {
+                        c.servo = *v.get_ref();
+                    }
+                    if let Some(v) = &run.feedforward {
+                        c.feedforward = *v.get_ref();
+                    }
+                    if let Some(v) = &run.measurement_noise {
+                        c.measurement_noise = *v.get_ref();
+                    }
+                    self.controller_ranges(&what, &c);
+                    controller = Some(c);
+                }
+                None => self.c.error(format!(
+                    "{what}: controller = true, but the scene has no [controller] section"
+                )),
+            }
+        } else {
+            for (key, span) in overrides.into_iter() {
+                if let Some(span) = span {
+                    self.c
+                        .at(span, format!("{what}: {key} needs controller = true"));
+                }
+            }
+        }
+        let step = vector(run.step.as_ref().map_or([0.0; 3], |s| *s.get_ref()));
+        self.finite(&what, step.as_slice());
+        Run {
+            name: run.name.get_ref().clone(),
+            t_end: run.t_end,
+            actuators: run
+                .actuators
+                .as_ref()
+                .map_or(ActuatorMode::Held, |a| *a.get_ref()),
+            initial_velocity,
+            loads,
+            wind,
+            wind_scale,
+            controller,
+            step,
+            scene: run.scene.clone(),
+            default: run.default,
+        }
     }
 
     /// Reports non-finite numbers of `what`.

@@ -19,6 +19,24 @@ pub struct Run {
     pub initial_velocity: Vec<InitialVelocity>,
     /// Extra constant loads during this run, beside the scene's.
     pub loads: Vec<Load>,
+    /// The wind during the run (`wind = true`): the scene's `[wind]` with the run's `seed` if it
+    /// gives one; `None`: no wind.
+    pub wind: Option<Wind>,
+    /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
+    pub wind_scale: f64,
+    /// The controller during the run (`controller = true`): the scene's `[controller]` with the
+    /// run's overrides (`period`, `reference`, `servo`, `feedforward`, `measurement_noise`); it
+    /// then sets the actuator forces and `actuators` is not used. `None`: no controller.
+    pub controller: Option<Controller>,
+    /// Step of the platform's ideal position from its initial one at t = 0 (`step`), world, m
+    /// (default zero; SCENE.md's `step-x` is `[0.5, 0, 0]`). Only with a controller.
+    pub step: Vector3<f64>,
+    /// The scene the run is simulated on (`scene`, a name in the scenes directory, e.g.
+    /// `fast-cabin-locked`: the same plant with the legs locked); `None`: this scene. The run's
+    /// wind and controller still come from this scene's sections.
+    pub scene: Option<String>,
+    /// Whether `stewart run SCENE` runs it when no run is named (`default = true`; default false).
+    pub default: bool,
 }
 
 /// Actuator forces of a run without a controller.

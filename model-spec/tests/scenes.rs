@@ -40,8 +40,75 @@ fn fast_cabin_counts() {
         .iter()
         .all(|s| s.tension_only && s.body_i == BodyRef::Ground));
     assert_eq!(scene.actuators.len(), 6);
-    assert_eq!(scene.settings.runs.len(), 2);
     assert!(scene.settings.wind.is_some() && scene.settings.controller.is_some());
+    // SCENE.md, Runs, and the two runs without a controller
+    let names: Vec<&str> = scene
+        .settings
+        .runs
+        .iter()
+        .map(|r| r.name.as_str())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "wind",
+            "wind-fast",
+            "wind-model-ff",
+            "wind-locked",
+            "step-x",
+            "step-z",
+            "held",
+            "free"
+        ]
+    );
+    let run = |name: &str| {
+        scene
+            .settings
+            .runs
+            .iter()
+            .find(|r| r.name == name)
+            .expect("listed")
+    };
+    let period = |name: &str| run(name).controller.as_ref().map(|c| c.period);
+    assert_eq!(period("wind"), Some(0.1));
+    assert_eq!(period("wind-fast"), Some(0.02));
+    assert_eq!(
+        run("wind-model-ff")
+            .controller
+            .as_ref()
+            .map(|c| c.feedforward),
+        Some(model_spec::settings::Feedforward::Model)
+    );
+    assert!(run("wind-locked").controller.is_none() && run("wind-locked").wind.is_some());
+    assert_eq!(
+        run("wind-locked").scene.as_deref(),
+        Some("fast-cabin-locked")
+    );
+    assert_eq!(run("step-x").step, Vector3::new(0.5, 0.0, 0.0));
+    assert!(run("step-z").wind.is_none());
+    let defaults: Vec<&str> = scene
+        .settings
+        .runs
+        .iter()
+        .filter(|r| r.default)
+        .map(|r| r.name.as_str())
+        .collect();
+    assert_eq!(defaults, ["wind", "wind-fast"]);
+}
+
+#[test]
+fn fast_cabin_locked_counts() {
+    // a distance joint per leg: 6 more equations, 6 fewer degrees of freedom (the lower-leg spins
+    // and the base's 6 remain)
+    check_counts("fast-cabin-locked", 14, 98, 86, 12);
+    let scene = shipped("fast-cabin-locked");
+    let locks: Vec<&str> = scene
+        .joints
+        .iter()
+        .filter(|j| j.kind == model_spec::JointKind::Distance)
+        .map(|j| j.name.as_str())
+        .collect();
+    assert_eq!(locks, ["L1", "L2", "L3", "L4", "L5", "L6"]);
 }
 
 #[test]
@@ -150,7 +217,10 @@ fn find_scene_by_name_path_and_error() {
         .expect_err("missing")
         .to_string();
     assert!(message.starts_with("no-such-scene: "), "{message}");
-    assert!(message.contains("fast-cabin, fast-cabin-wide"), "{message}");
+    assert!(
+        message.contains("fast-cabin, fast-cabin-locked"),
+        "{message}"
+    );
 }
 
 /// Φ by hand for the pendulum example: shifting the bob by 0.1 m in x opens the hinge's spherical

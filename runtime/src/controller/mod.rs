@@ -416,8 +416,8 @@ impl<F: StaticForces> Controller<F> {
     /// A controller for `hexapod` (its base points `a_i` and platform points `b_i`, one leg per
     /// pair).
     ///
-    /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag < T`, s; 0.02; with 0 a
-    ///   sample takes effect at once), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m),
+    /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag ≤ T`, s; 0.02; with 0 a
+    ///   sample takes effect at once, with `T` at the next sample, just before it is taken), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m),
     ///   measurement noise (≥ 0, m; 0), reference and servo modes.
     /// - `initial_base`: the base pose at t = 0: the reference until the first lag event.
     /// - `ideal_platform`: where the platform should stay (its initial pose, or the step target).
@@ -436,8 +436,8 @@ impl<F: StaticForces> Controller<F> {
         check(
             "lag",
             s.lag,
-            s.lag >= 0.0 && s.lag < s.period,
-            "0 ≤ lag < period, s",
+            s.lag >= 0.0 && s.lag <= s.period,
+            "0 ≤ lag ≤ period, s",
         )?;
         check("kp", s.kp, s.kp >= 0.0, "≥ 0, N/m")?;
         check("kv", s.kv, s.kv >= 0.0, "≥ 0, N s/m")?;

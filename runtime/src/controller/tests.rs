@@ -613,7 +613,7 @@ fn off_schedule_calls_and_bad_input_are_errors() {
     ));
 
     let mut s = settings(Reference::Hold, Servo::Sampled);
-    s.lag = T;
+    s.lag = 1.5 * T;
     let err = Controller::new(
         &s,
         &hexapod(),
