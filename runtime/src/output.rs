@@ -4,18 +4,20 @@
 //! CSV columns: `t` (s); per body `NAME.x NAME.y NAME.z` (centre of mass, m) and
 //! `NAME.rx NAME.ry NAME.rz` (rotation vector of `A(t)`, rad, from the Euler parameters); for a scene
 //! with a hexapod per leg `legI.length` (m), `legI.rate` (m/s), `legI.force` (N, positive lengthens);
-//! then `phi_max` (max-norm of Φ) and `energy` (J).
+//! for a run with wind `wind.x wind.y wind.z` (N, world); then `phi_max` (max-norm of Φ) and
+//! `energy` (J).
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use model_spec::{BodyRef, Scene};
+use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::reference::{body_parameters, body_position};
 use crate::simulate::{line_length_and_rate, Diagnostics, Observer, Sample, SimulationSettings};
+use crate::wind::Wind;
 
 /// The rotation vector (axis times angle, rad, angle in `[0, π]`) of the Euler parameters `p`.
 pub fn rotation_vector(p: &nalgebra::Vector4<f64>) -> Vector3<f64> {
@@ -29,19 +31,23 @@ pub fn rotation_vector(p: &nalgebra::Vector4<f64>) -> Vector3<f64> {
     e * (angle / s)
 }
 
-/// One leg of a hexapod as the CSV reports it.
-#[derive(Clone, Debug)]
-struct Leg {
-    base: (BodyRef, Vector3<f64>),
-    platform: (BodyRef, Vector3<f64>),
-    actuator: usize,
+/// Length `l_i = |a_i(world) − b_i(world)|` (m) and rate `l̇_i` (m/s) of leg `i` of `hexapod` at
+/// `(q, q̇)`: what the CSV reports and the controller measures.
+pub fn leg_length_and_rate(hexapod: &Hexapod, i: usize, q: &[f64], qd: &[f64]) -> (f64, f64) {
+    line_length_and_rate(
+        q,
+        qd,
+        (hexapod.base, &hexapod.base_points[i]),
+        (BodyRef::Body(hexapod.platform), &hexapod.platform_points[i]),
+    )
 }
 
 /// Writes the trajectory CSV (an [`Observer`]).
 pub struct TrajectoryCsv<W: Write> {
     out: W,
     bodies: usize,
-    legs: Vec<Leg>,
+    hexapod: Option<Hexapod>,
+    wind: Option<Wind>,
     line: String,
 }
 
@@ -50,30 +56,42 @@ impl TrajectoryCsv<BufWriter<File>> {
     pub fn create(path: &Path, scene: &Scene) -> std::io::Result<Self> {
         TrajectoryCsv::new(BufWriter::new(File::create(path)?), scene)
     }
+
+    /// Creates `path` and writes the header for `scene` with the columns `wind.x wind.y wind.z`
+    /// (N) of `wind` before `phi_max`.
+    pub fn create_with_wind(
+        path: &Path,
+        scene: &Scene,
+        wind: Option<Wind>,
+    ) -> std::io::Result<Self> {
+        TrajectoryCsv::with_wind(BufWriter::new(File::create(path)?), scene, wind)
+    }
 }
 
 impl<W: Write> TrajectoryCsv<W> {
     /// Writes the header for `scene` to `out`.
-    pub fn new(mut out: W, scene: &Scene) -> std::io::Result<Self> {
+    pub fn new(out: W, scene: &Scene) -> std::io::Result<Self> {
+        TrajectoryCsv::with_wind(out, scene, None)
+    }
+
+    /// Writes the header for `scene` to `out`, with the wind columns when `wind` is given.
+    pub fn with_wind(mut out: W, scene: &Scene, wind: Option<Wind>) -> std::io::Result<Self> {
         let mut header = vec!["t".to_string()];
         for b in &scene.bodies {
             for c in ["x", "y", "z", "rx", "ry", "rz"] {
                 header.push(format!("{}.{c}", b.name));
             }
         }
-        let mut legs = Vec::new();
         if let Some(h) = &scene.hexapod {
-            for (i, (&a, &b)) in h.base_points.iter().zip(&h.platform_points).enumerate() {
-                let name = &scene.actuators[h.actuators[i]].name;
+            for &a in &h.actuators {
+                let name = &scene.actuators[a].name;
                 for c in ["length", "rate", "force"] {
                     header.push(format!("{name}.{c}"));
                 }
-                legs.push(Leg {
-                    base: (h.base, a),
-                    platform: (BodyRef::Body(h.platform), b),
-                    actuator: h.actuators[i],
-                });
             }
+        }
+        if wind.is_some() {
+            header.extend(["wind.x", "wind.y", "wind.z"].map(String::from));
         }
         header.push("phi_max".to_string());
         header.push("energy".to_string());
@@ -82,7 +100,8 @@ impl<W: Write> TrajectoryCsv<W> {
         Ok(TrajectoryCsv {
             out,
             bodies: scene.bodies.len(),
-            legs,
+            hexapod: scene.hexapod.clone(),
+            wind,
             line: String::new(),
         })
     }
@@ -107,16 +126,16 @@ impl<W: Write> Observer for TrajectoryCsv<W> {
             let rv = rotation_vector(&body_parameters(s.q, k));
             r.iter().chain(rv.iter()).for_each(|&v| push(v));
         }
-        for leg in &self.legs {
-            let (l, rate) = line_length_and_rate(
-                s.q,
-                s.qd,
-                (leg.base.0, &leg.base.1),
-                (leg.platform.0, &leg.platform.1),
-            );
-            push(l);
-            push(rate);
-            push(s.u[leg.actuator]);
+        if let Some(h) = &self.hexapod {
+            for (i, &a) in h.actuators.iter().enumerate() {
+                let (l, rate) = leg_length_and_rate(h, i, s.q, s.qd);
+                push(l);
+                push(rate);
+                push(s.u[a]);
+            }
+        }
+        if let Some(wind) = &self.wind {
+            wind.force(s.t).into_iter().for_each(&mut push);
         }
         push(s.constraint_residual);
         push(s.energy);

@@ -12,6 +12,10 @@
 use model_spec::kinematics::g_matrix;
 use nalgebra::{DMatrix, DVector};
 
+use model_spec::BodyRef;
+use nalgebra::Vector3;
+
+use crate::forces::{add_point_force, add_torque};
 use crate::model::{Model, ModelError};
 use crate::reference::{body_parameters, body_position, check_size};
 
@@ -29,18 +33,23 @@ pub struct StaticSolution {
     pub multipliers: Vec<f64>,
 }
 
-/// Accelerations and multipliers at rest at `q` with actuator forces `u`.
+/// Accelerations and multipliers at rest at `q` with actuator forces `u` and the generalized forces
+/// `extra` (n entries, or empty for none) added.
 fn at_rest<M: Model + ?Sized>(
     model: &M,
     q: &[f64],
     t: f64,
     u: &[f64],
+    extra: &[f64],
 ) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
     let layout = model.layout();
     let (n, m) = (layout.coordinates(), layout.constraints());
     let rest = vec![0.0; n];
     let mut forces = vec![0.0; n];
     model.applied_forces(q, &rest, t, u, &mut forces);
+    for (f, e) in forces.iter_mut().zip(extra) {
+        *f += e;
+    }
     let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
     model.accelerations(q, &rest, t, &forces, &mut qdd, &mut lambda)?;
     Ok((qdd, lambda))
@@ -59,6 +68,71 @@ fn weighted(q: &[f64], qdd: &[f64]) -> DVector<f64> {
     out
 }
 
+/// The generalized force of the unit wrench component `j` of the held bodies: body `held[j / 6]`,
+/// a world force along axis `j % 6` (0–2) or a world torque about axis `j % 6 − 3` (3–5).
+fn unit_wrench(q: &[f64], held: &[usize], j: usize, out: &mut [f64]) {
+    let body = BodyRef::Body(held[j / 6]);
+    let axis = j % 6;
+    if axis < 3 {
+        add_point_force(q, body, &Vector3::zeros(), &Vector3::ith(axis, 1.0), out);
+    } else {
+        add_torque(q, body, &Vector3::ith(axis - 3, 1.0), out);
+    }
+}
+
+/// Moves the bodies not marked in `fixed` (one flag per moving body) so that `Φ(q, t) = 0`, keeping
+/// the marked ones where they are: Gauss–Newton with minimum-norm steps on the free coordinates,
+/// over the constraint rows that involve them, to `max |Φ| ≤ 1e-12` (at most 30 iterations;
+/// redundant free directions, such as a leg part's spin, do not move). E.g. the leg parts of a
+/// hexapod assembled between a base and a platform at given poses. Returns the iterations used.
+pub fn assemble<M: Model + ?Sized>(
+    model: &M,
+    q: &mut [f64],
+    t: f64,
+    fixed: &[bool],
+) -> Result<usize, ModelError> {
+    const TOLERANCE: f64 = 1e-12;
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    check_size("q", q.len(), n)?;
+    check_size("fixed body flags", fixed.len(), layout.bodies())?;
+    let columns: Vec<usize> = (0..n).filter(|&c| !fixed[c / 7]).collect();
+    let mut involved = vec![false; m];
+    for &(r, c) in model.jacobian_pattern() {
+        involved[r] |= !fixed[c / 7];
+    }
+    let rows: Vec<usize> = (0..m).filter(|&r| involved[r]).collect();
+    let mut phi = vec![0.0; m];
+    for iteration in 0..=30 {
+        model.constraints(q, t, &mut phi);
+        let residual = rows.iter().map(|&r| phi[r].abs()).fold(0.0, f64::max);
+        if residual <= TOLERANCE {
+            return Ok(iteration);
+        }
+        let jac = model.jacobian_dense(q, t);
+        let j = DMatrix::from_fn(rows.len(), columns.len(), |r, c| jac[(rows[r], columns[c])]);
+        let rhs = DVector::from_fn(rows.len(), |r, _| phi[rows[r]]);
+        let normal = &j * j.transpose();
+        let y = normal
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| ModelError::Singular {
+                t,
+                detail: "assembling the free bodies: the constraint rows are dependent".to_string(),
+            })?;
+        let step = j.transpose() * y;
+        for (k, &c) in columns.iter().enumerate() {
+            q[c] -= step[k];
+        }
+    }
+    Err(ModelError::Singular {
+        t,
+        detail:
+            "assembling the free bodies: Gauss–Newton did not reach |Φ| ≤ 1e-12 in 30 iterations"
+                .to_string(),
+    })
+}
+
 /// The actuator forces that hold the scene of `model` at rest at `q` (time `t`), in the least-squares
 /// sense of the module documentation.
 pub fn static_actuator_forces<M: Model + ?Sized>(
@@ -66,19 +140,50 @@ pub fn static_actuator_forces<M: Model + ?Sized>(
     q: &[f64],
     t: f64,
 ) -> Result<StaticSolution, ModelError> {
+    static_actuator_forces_held(model, q, t, &[])
+}
+
+/// As [`static_actuator_forces`], with the bodies `held` (indices of moving bodies) held in place:
+/// each gets an unknown world force at its centre of mass and an unknown world torque (6 more
+/// unknowns per body, solved for with `u`), so their own balance does not weigh on `u`. E.g. the
+/// feedforward of the platform for a base at a pose where the cables and the wind do not hold it.
+/// An index outside the bodies is a [`ModelError::Size`].
+pub fn static_actuator_forces_held<M: Model + ?Sized>(
+    model: &M,
+    q: &[f64],
+    t: f64,
+    held: &[usize],
+) -> Result<StaticSolution, ModelError> {
     let layout = model.layout();
-    check_size("q", q.len(), layout.coordinates())?;
+    let n = layout.coordinates();
+    check_size("q", q.len(), n)?;
+    if let Some(&k) = held.iter().find(|&&k| k >= layout.bodies()) {
+        return Err(ModelError::Size {
+            what: "held body index",
+            got: k,
+            expected: layout.bodies(),
+        });
+    }
     let actuators = layout.actuators();
+    let unknowns = actuators + 6 * held.len();
     let mut u = vec![0.0; actuators];
-    let free = weighted(q, &at_rest(model, q, t, &u)?.0);
+    let free = weighted(q, &at_rest(model, q, t, &u, &[])?.0);
     let mut forces = vec![0.0; actuators];
-    if actuators > 0 {
-        let mut response = DMatrix::zeros(free.len(), actuators);
-        for k in 0..actuators {
-            u[k] = 1.0;
-            let column = weighted(q, &at_rest(model, q, t, &u)?.0) - &free;
+    let mut hold = vec![0.0; n];
+    if unknowns > 0 {
+        let mut response = DMatrix::zeros(free.len(), unknowns);
+        for k in 0..unknowns {
+            let mut extra = vec![0.0; n];
+            if k < actuators {
+                u[k] = 1.0;
+            } else {
+                unit_wrench(q, held, k - actuators, &mut extra);
+            }
+            let column = weighted(q, &at_rest(model, q, t, &u, &extra)?.0) - &free;
             response.set_column(k, &column);
-            u[k] = 0.0;
+            if k < actuators {
+                u[k] = 0.0;
+            }
         }
         let svd = response.svd(true, true);
         let tolerance = svd.singular_values.max() * 1e-12;
@@ -88,9 +193,16 @@ pub fn static_actuator_forces<M: Model + ?Sized>(
                 t,
                 detail: format!("least squares for the static actuator forces: {e}"),
             })?;
-        forces.copy_from_slice(solution.as_slice());
+        forces.copy_from_slice(&solution.as_slice()[..actuators]);
+        for j in 0..6 * held.len() {
+            let mut extra = vec![0.0; n];
+            unit_wrench(q, held, j, &mut extra);
+            for (h, e) in hold.iter_mut().zip(&extra) {
+                *h += solution[actuators + j] * e;
+            }
+        }
     }
-    let (accelerations, multipliers) = at_rest(model, q, t, &forces)?;
+    let (accelerations, multipliers) = at_rest(model, q, t, &forces, &hold)?;
     let residual = weighted(q, &accelerations).amax();
     Ok(StaticSolution {
         forces,

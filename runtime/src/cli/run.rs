@@ -1,28 +1,41 @@
-//! `stewart run SCENE`: simulate one of the scene's runs and write `trajectory.csv` and
-//! `summary.json` to the output directory (default `out/<scene>/<run>/`).
+//! `stewart run SCENE`: simulate the scene's runs and write, per run, `trajectory.csv`,
+//! `summary.json`, `report.md` and the plots to its output directory (default
+//! `out/<scene>/<run>/`). Without `--run` or `--all`, the runs marked `default` (for fast-cabin
+//! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
+//! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
+//! non-zero only for bad input.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use model_spec::settings::Run;
+use model_spec::Scene;
+
 use super::{load_scene, CliError};
 use crate::constraint_handling::ConstraintHandling;
+use crate::experiment::{analyse_divergence, prepare_experiment};
 use crate::integrate::Method;
 use crate::model::Model;
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
 use crate::reference::ReferenceModel;
-use crate::simulate::{prepare_run, simulate, Observer, Sample, SimulationSettings};
+use crate::report::{self, ReportOptions, RunReport, Verdict, AXES};
+use crate::simulate::{simulate, Observer, Sample, SimulationSettings};
+use crate::GeneratedModel;
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
     scene: String,
-    /// Which of the scene's runs (default: the first one listed).
-    #[arg(long)]
+    /// Which of the scene's runs (default: those marked `default`, else the first one listed).
+    #[arg(long, conflicts_with = "all")]
     run: Option<String>,
+    /// All of the scene's runs, one after the other.
+    #[arg(long)]
+    all: bool,
     /// Integrator: rk4, dopri5, adams (the seed paper's) or radau5 (implicit, for stiff cases).
     #[arg(long, default_value = "adams")]
     integrator: String,
@@ -35,16 +48,17 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
-    /// Which implementation of Eq. (3): generated (compiled kernels) or reference (run-time assembler).
-    #[arg(long, default_value = "reference")]
-    model: String,
+    /// Which implementation of Eq. (3): generated (compiled kernels; the default when the scene is
+    /// compiled in) or reference (run-time assembler).
+    #[arg(long)]
+    model: Option<String>,
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
     /// Interval of the output samples, s.
     #[arg(long, default_value_t = 0.02)]
     output_interval: f64,
-    /// Output directory (default out/<scene>/<run>/).
+    /// Output directory (default out/<scene>/<run>/; with several runs, DIR/<run>/).
     #[arg(long)]
     out: Option<PathBuf>,
     /// No progress bar and no summary table.
@@ -68,23 +82,74 @@ impl<O: Observer> Observer for WithProgress<'_, O> {
     }
 }
 
+/// Selects the runs the arguments name.
+fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliError> {
+    let runs = &scene.settings.runs;
+    if runs.is_empty() {
+        return Err(CliError::Input(format!(
+            "scene {} defines no [[runs]]",
+            scene.name
+        )));
+    }
+    if args.all {
+        return Ok(runs.iter().collect());
+    }
+    if let Some(name) = &args.run {
+        return runs
+            .iter()
+            .find(|r| &r.name == name)
+            .map(|r| vec![r])
+            .ok_or_else(|| {
+                let known: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
+                CliError::Input(format!(
+                    "scene {} has no run {name:?} (runs: {})",
+                    scene.name,
+                    known.join(", ")
+                ))
+            });
+    }
+    let defaults: Vec<&Run> = runs.iter().filter(|r| r.default).collect();
+    Ok(if defaults.is_empty() {
+        vec![&runs[0]]
+    } else {
+        defaults
+    })
+}
+
+/// The model of `scene`: `generated` when asked for or (by default) when the scene is compiled in
+/// with this layout, else `reference`.
+pub(crate) fn pick_model(
+    scene: &Scene,
+    asked: Option<&str>,
+) -> Result<(Box<dyn Model>, &'static str), CliError> {
+    let compiled = GeneratedModel::find(&scene.name)
+        .filter(|g| g.layout() == &crate::model::Layout::of_scene(scene));
+    match (asked, compiled) {
+        (Some("reference"), _) | (None, None) => {
+            Ok((Box::new(ReferenceModel::new(scene)), "reference"))
+        }
+        (Some("generated") | None, Some(g)) => Ok((Box::new(g), "generated")),
+        (Some("generated"), None) => Err(CliError::Input(format!(
+            "scene {} is not compiled in (or its layout differs from the compiled one); use --model reference",
+            scene.name
+        ))),
+        (Some(other), _) => Err(CliError::Input(format!(
+            "unknown model {other:?} (generated, reference)"
+        ))),
+    }
+}
+
+/// What one run gave, for the closing table.
+struct RunOutcome {
+    name: String,
+    report: Option<RunReport>,
+    verdict: String,
+}
+
 /// Runs `stewart run`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let runs = &scene.settings.runs;
-    let run = match &args.run {
-        Some(name) => runs.iter().find(|r| &r.name == name).ok_or_else(|| {
-            let known: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-            CliError::Input(format!(
-                "scene {} has no run {name:?} (runs: {})",
-                scene.name,
-                known.join(", ")
-            ))
-        })?,
-        None => runs
-            .first()
-            .ok_or_else(|| CliError::Input(format!("scene {} defines no [[runs]]", scene.name)))?,
-    };
+    let runs = select_runs(&scene, args)?;
     let method = Method::from_name(&args.integrator).ok_or_else(|| {
         let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
         CliError::Input(format!(
@@ -99,19 +164,64 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             args.constraints
         ))
     })?;
-    let model: Box<dyn Model> = match args.model.as_str() {
-        "reference" => Box::new(ReferenceModel::new(&scene)),
-        other => {
-            return Err(CliError::Input(format!(
-                "unknown model {other:?} (reference)"
-            )))
+    let several = runs.len() > 1;
+    let mut outcomes = Vec::new();
+    for run in runs {
+        let dir = match &args.out {
+            Some(out) if several => out.join(&run.name),
+            Some(out) => out.clone(),
+            None => PathBuf::from("out").join(&scene.name).join(&run.name),
+        };
+        outcomes.push(run_one(&scene, run, args, method, handling, &dir)?);
+    }
+    if several && !args.quiet {
+        println!("\nsummary (RMS over the whole run; platform, and the reduction base/platform):");
+        for o in &outcomes {
+            match &o.report {
+                Some(r) => {
+                    let cells: Vec<String> = (0..6)
+                        .map(|i| {
+                            let red =
+                                r.reduction[i].map_or("—".to_string(), |f| format!("{f:.1}×"));
+                            format!("{} {:.3e} ({red})", AXES[i], r.rms.platform[i])
+                        })
+                        .collect();
+                    println!("  {:<14} {}  {}", o.name, cells.join(", "), o.verdict);
+                }
+                None => println!("  {:<14} {}", o.name, o.verdict),
+            }
         }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Simulates one run into `dir` and reports on it.
+fn run_one(
+    scene_of_runs: &Scene,
+    run: &Run,
+    args: &Args,
+    method: Method,
+    handling: ConstraintHandling,
+    dir: &Path,
+) -> Result<RunOutcome, CliError> {
+    let variant;
+    let scene = match &run.scene {
+        Some(name) => {
+            variant = load_scene(name)?;
+            &variant
+        }
+        None => scene_of_runs,
     };
-    let mut prepared = prepare_run(model.as_ref(), &scene, run)?;
+    let (model, model_name) = pick_model(scene, args.model.as_deref())?;
+    let mut experiment = prepare_experiment(model.as_ref(), scene, run)
+        .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
+    if run.controller.is_some() {
+        experiment.inputs.stop_outside_stroke(scene);
+    }
     let mut settings = SimulationSettings {
         method,
         handling,
-        t_end: args.t_end.unwrap_or(prepared.t_end),
+        t_end: args.t_end.unwrap_or(experiment.t_end),
         output_interval: args.output_interval,
         ..SimulationSettings::default()
     };
@@ -122,50 +232,48 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         settings.step.max_step = settings.step.max_step.max(h);
     }
 
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join(&run.name));
-    let io = |path: &PathBuf| {
-        let path = path.clone();
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
         move |source| CliError::Io { path, source }
     };
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    let (csv_path, summary_path) = output_files(&dir);
-    let mut csv = TrajectoryCsv::create(&csv_path, &scene).map_err(io(&csv_path))?;
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let (csv_path, summary_path) = output_files(dir);
+    let mut csv =
+        TrajectoryCsv::create_with_wind(&csv_path, scene, experiment.inputs.wind().cloned())
+            .map_err(io(&csv_path))?;
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = ProgressBar::new(((settings.t_end - prepared.start.t) * 1000.0) as u64);
+        let bar = ProgressBar::new(((settings.t_end - experiment.start.t) * 1000.0) as u64);
         bar.set_style(
             ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {msg} simulated ms {pos}/{len} (eta {eta})",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        bar.set_message(format!("{} {}", scene.name, run.name));
+        bar.set_message(format!("{} {}", scene_of_runs.name, run.name));
         bar
     });
     let mut observer = WithProgress {
         inner: &mut csv,
         bar,
-        t_start: prepared.start.t,
+        t_start: experiment.start.t,
     };
     // a summary from the start, so that an interrupted run still says what it was
     let nothing_yet = crate::simulate::Diagnostics::default();
     let running = Summary {
-        scene: &scene.name,
+        scene: &scene_of_runs.name,
         run: &run.name,
-        model: &args.model,
+        model: model_name,
         crate_version: env!("CARGO_PKG_VERSION"),
         settings: &settings,
         outcome: "running".to_string(),
         diagnostics: &nothing_yet,
     };
     write_summary(&summary_path, &running).map_err(io(&summary_path))?;
-    let start = prepared.start.clone();
+    let start = experiment.start.clone();
     let result = simulate(
         model.as_ref(),
-        &scene,
-        &mut prepared.inputs,
+        scene,
+        &mut experiment.inputs,
         &start,
         &settings,
         &mut observer,
@@ -173,9 +281,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
     }
-    let (outcome, diagnostics, failed) = match &result {
-        Ok(done) => ("ok".to_string(), &done.diagnostics, false),
-        Err(failure) => (failure.to_string(), &failure.last_good.diagnostics, true),
+    drop(csv);
+    let (outcome, diagnostics) = match &result {
+        Ok(done) => ("ok".to_string(), &done.diagnostics),
+        Err(failure) => (failure.to_string(), &failure.last_good.diagnostics),
     };
     let summary = Summary {
         outcome: outcome.clone(),
@@ -187,16 +296,17 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         let d = diagnostics;
         let s = &d.integrator;
         println!(
-            "{} / {} with {} and {}: reached t = {} s",
-            scene.name,
+            "\n{} / {} ({} model) with {} and {}: reached t = {} s",
+            scene_of_runs.name,
             run.name,
+            model_name,
             method.name(),
             handling.name(),
             d.t_final
         );
         println!(
-            "  steps {} accepted, {} rejected; {} evaluations; step {:.3e} … {:.3e} s; wall {:.2} s",
-            s.accepted, s.rejected, s.rhs_evaluations, s.min_step, s.max_step, d.wall_time_s
+            "  steps {} accepted, {} rejected; {} evaluations; step {:.3e} … {:.3e} s; {} time events; wall {:.2} s",
+            s.accepted, s.rejected, s.rhs_evaluations, s.min_step, s.max_step, d.time_events, d.wall_time_s
         );
         println!(
             "  max |Φ| {:.2e}, max |Φq q̇| {:.2e}, max |pᵀp − 1| {:.2e}, {} state events, {} restarts",
@@ -212,29 +322,62 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 e.max_drift, e.relative_drift
             );
         }
-        if let Some(st) = &d.stroke {
-            println!(
-                "  leg lengths {:.4} … {:.4} m (stroke {} … {} m){}",
-                st.min_length,
-                st.max_length,
-                st.limits[0],
-                st.limits[1],
-                if st.excursion {
-                    ": OUTSIDE THE STROKE"
-                } else {
-                    ""
-                }
-            );
+    }
+    // the report: RMS table, reduction factors, verdict, plots, report.md
+    let mut options = ReportOptions::for_scene(scene);
+    options.platform_step = experiment.step;
+    let report = match report::write_run_report(dir, &options) {
+        Ok(report) => report,
+        Err(e) => {
+            // a run that stopped at once has too little to report on: say so and go on
+            let verdict = format!("no report: {e}; outcome {outcome}");
+            eprintln!("  {verdict}");
+            return Ok(RunOutcome {
+                name: run.name.clone(),
+                report: None,
+                verdict,
+            });
+        }
+    };
+    let mut verdict = match &report.verdict {
+        Verdict::Bounded => "bounded".to_string(),
+        Verdict::Diverged { t, reason } => format!("DIVERGED at t = {t:.2} s: {reason}"),
+    };
+    if let Verdict::Diverged { t, .. } = &report.verdict {
+        let trajectory =
+            report::Trajectory::load(&csv_path).map_err(|e| CliError::Input(e.to_string()))?;
+        let period = run.controller.as_ref().map(|c| c.period);
+        if let Some(growth) = analyse_divergence(&trajectory, &options, *t, period) {
+            let text = growth.describe();
+            verdict = format!("{verdict}; {text}");
+            append_divergence(dir, &text).map_err(io(&dir.join(report::REPORT_FILE)))?;
+        }
+    }
+    if !args.quiet {
+        print!("{}", report::console_table(&report));
+        if matches!(report.verdict, Verdict::Diverged { .. }) {
+            println!("  {verdict}");
         }
         println!(
-            "  wrote {} and {}",
+            "  wrote {}, {}, {} and {} plots",
             csv_path.display(),
-            summary_path.display()
+            summary_path.display(),
+            dir.join(report::REPORT_FILE).display(),
+            report.plots.len()
         );
     }
-    if failed {
-        eprintln!("error: {outcome}");
-        return Ok(ExitCode::FAILURE);
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(RunOutcome {
+        name: run.name.clone(),
+        report: Some(report),
+        verdict,
+    })
+}
+
+/// Appends the divergence analysis to the run's report.md.
+fn append_divergence(dir: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(dir.join(report::REPORT_FILE))?;
+    writeln!(file, "\n## Divergence\n\n{text}")
 }

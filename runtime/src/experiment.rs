@@ -1,0 +1,535 @@
+//! The paper's experiment (SCENE.md, Runs): a scene's run with its wind and its controller wired
+//! into the simulation loop of [`crate::simulate`].
+//!
+//! - The wind's generalized force ([`Wind::add_generalized_force`], tabulated over the run) is added
+//!   to the applied forces at every right-hand side.
+//! - The controller's samples and lags are known-time events: the loop stops exactly on each and
+//!   restarts the integrator; at a sample the base pose and the legs' lengths and rates are read
+//!   from the state (the same [`crate::output::leg_length_and_rate`] the CSV uses).
+//! - The actuator forces come from [`Controller::force`] at every right-hand side (the
+//!   `continuous` servo follows the actual legs; the `sampled` servo's force is held).
+//! - Feedforward: both settings solve the statics of the platform at its ideal pose with the base
+//!   held at a given pose ([`crate::statics::static_actuator_forces_held`]), after assembling the
+//!   leg parts for those two poses ([`crate::statics::assemble`]): `static` once, for the initial
+//!   base pose (the paper's constant `u0`); `model` at every sample, for the base pose predicted
+//!   one period ahead.
+//! - Optionally ([`ExperimentInputs::stop_outside_stroke`]) a leg leaving its stroke stops the run
+//!   (a state event per limit), with the leg, the time and the length in the error.
+
+use model_spec::settings::Run;
+use model_spec::{BodyRef, Hexapod, Scene};
+
+use crate::constraint_handling::{ConstantInputs, Inputs};
+use crate::controller::{BoxError, Controller, ControllerError, Pose};
+use crate::model::{Model, ModelError};
+use crate::output::leg_length_and_rate;
+use crate::simulate::{prepare_run, Events, State};
+use crate::statics::{assemble, static_actuator_forces_held};
+use crate::wind::{Wind, WindError};
+
+/// Node spacing of the wind table, s (interpolation error about 1e-4 N, see [`Wind::tabulated`]).
+const WIND_TABLE_STEP: f64 = 0.01;
+
+/// Why a run could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The model could not evaluate (the static solve, the assembly).
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    /// The wind settings are out of range.
+    #[error("{0}")]
+    Wind(#[from] WindError),
+    /// The controller settings are out of range, or its feedforward failed.
+    #[error("{0}")]
+    Controller(#[from] ControllerError),
+    /// The run does not fit the scene it is run on.
+    #[error("run {run}: {message}")]
+    Scene {
+        /// The run.
+        run: String,
+        /// What does not fit.
+        message: String,
+    },
+}
+
+/// The feedforward the controller calls: static forces for a base pose.
+pub type Feedforward<'m> = Box<dyn FnMut(&Pose, &mut [f64]) -> Result<(), BoxError> + 'm>;
+
+/// The static actuator forces of a hexapod's platform at a fixed ideal pose, with the base held at a
+/// given pose and the leg parts assembled between the two (see the module documentation).
+pub struct HeldStatics<'m> {
+    model: &'m dyn Model,
+    /// Coordinates of the last solve (the next assembly starts from them).
+    q: Vec<f64>,
+    fixed: Vec<bool>,
+    held: Vec<usize>,
+    base: BodyRef,
+    platform: usize,
+    ideal_platform: Pose,
+    actuators: Vec<usize>,
+}
+
+fn set_pose(q: &mut [f64], body: usize, pose: &Pose) {
+    q[7 * body..7 * body + 3].copy_from_slice(pose.position.as_slice());
+    q[7 * body + 3..7 * body + 7].copy_from_slice(pose.orientation.normalize().as_slice());
+}
+
+impl<'m> HeldStatics<'m> {
+    /// For `scene`'s hexapod on `model`, the platform's ideal pose `ideal_platform`.
+    pub fn new(
+        model: &'m dyn Model,
+        scene: &Scene,
+        hexapod: &Hexapod,
+        ideal_platform: Pose,
+    ) -> Self {
+        let mut fixed = vec![false; scene.bodies.len()];
+        fixed[hexapod.platform] = true;
+        let held = match hexapod.base {
+            BodyRef::Body(k) => {
+                fixed[k] = true;
+                vec![k]
+            }
+            BodyRef::Ground => Vec::new(),
+        };
+        // bodies that are neither the base, the platform nor a leg part stay where they are
+        for (k, f) in fixed.iter_mut().enumerate() {
+            *f |= !hexapod.legs.iter().any(|&(u, l)| u == k || l == k);
+        }
+        HeldStatics {
+            model,
+            q: scene.initial_coordinates(),
+            fixed,
+            held,
+            base: hexapod.base,
+            platform: hexapod.platform,
+            ideal_platform,
+            actuators: hexapod.actuators.clone(),
+        }
+    }
+
+    /// The forces (N, one per leg in leg order) for the base at `base`.
+    pub fn forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), ModelError> {
+        if let BodyRef::Body(k) = self.base {
+            set_pose(&mut self.q, k, base);
+        }
+        set_pose(&mut self.q, self.platform, &self.ideal_platform);
+        assemble(self.model, &mut self.q, 0.0, &self.fixed)?;
+        let solution = static_actuator_forces_held(self.model, &self.q, 0.0, &self.held)?;
+        for (o, &a) in out.iter_mut().zip(&self.actuators) {
+            *o = solution.forces[a];
+        }
+        Ok(())
+    }
+}
+
+/// The controller of a run and the legs it reads.
+struct Control<'m> {
+    controller: Controller<Feedforward<'m>>,
+    hexapod: Hexapod,
+    lengths: Vec<f64>,
+    rates: Vec<f64>,
+    forces: Vec<f64>,
+}
+
+impl Control<'_> {
+    fn measure(&mut self, q: &[f64], qd: &[f64]) {
+        for i in 0..self.lengths.len() {
+            (self.lengths[i], self.rates[i]) = leg_length_and_rate(&self.hexapod, i, q, qd);
+        }
+    }
+}
+
+/// A run's inputs and events: constant forces and loads, the wind, the controller (see the module
+/// documentation).
+pub struct ExperimentInputs<'m> {
+    constant: ConstantInputs,
+    wind: Option<Wind>,
+    control: Option<Control<'m>>,
+    /// The hexapod whose legs the stroke events watch (`None`: no stroke events).
+    stroke_watch: Option<Hexapod>,
+    /// The time of the last controller event applied, s.
+    last_event: f64,
+}
+
+impl ExperimentInputs<'_> {
+    /// The wind of the run, if any.
+    pub fn wind(&self) -> Option<&Wind> {
+        self.wind.as_ref()
+    }
+
+    /// Makes a leg leaving its stroke stop the run (a state event per leg and limit), for a scene
+    /// with a hexapod.
+    pub fn stop_outside_stroke(&mut self, scene: &Scene) {
+        self.stroke_watch = scene.hexapod.clone();
+    }
+
+    /// The feedforward in effect (N, one per leg), for a controlled run.
+    pub fn feedforward(&self) -> Option<&[f64]> {
+        self.control.as_ref().map(|c| c.controller.feedforward())
+    }
+}
+
+impl Inputs for ExperimentInputs<'_> {
+    fn actuator_forces(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &mut [f64],
+    ) -> Result<(), String> {
+        let Some(control) = &mut self.control else {
+            return self.constant.actuator_forces(t, q, qd, u);
+        };
+        control.measure(q, qd);
+        control
+            .controller
+            .force(t, &control.lengths, &control.rates, &mut control.forces)
+            .map_err(|e| e.to_string())?;
+        u.fill(0.0);
+        for (&a, &f) in control.hexapod.actuators.iter().zip(&control.forces) {
+            u[a] = f;
+        }
+        Ok(())
+    }
+
+    fn add_forces(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.constant.add_forces(t, q, qd, out);
+        if let Some(wind) = &self.wind {
+            wind.add_generalized_force(q, t, out);
+        }
+    }
+
+    fn potential(&self, scene: &Scene, q: &[f64]) -> Option<f64> {
+        if self.wind.is_some() || self.control.is_some() {
+            return None;
+        }
+        self.constant.potential(scene, q)
+    }
+}
+
+/// Slack when two controller instants computed apart (`kT + lag` and `(k+1)T` when the lag equals
+/// the period) are the same instant: `1e-9 (1 + |t|)` s, the controller's own.
+fn same_instant(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * (1.0 + a.abs())
+}
+
+impl Events for ExperimentInputs<'_> {
+    fn next_time_event(&self, _t: f64) -> Option<f64> {
+        let te = self.control.as_ref()?.controller.next_event().time;
+        // an instant that differs from the last one applied by rounding only is that instant
+        Some(if same_instant(te, self.last_event) {
+            self.last_event
+        } else {
+            te
+        })
+    }
+
+    fn apply_time_event(&mut self, t: f64, q: &mut [f64], qd: &mut [f64]) -> Result<(), String> {
+        let Some(control) = &mut self.control else {
+            return Ok(());
+        };
+        let event = control.controller.next_event();
+        let result = match event.kind {
+            crate::controller::EventKind::Sample => {
+                control.measure(q, qd);
+                let base = Pose::of_body(q, control.hexapod.base);
+                control
+                    .controller
+                    .on_sample(t, &base, &control.lengths, &control.rates)
+            }
+            crate::controller::EventKind::Lag => control.controller.on_lag(t),
+        };
+        self.last_event = t;
+        result.map_err(|e| e.to_string())
+    }
+
+    fn state_function_count(&self) -> usize {
+        self.stroke_watch
+            .as_ref()
+            .map_or(0, |h| 2 * h.base_points.len())
+    }
+
+    fn state_functions(&self, _t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        let Some(h) = &self.stroke_watch else { return };
+        for i in 0..h.base_points.len() {
+            let (l, _) = leg_length_and_rate(h, i, q, qd);
+            out[2 * i] = l - h.stroke[0];
+            out[2 * i + 1] = h.stroke[1] - l;
+        }
+    }
+
+    fn apply_state_event(
+        &mut self,
+        index: usize,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> Result<(), String> {
+        let Some(h) = &self.stroke_watch else {
+            return Ok(());
+        };
+        let (leg, side) = (index / 2, index % 2);
+        let (l, _) = leg_length_and_rate(h, leg, q, qd);
+        Err(format!(
+            "leg{} left the stroke at t = {t:.3} s: length {l:.4} m {} the limit {} m",
+            leg + 1,
+            if side == 0 { "below" } else { "above" },
+            h.stroke[side]
+        ))
+    }
+}
+
+/// A scene's run, ready for [`crate::simulate::simulate`].
+pub struct Experiment<'m> {
+    /// The run's name.
+    pub name: String,
+    /// The initial state (the scene's pose, the run's initial velocities).
+    pub start: State,
+    /// Inputs and events.
+    pub inputs: ExperimentInputs<'m>,
+    /// End time, s.
+    pub t_end: f64,
+    /// The platform's step target (world, m), for a step run.
+    pub step: Option<[f64; 3]>,
+}
+
+/// Sets up `run` (of the scene that defines it) on `scene` (the scene it is simulated on: the same,
+/// or the variant `run.scene` names) with `model` (built from `scene`).
+pub fn prepare_experiment<'m>(
+    model: &'m dyn Model,
+    scene: &Scene,
+    run: &Run,
+) -> Result<Experiment<'m>, ExperimentError> {
+    let misfit = |message: String| ExperimentError::Scene {
+        run: run.name.clone(),
+        message,
+    };
+    let prepared = prepare_run(model, scene, run)?;
+    let wind = match &run.wind {
+        Some(settings) => {
+            if settings.body >= scene.bodies.len() {
+                return Err(misfit(format!(
+                    "the wind's body {} is not a body of scene {}",
+                    settings.body, scene.name
+                )));
+            }
+            Some(
+                Wind::new(settings)?
+                    .scaled(run.wind_scale)?
+                    .tabulated(run.t_end, WIND_TABLE_STEP)?,
+            )
+        }
+        None => None,
+    };
+    let control = match &run.controller {
+        Some(settings) => {
+            let hexapod = scene
+                .hexapod
+                .clone()
+                .ok_or_else(|| misfit(format!("scene {} has no hexapod to control", scene.name)))?;
+            let mut ideal = Pose::initial(scene, BodyRef::Body(hexapod.platform))
+                .ok_or_else(|| misfit("the hexapod's platform is not a body".to_string()))?;
+            ideal.position += run.step;
+            let mut statics = HeldStatics::new(model, scene, &hexapod, ideal);
+            let feedforward: Feedforward<'m> = match settings.feedforward {
+                model_spec::settings::Feedforward::Static => {
+                    let base = Pose::initial(scene, hexapod.base)
+                        .ok_or_else(|| misfit("the hexapod's base is not a body".to_string()))?;
+                    let mut u0 = vec![0.0; hexapod.base_points.len()];
+                    statics.forces(&base, &mut u0)?;
+                    Box::new(move |_: &Pose, out: &mut [f64]| {
+                        out.copy_from_slice(&u0);
+                        Ok(())
+                    })
+                }
+                model_spec::settings::Feedforward::Model => {
+                    Box::new(move |base: &Pose, out: &mut [f64]| {
+                        statics.forces(base, out).map_err(BoxError::from)
+                    })
+                }
+            };
+            let noise_seed = run.wind.as_ref().map_or(0, |w| w.seed) ^ 0x006e_6f69_7365; // "noise": a stream apart from the wind
+            let controller =
+                Controller::for_scene(settings, scene, run.step, feedforward, noise_seed)?;
+            let legs = hexapod.base_points.len();
+            Some(Control {
+                controller,
+                hexapod,
+                lengths: vec![0.0; legs],
+                rates: vec![0.0; legs],
+                forces: vec![0.0; legs],
+            })
+        }
+        None => None,
+    };
+    Ok(Experiment {
+        name: run.name.clone(),
+        start: prepared.start,
+        inputs: ExperimentInputs {
+            constant: prepared.inputs,
+            wind,
+            control,
+            stroke_watch: None,
+            last_event: f64::NEG_INFINITY,
+        },
+        t_end: run.t_end,
+        step: (run.step != nalgebra::Vector3::zeros()).then(|| run.step.into()),
+    })
+}
+
+/// How a diverging run grew: from its trajectory's last seconds before it stopped.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Growth {
+    /// When the run diverged (stopped or left the stroke), s.
+    pub t: f64,
+    /// The window analysed, s.
+    pub window: [f64; 2],
+    /// Dominant frequency of the growing oscillation, Hz, from the zero crossings of the
+    /// fastest-growing leg's length about its linear trend in the window (`None`: no crossings).
+    pub frequency_hz: Option<f64>,
+    /// That leg.
+    pub leg: Option<String>,
+    /// Platform deviation components (X, Y, Z in m; θx, θy, θz in deg) whose largest value in the
+    /// window exceeds twice their RMS before it, with that ratio, largest first.
+    pub growing: Vec<(String, f64)>,
+    /// The controller's period, s, when the run had a controller.
+    pub period: Option<f64>,
+}
+
+impl Growth {
+    /// One paragraph: when, the mode (frequency, legs, axes) and the likely cause.
+    pub fn describe(&self) -> String {
+        let mut text = format!(
+            "Diverged at t = {:.2} s. In the {:.1} s before ({:.1}–{:.1} s)",
+            self.t,
+            self.window[1] - self.window[0],
+            self.window[0],
+            self.window[1]
+        );
+        match (self.frequency_hz, &self.leg) {
+            (Some(f), Some(leg)) => {
+                text += &format!(" the leg lengths oscillate at {f:.2} Hz (fastest growth: {leg})")
+            }
+            _ => text += " the leg lengths do not oscillate about their trend",
+        }
+        if self.growing.is_empty() {
+            text += "; no platform component grew beyond twice its earlier RMS.";
+        } else {
+            let parts: Vec<String> = self
+                .growing
+                .iter()
+                .map(|(axis, ratio)| format!("{axis} ×{ratio:.1}"))
+                .collect();
+            text += &format!(
+                "; growing platform components (peak over earlier RMS): {}.",
+                parts.join(", ")
+            );
+        }
+        if let (Some(f), Some(period)) = (self.frequency_hz, self.period) {
+            let nyquist = 0.5 / period;
+            if f > 0.2 * nyquist {
+                text += &format!(
+                    " The oscillation is fast against the controller's sampling ({:.2} cycles per \
+                     period T = {period} s; the Nyquist frequency is {nyquist:.1} Hz) and far above \
+                     the cabin's 0.2 Hz modes: a sampled-data instability of the PD loop at this \
+                     period (the gains Kp, Kv are too high for T; a shorter T or the continuous \
+                     servo with the extrapolated reference holds).",
+                    f * period
+                );
+            } else {
+                text += &format!(
+                    " The oscillation is slow against the sampling ({:.2} cycles per period T = \
+                     {period} s): not the sampling itself but a drift of the loop.",
+                    f * period
+                );
+            }
+        }
+        text
+    }
+}
+
+/// Analyses the growth of a run that diverged at `t_stop` (s): the last 5 s before it (at most half
+/// the run) against what came before. `None` when the trajectory has too few samples.
+pub fn analyse_divergence(
+    trajectory: &crate::report::Trajectory,
+    options: &crate::report::ReportOptions,
+    t_stop: f64,
+    period: Option<f64>,
+) -> Option<Growth> {
+    let t = trajectory.time();
+    let end = t.iter().rposition(|&s| s <= t_stop + 1e-9)?;
+    let duration = 5.0_f64.min(0.5 * t[end]);
+    let start = t.iter().position(|&s| s >= t[end] - duration)?;
+    if end < start + 8 {
+        return None;
+    }
+    let window = start..end + 1;
+    // the leg whose length about its trend grows most; its zero crossings give the frequency
+    let mut best: Option<(String, f64, f64)> = None;
+    for leg in trajectory.legs() {
+        let Some(length) = trajectory.column(&format!("{leg}.length")) else {
+            continue;
+        };
+        let residual = detrended(&t[window.clone()], &length[window.clone()]);
+        let half = residual.len() / 2;
+        let amplitude = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let growth = amplitude(&residual[half..]) / amplitude(&residual[..half]).max(1e-12);
+        let crossings = residual
+            .windows(2)
+            .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
+            .count();
+        let frequency = crossings as f64 / (2.0 * (t[end] - t[start]));
+        if best.as_ref().is_none_or(|b| growth > b.1) {
+            best = Some((leg, growth, frequency));
+        }
+    }
+    let mut growing = Vec::new();
+    if let Ok(poses) = trajectory.poses(&options.platform) {
+        let mut ideal = crate::report::Pose::of(&poses[0]);
+        if let Some(step) = options.platform_step {
+            for (p, s) in ideal.position.iter_mut().zip(step) {
+                *p += s;
+            }
+        }
+        let deviations = crate::report::deviations(&poses, &ideal);
+        for (axis, dev) in crate::report::AXES.iter().zip(&deviations) {
+            let before = crate::report::rms(dev[..start].iter().copied());
+            let peak = dev[window.clone()]
+                .iter()
+                .fold(0.0_f64, |m, x| m.max(x.abs()));
+            let ratio = peak / before.max(1e-12);
+            if start > 0 && ratio > 2.0 {
+                growing.push((axis.to_string(), ratio));
+            }
+        }
+        growing.sort_by(|a, b| b.1.total_cmp(&a.1));
+    }
+    Some(Growth {
+        t: t_stop,
+        window: [t[start], t[end]],
+        frequency_hz: best.as_ref().map(|b| b.2).filter(|&f| f > 0.0),
+        leg: best.map(|b| b.0),
+        growing,
+        period,
+    })
+}
+
+/// `values` minus their least-squares line over `times`.
+fn detrended(times: &[f64], values: &[f64]) -> Vec<f64> {
+    let n = times.len() as f64;
+    let (mt, mv) = (
+        times.iter().sum::<f64>() / n,
+        values.iter().sum::<f64>() / n,
+    );
+    let (mut stv, mut stt) = (0.0, 0.0);
+    for (t, v) in times.iter().zip(values) {
+        stv += (t - mt) * (v - mv);
+        stt += (t - mt) * (t - mt);
+    }
+    let slope = if stt > 0.0 { stv / stt } else { 0.0 };
+    times
+        .iter()
+        .zip(values)
+        .map(|(t, v)| v - mv - slope * (t - mt))
+        .collect()
+}
