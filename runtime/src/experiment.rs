@@ -439,7 +439,11 @@ impl Growth {
             } else {
                 text += &format!(
                     " The oscillation is slow against the sampling ({:.2} cycles per period T = \
-                     {period} s): not the sampling itself but a drift of the loop.",
+                     {period} s) but above the cabin's modes (0.18–0.53 Hz): a mode of the coupled \
+                     cabin–platform loop made unstable by the delay of the sampled prediction (the \
+                     difference formulas of Eqs. (21)–(22) and the extrapolation of Eq. (16) over \
+                     T + lag lag the base by about a period), which the leg forces feed back into \
+                     the base; a shorter period removes it.",
                     f * period
                 );
             }

@@ -22,6 +22,7 @@ pub mod reference;
 pub mod report;
 pub mod simulate;
 pub mod statics;
+pub mod study;
 #[cfg(test)]
 mod test_scenes;
 pub mod wind;

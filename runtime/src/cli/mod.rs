@@ -6,6 +6,7 @@ mod check;
 mod eval;
 mod report;
 mod run;
+mod study;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +34,8 @@ enum Command {
     Run(run::Args),
     /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
     Report(report::Args),
+    /// The controller's stability study: reference × servo × sampling period, and measurement noise.
+    Study(study::Args),
     /// Time the generated kernels of a compiled scene against the reference assembler.
     Bench(bench::Args),
 }
@@ -89,6 +92,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Study(args) => study::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,85 @@
+//! `stewart study SCENE`: the controller's stability study ([`crate::study`]) on the scene's `wind`
+//! run; writes `study.md`, `study.svg` and `study.json` to the output directory (default
+//! `out/<scene>/study/`) and prints the markdown (or, with `--json`, the JSON).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::run::pick_model;
+use super::{load_scene, print_json, CliError};
+use crate::study::run_study;
+
+/// Arguments of `stewart study`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// The run to vary (default `wind`).
+    #[arg(long, default_value = "wind")]
+    run: String,
+    /// Which implementation of Eq. (3) (default generated when compiled in).
+    #[arg(long)]
+    model: Option<String>,
+    /// Output directory (default out/<scene>/study/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the study as JSON instead of markdown.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `stewart study`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let run = scene
+        .settings
+        .runs
+        .iter()
+        .find(|r| r.name == args.run)
+        .ok_or_else(|| {
+            CliError::Input(format!("scene {} has no run {:?}", scene.name, args.run))
+        })?;
+    if run.controller.is_none() {
+        return Err(CliError::Input(format!(
+            "run {} has no controller to study",
+            run.name
+        )));
+    }
+    let (model, _) = pick_model(&scene, args.model.as_deref())?;
+    let quiet = args.json;
+    let study = run_study(model.as_ref(), &scene, run, |case| {
+        if !quiet {
+            eprintln!(
+                "  {}/{} T = {} s noise {} mm: {} (t = {:.1} s, wall {:.2} s)",
+                case.reference,
+                case.servo,
+                case.period,
+                case.noise * 1e3,
+                if case.bounded { "bounded" } else { "diverged" },
+                case.t_final,
+                case.wall_s
+            );
+        }
+    })
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("study"));
+    let io = |path: PathBuf| move |source| CliError::Io { path, source };
+    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
+    let markdown = study.markdown();
+    std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
+    let json = serde_json::to_string_pretty(&study).map_err(|e| CliError::Input(e.to_string()))?;
+    std::fs::write(dir.join("study.json"), json + "\n").map_err(io(dir.join("study.json")))?;
+    study
+        .plot(&dir.join("study.svg"))
+        .map_err(|e| CliError::Input(format!("{}: {e}", dir.join("study.svg").display())))?;
+    if args.json {
+        print_json(&study)?;
+    } else {
+        println!("{markdown}");
+        println!("wrote {}/study.md, study.svg, study.json", dir.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

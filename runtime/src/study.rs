@@ -1,0 +1,428 @@
+//! The stability study of the controller (SCENE.md, Controller: "which combinations are stable at
+//! T = 0.1 s, and from which period each becomes stable"): the scene's `wind` run for every
+//! reference (`extrapolate`, `hold`) × servo (`continuous`, `sampled`) and sampling period of
+//! [`PERIODS`], and the effect of measurement noise at the default combination.
+//!
+//! A case is *bounded* when the run reaches its end without a solver failure, every leg stays in
+//! its stroke (a leg leaving it stops the run at once) and the platform's centre of mass stays
+//! within [`DEVIATION_BOUND`] of its ideal position. The lag is the scene's (0.02 s), capped at
+//! the period (for T = 0.01 s it is 0.01 s: the result takes effect at the next sample).
+
+use std::path::Path;
+
+use model_spec::settings::{Reference, Run, Servo};
+use model_spec::{BodyRef, Scene};
+use plotters::prelude::*;
+use serde::Serialize;
+
+use crate::experiment::{prepare_experiment, ExperimentError};
+use crate::integrate::Method;
+use crate::model::Model;
+use crate::simulate::{simulate, Observer, Sample, SimulationSettings};
+
+/// The sampling periods studied, s.
+pub const PERIODS: [f64; 8] = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
+/// The measurement noise levels studied, m (the paper's tracking accuracy).
+pub const NOISE_LEVELS: [f64; 2] = [0.001, 0.003];
+/// The periods of the noise study, s.
+pub const NOISE_PERIODS: [f64; 2] = [0.1, 0.02];
+/// Largest deviation of the platform's centre of mass from its ideal position for a bounded run, m.
+pub const DEVIATION_BOUND: f64 = 0.25;
+/// Tolerance of the study's runs (Dopri5).
+const TOLERANCE: f64 = 1e-6;
+
+/// One run of the study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Case {
+    /// `extrapolate` or `hold`.
+    pub reference: String,
+    /// `continuous` or `sampled`.
+    pub servo: String,
+    /// Sampling period, s.
+    pub period: f64,
+    /// Lag used, s.
+    pub lag: f64,
+    /// Measurement noise, m.
+    pub noise: f64,
+    /// Whether it stayed bounded (module documentation).
+    pub bounded: bool,
+    /// Why not, with the time.
+    pub failure: Option<String>,
+    /// Time reached, s.
+    pub t_final: f64,
+    /// Platform RMS deviation X, Y, Z over the samples reached, m.
+    pub platform_rms: [f64; 3],
+    /// Base RMS deviation X, Y, Z, m.
+    pub base_rms: [f64; 3],
+    /// Largest platform deviation (norm), m.
+    pub max_platform_deviation: f64,
+    /// Wall-clock time, s.
+    pub wall_s: f64,
+}
+
+/// The whole study.
+#[derive(Clone, Debug, Serialize)]
+pub struct Study {
+    /// Scene.
+    pub scene: String,
+    /// Run varied.
+    pub run: String,
+    /// Every (reference, servo, period) case, without noise.
+    pub cases: Vec<Case>,
+    /// Per combination `reference/servo`: the largest period of [`PERIODS`] up to which every
+    /// period is bounded (`None`: not even the shortest).
+    pub largest_stable_period: Vec<(String, Option<f64>)>,
+    /// The noise cases (default combination).
+    pub noise: Vec<Case>,
+    /// The bound on the platform deviation, m.
+    pub deviation_bound: f64,
+}
+
+/// RMS sums and the deviation bound, sample by sample.
+struct Tracker {
+    base: usize,
+    platform: usize,
+    base0: [f64; 3],
+    platform0: [f64; 3],
+    sums: [[f64; 3]; 2],
+    samples: usize,
+    max_deviation: f64,
+    exceeded: Option<f64>,
+}
+
+impl Observer for Tracker {
+    fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+        let mut norm = 0.0;
+        for a in 0..3 {
+            let db = s.q[7 * self.base + a] - self.base0[a];
+            let dp = s.q[7 * self.platform + a] - self.platform0[a];
+            self.sums[0][a] += db * db;
+            self.sums[1][a] += dp * dp;
+            norm += dp * dp;
+        }
+        let norm = norm.sqrt();
+        self.max_deviation = self.max_deviation.max(norm);
+        if norm > DEVIATION_BOUND && self.exceeded.is_none() {
+            self.exceeded = Some(s.t);
+        }
+        self.samples += 1;
+        if self.exceeded.is_some() {
+            // stop the run: it is not bounded
+            return Err(std::io::Error::other(format!(
+                "platform deviation {norm:.3} m beyond {DEVIATION_BOUND} m at t = {:.2} s",
+                s.t
+            )));
+        }
+        Ok(())
+    }
+}
+
+fn name_of_reference(r: Reference) -> &'static str {
+    match r {
+        Reference::Extrapolate => "extrapolate",
+        Reference::Hold => "hold",
+    }
+}
+
+fn name_of_servo(s: Servo) -> &'static str {
+    match s {
+        Servo::Continuous => "continuous",
+        Servo::Sampled => "sampled",
+    }
+}
+
+/// Runs one case: `run` with the controller's reference, servo, period and noise replaced.
+pub fn run_case(
+    model: &dyn Model,
+    scene: &Scene,
+    run: &Run,
+    (reference, servo, period, noise): (Reference, Servo, f64, f64),
+) -> Result<Case, ExperimentError> {
+    let mut run = run.clone();
+    let misfit = |message: &str| ExperimentError::Scene {
+        run: run.name.clone(),
+        message: message.to_string(),
+    };
+    let controller = run
+        .controller
+        .as_mut()
+        .ok_or_else(|| misfit("the study needs a run with a controller"))?;
+    controller.reference = reference;
+    controller.servo = servo;
+    controller.period = period;
+    controller.lag = controller.lag.min(period);
+    controller.measurement_noise = noise;
+    let lag = controller.lag;
+    let hexapod = scene.hexapod.as_ref().ok_or_else(|| misfit("no hexapod"))?;
+    let BodyRef::Body(base) = hexapod.base else {
+        return Err(misfit("the study needs a moving base"));
+    };
+    let platform = hexapod.platform;
+    let mut experiment = prepare_experiment(model, scene, &run)?;
+    experiment.inputs.stop_outside_stroke(scene);
+    let q0 = &experiment.start.q;
+    let at = |k: usize| [q0[7 * k], q0[7 * k + 1], q0[7 * k + 2]];
+    let mut tracker = Tracker {
+        base,
+        platform,
+        base0: at(base),
+        platform0: at(platform),
+        sums: [[0.0; 3]; 2],
+        samples: 0,
+        max_deviation: 0.0,
+        exceeded: None,
+    };
+    let mut settings = SimulationSettings {
+        method: Method::Dopri5,
+        t_end: run.t_end,
+        ..SimulationSettings::default()
+    };
+    settings.step.rtol = TOLERANCE;
+    settings.step.atol = TOLERANCE;
+    let start = experiment.start.clone();
+    let wall = std::time::Instant::now();
+    let result = simulate(
+        model,
+        scene,
+        &mut experiment.inputs,
+        &start,
+        &settings,
+        &mut tracker,
+    );
+    let (failure, t_final) = match &result {
+        Ok(done) => (None, done.state.t),
+        Err(f) => (Some(f.to_string()), f.last_good.state.t),
+    };
+    let n = tracker.samples.max(1) as f64;
+    let rms = |i: usize| std::array::from_fn(|a| (tracker.sums[i][a] / n).sqrt());
+    Ok(Case {
+        reference: name_of_reference(reference).to_string(),
+        servo: name_of_servo(servo).to_string(),
+        period,
+        lag,
+        noise,
+        bounded: failure.is_none(),
+        failure,
+        t_final,
+        platform_rms: rms(1),
+        base_rms: rms(0),
+        max_platform_deviation: tracker.max_deviation,
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
+}
+
+/// Runs the whole study on `run` of `scene`; `progress` hears of every case as it finishes.
+pub fn run_study(
+    model: &dyn Model,
+    scene: &Scene,
+    run: &Run,
+    mut progress: impl FnMut(&Case),
+) -> Result<Study, ExperimentError> {
+    let combinations = [
+        (Reference::Extrapolate, Servo::Continuous),
+        (Reference::Extrapolate, Servo::Sampled),
+        (Reference::Hold, Servo::Continuous),
+        (Reference::Hold, Servo::Sampled),
+    ];
+    let mut cases = Vec::new();
+    let mut largest = Vec::new();
+    for (reference, servo) in combinations {
+        let mut stable_up_to = None;
+        let mut all_so_far = true;
+        for period in PERIODS {
+            let case = run_case(model, scene, run, (reference, servo, period, 0.0))?;
+            progress(&case);
+            all_so_far &= case.bounded;
+            if all_so_far {
+                stable_up_to = Some(period);
+            }
+            cases.push(case);
+        }
+        largest.push((
+            format!("{}/{}", name_of_reference(reference), name_of_servo(servo)),
+            stable_up_to,
+        ));
+    }
+    let mut noise = Vec::new();
+    for period in NOISE_PERIODS {
+        for sigma in NOISE_LEVELS {
+            let case = run_case(
+                model,
+                scene,
+                run,
+                (Reference::Extrapolate, Servo::Continuous, period, sigma),
+            )?;
+            progress(&case);
+            noise.push(case);
+        }
+    }
+    Ok(Study {
+        scene: scene.name.clone(),
+        run: run.name.clone(),
+        cases,
+        largest_stable_period: largest,
+        noise,
+        deviation_bound: DEVIATION_BOUND,
+    })
+}
+
+fn cell(case: &Case) -> String {
+    if case.bounded {
+        let [x, y, z] = case.platform_rms.map(|v| v * 1e3);
+        format!("{x:.2} / {y:.2} / {z:.3}")
+    } else {
+        format!("diverged at {:.1} s", case.t_final)
+    }
+}
+
+impl Study {
+    /// The study as markdown: the stability table, the largest stable periods, the noise table.
+    pub fn markdown(&self) -> String {
+        let mut out = format!(
+            "# Stability study: {} / {}\n\nEach cell: the 200 s run bounded (no solver failure, \
+             legs within the stroke, platform within {} m of its ideal position) with the \
+             platform's RMS deviation X / Y / Z in mm, or the time it diverged. Dopri5 at \
+             tolerance {TOLERANCE:e}; lag min(0.02 s, T).\n\n| reference / servo |",
+            self.scene, self.run, self.deviation_bound
+        );
+        for p in PERIODS {
+            out += &format!(" T = {p} s |");
+        }
+        out += "\n|---|";
+        out += &"---|".repeat(PERIODS.len());
+        out += "\n";
+        for (combination, _) in &self.largest_stable_period {
+            out += &format!("| {combination} |");
+            for case in self
+                .cases
+                .iter()
+                .filter(|c| &format!("{}/{}", c.reference, c.servo) == combination)
+            {
+                out += &format!(" {} |", cell(case));
+            }
+            out += "\n";
+        }
+        out += "\n## Largest stable period (every shorter period of the list bounded too)\n\n";
+        for (combination, period) in &self.largest_stable_period {
+            out += &match period {
+                Some(p) => format!("- {combination}: T = {p} s\n"),
+                None => format!(
+                    "- {combination}: none (unstable already at T = {} s)\n",
+                    PERIODS[0]
+                ),
+            };
+        }
+        out += "\n## Measurement noise (extrapolate / continuous)\n\n| T (s) | noise σ (mm) | outcome: platform RMS X / Y / Z (mm) |\n|---|---|---|\n";
+        for case in &self.noise {
+            out += &format!(
+                "| {} | {} | {} |\n",
+                case.period,
+                case.noise * 1e3,
+                cell(case)
+            );
+        }
+        let noise_free = |period: f64| {
+            self.cases.iter().find(|c| {
+                c.reference == "extrapolate" && c.servo == "continuous" && c.period == period
+            })
+        };
+        for period in NOISE_PERIODS {
+            if let Some(case) = noise_free(period) {
+                out += &format!("| {period} | 0 | {} |\n", cell(case));
+            }
+        }
+        out += "\n![platform RMS against the period](study.svg)\n";
+        for case in self.cases.iter().chain(&self.noise) {
+            if let Some(f) = &case.failure {
+                out += &format!(
+                    "\n- {}/{} T = {} s, noise {} mm: {f}",
+                    case.reference,
+                    case.servo,
+                    case.period,
+                    case.noise * 1e3
+                );
+            }
+        }
+        out += "\n";
+        out
+    }
+
+    /// Draws the platform's RMS deviation (norm of X, Y, Z, mm, log scale) against the period per
+    /// combination; diverged cases are left out of the lines and marked at the top.
+    pub fn plot(&self, path: &Path) -> Result<(), String> {
+        let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let norm = |c: &Case| c.platform_rms.iter().map(|v| v * v).sum::<f64>().sqrt() * 1e3;
+        let values: Vec<f64> = self
+            .cases
+            .iter()
+            .filter(|c| c.bounded)
+            .map(norm)
+            .filter(|v| *v > 0.0)
+            .collect();
+        let lo = values
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+            .min(1.0)
+            * 0.5;
+        let hi = values.iter().cloned().fold(0.0, f64::max).max(10.0) * 4.0;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "platform RMS deviation under wind against the sampling period",
+                ("sans-serif", 18),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..0.21, (lo..hi).log_scale())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("sampling period T (s)")
+            .y_desc("platform RMS |X, Y, Z| (mm)")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let colors = [
+            RGBColor(31, 119, 180),
+            RGBColor(255, 127, 14),
+            RGBColor(44, 160, 44),
+            RGBColor(214, 39, 40),
+        ];
+        for ((combination, _), color) in self.largest_stable_period.iter().zip(colors) {
+            let cases: Vec<&Case> = self
+                .cases
+                .iter()
+                .filter(|c| &format!("{}/{}", c.reference, c.servo) == combination)
+                .collect();
+            let points: Vec<(f64, f64)> = cases
+                .iter()
+                .filter(|c| c.bounded)
+                .map(|c| (c.period, norm(c)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(combination.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(
+                    cases
+                        .iter()
+                        .filter(|c| !c.bounded)
+                        .map(|c| Cross::new((c.period, hi / 1.5), 6, color.stroke_width(2))),
+                )
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    }
+}
