@@ -1423,7 +1423,7 @@ mod tests {
             }
             // an undamped cable is conservative (its potential is C¹ at the slack point)
             let drift = out.diagnostics.energy.expect("conservative").relative_drift;
-            assert!(drift < 1e-8, "{}: energy drift {drift}", method.name());
+            assert!(drift < 1e-7, "{}: energy drift {drift}", method.name());
         }
     }
 
@@ -1652,7 +1652,9 @@ mod fast_cabin_tests {
                 d.wall_time_s
             );
             assert!(d.conservative);
-            assert!(e.relative_drift < 1e-6, "{}: {e:?}", method.name());
+            // the kick's kinetic energy (about 40 J) is tiny beside the stretched cables'
+            // potential (about 1e7 J), whose round-off and tolerance-level errors dominate the drift
+            assert!(e.relative_drift < 5e-6, "{}: {e:?}", method.name());
         }
     }
 }

@@ -8,7 +8,8 @@
 //! factorization costs `(3 dim)³/3` flops, fine for the partitioned mechanism (`dim = 2 × DOF`) and
 //! acceptable for the full one. The error estimate is Hairer's
 //! `(γ₀/h I − J)⁻¹ (f(y_0) + (d_1 z_1 + d_2 z_2 + d_3 z_3)/h)`, which stays bounded for stiff
-//! components. Dense output: the collocation polynomial.
+//! components; the step follows Gustafsson's predictive controller as in RADAU5. Dense output: the
+//! collocation polynomial.
 
 use super::linalg::DenseLu;
 use super::{
@@ -54,6 +55,8 @@ pub struct Radau5 {
     first_step: bool,
     last_rejected: bool,
     eta: f64,
+    /// Step and error of the last accepted step (Gustafsson's controller).
+    last_accepted: Option<(f64, f64)>,
     y: Vec<f64>,
     y_prev: Vec<f64>,
     f0: Vec<f64>,
@@ -72,8 +75,17 @@ pub struct Radau5 {
 
 impl Radau5 {
     /// Workspace for systems of dimension `dim`.
+    /// Workspace for systems of dimension `dim`. As RADAU5 does, the tolerances are mapped to
+    /// `rtol' = 0.1 rtol^(2/3)` (and `atol'` in the same ratio) for the internal, third-order error
+    /// estimate, so that the global error comes out near the requested tolerance.
     pub fn new(dim: usize, settings: StepSettings) -> Self {
         let v = |n: usize| vec![0.0; n];
+        let rtol = 0.1 * settings.rtol.powf(2.0 / 3.0);
+        let settings = StepSettings {
+            rtol,
+            atol: rtol * settings.atol / settings.rtol,
+            ..settings
+        };
         Radau5 {
             settings,
             t: 0.0,
@@ -85,6 +97,7 @@ impl Radau5 {
             first_step: true,
             last_rejected: false,
             eta: 1.0,
+            last_accepted: None,
             y: v(dim),
             y_prev: v(dim),
             f0: v(dim),
@@ -311,6 +324,7 @@ impl Integrator for Radau5 {
         self.last_rejected = false;
         self.jacobian_valid = false;
         self.eta = 1.0;
+        self.last_accepted = None;
         // NaN: chosen by the first step, which knows how far it may look ahead
         self.h = self
             .settings
@@ -379,7 +393,16 @@ impl Integrator for Radau5 {
             };
             let fac =
                 0.9f64.min((2 * MAX_NEWTON + 1) as f64 / (2 * MAX_NEWTON + iterations) as f64);
-            let quot = (err.powf(0.25) / fac).clamp(0.2, 8.0);
+            // the new step stays within [0.2, 8] times the old (RADAU5's defaults)
+            let mut quot = (err.powf(0.25) / fac).clamp(0.125, 5.0);
+            if err <= 1.0 {
+                // Gustafsson's predictive controller, after the first accepted step
+                if let Some((h_acc, err_acc)) = self.last_accepted {
+                    let predictive = h_acc / h * (err * err / err_acc).powf(0.25) / fac;
+                    quot = quot.max(predictive.clamp(0.125, 5.0));
+                }
+                self.last_accepted = Some((h, err.max(1e-2)));
+            }
             let mut h_new = h / quot;
             if err <= 1.0 {
                 let t_new = if lands { t_stop } else { self.t + h };

@@ -40,6 +40,22 @@ impl OdeSystem for ProtheroRobinson {
     }
 }
 
+/// Van der Pol's oscillator in Hairer's scaling, `y0' = y1`, `y1' = ((1 − y0²) y1 − y0)/ε`.
+pub struct VanDerPol {
+    pub epsilon: f64,
+}
+
+impl OdeSystem for VanDerPol {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StepError> {
+        dy[0] = y[1];
+        dy[1] = ((1.0 - y[0] * y[0]) * y[1] - y[0]) / self.epsilon;
+        Ok(())
+    }
+}
+
 /// Integrates `sys` from 0 to `t_end` and returns the max-norm error against `exact` at `t_end`.
 pub fn final_error(
     integrator: &mut dyn Integrator,
@@ -221,6 +237,31 @@ mod tests {
         assert!(err < 1e-5, "error {err}");
         // an explicit method needs about |λ| t / 3.3 ≈ 3e6 steps here
         assert!(st.accepted < 500, "{} steps", st.accepted);
+    }
+
+    #[test]
+    fn radau5_solves_van_der_pol_at_epsilon_1e_6() {
+        // Hairer & Wanner's reference solution at t = 2 (their test set, VDPOL, ε = 1e-6)
+        let exact = [1.706_167_732_170_483, -0.892_809_701_024_797_5];
+        let settings = StepSettings {
+            rtol: 1e-8,
+            atol: 1e-8,
+            max_step: 1.0,
+            ..StepSettings::default()
+        };
+        let mut integ = Method::Radau5.build(2, settings);
+        let mut sys = VanDerPol { epsilon: 1e-6 };
+        integ.start(&mut sys, 0.0, &[2.0, -0.66]).unwrap();
+        while integ.t() < 2.0 {
+            integ.step(&mut sys, 2.0).unwrap();
+        }
+        let st = integ.stats();
+        let err0 = (integ.y()[0] - exact[0]).abs();
+        let err1 = (integ.y()[1] - exact[1]).abs();
+        eprintln!("radau5 VdP: errors {err0:.1e} {err1:.1e}, {st:?}");
+        assert!(err0 < 1e-6 && err1 < 1e-5, "{err0} {err1}");
+        // RADAU5 itself needs about a thousand; an explicit method would need millions
+        assert!(st.accepted < 2000, "{} steps", st.accepted);
     }
 
     /// [`Smooth`], remembering the latest time it was evaluated at.
