@@ -260,7 +260,7 @@ mod tests {
         let err1 = (integ.y()[1] - exact[1]).abs();
         eprintln!("radau5 VdP: errors {err0:.1e} {err1:.1e}, {st:?}");
         assert!(err0 < 1e-6 && err1 < 1e-5, "{err0} {err1}");
-        // RADAU5 itself needs about a thousand; an explicit method would need millions
+        // an explicit method would need of the order of 1e6 steps (stiffness 1/ε)
         assert!(st.accepted < 2000, "{} steps", st.accepted);
     }
 
