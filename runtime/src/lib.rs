@@ -6,11 +6,13 @@
 
 #![forbid(unsafe_code)]
 
+pub mod bench;
 pub mod cli;
 pub mod constraint_handling;
 pub mod controller;
 pub mod forces;
 pub mod integrate;
+pub mod generated_model;
 pub mod model;
 pub mod output;
 pub mod random;
@@ -22,6 +24,7 @@ pub mod statics;
 mod test_scenes;
 pub mod wind;
 
+pub use generated_model::GeneratedModel;
 pub use model::{Layout, Model, ModelError};
 pub use reactions::{joint_reactions, JointReaction};
 pub use reference::ReferenceModel;

@@ -1,6 +1,7 @@
 //! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
 //! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
 
+mod bench;
 mod check;
 mod eval;
 mod run;
@@ -29,6 +30,8 @@ enum Command {
     Eval(eval::Args),
     /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
     Run(run::Args),
+    /// Time the generated kernels of a compiled scene against the reference assembler.
+    Bench(bench::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -81,6 +84,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(code) => code,
