@@ -1608,6 +1608,51 @@ mod fast_cabin_tests {
     }
 
     #[test]
+    fn kicked_fast_cabin_keeps_its_constraints_over_600_s_and_drifts_without_handling() {
+        let scene = shipped("fast-cabin");
+        let model =
+            crate::generated_model::GeneratedModel::find("fast-cabin").expect("compiled in");
+        constraints_hold_and_drift_without_handling(&model, &scene, 600.0);
+    }
+
+    #[test]
+    fn generated_and_reference_models_give_the_same_kicked_run() {
+        let scene = shipped("fast-cabin");
+        let generated =
+            crate::generated_model::GeneratedModel::find("fast-cabin").expect("compiled in");
+        let reference = ReferenceModel::new(&scene);
+        let finals: Vec<Vec<f64>> = [&generated as &dyn Model, &reference]
+            .into_iter()
+            .map(|model| {
+                let mut prepared = kicked_held(model, &scene);
+                let settings = SimulationSettings {
+                    method: Method::Dopri5,
+                    t_end: 2.0,
+                    ..SimulationSettings::default()
+                };
+                simulate(
+                    model,
+                    &scene,
+                    &mut prepared.inputs,
+                    &prepared.start,
+                    &settings,
+                    &mut NoOutput,
+                )
+                .expect("runs")
+                .state
+                .q
+            })
+            .collect();
+        let diff = finals[0]
+            .iter()
+            .zip(&finals[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!("generated vs reference after 2 s: {diff:.1e} m");
+        assert!(diff < 1e-8, "{diff}");
+    }
+
+    #[test]
     fn kicked_fast_cabin_with_the_reference_model_keeps_its_constraints() {
         let scene = shipped("fast-cabin");
         constraints_hold_and_drift_without_handling(&ReferenceModel::new(&scene), &scene, 20.0);

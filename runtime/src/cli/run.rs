@@ -9,8 +9,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{load_scene, CliError};
 use crate::constraint_handling::ConstraintHandling;
+use crate::generated_model::GeneratedModel;
 use crate::integrate::Method;
-use crate::model::Model;
+use crate::model::{Layout, Model};
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
 use crate::reference::ReferenceModel;
 use crate::simulate::{prepare_run, simulate, Observer, Sample, SimulationSettings};
@@ -35,9 +36,11 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
-    /// Which implementation of Eq. (3): generated (compiled kernels) or reference (run-time assembler).
-    #[arg(long, default_value = "reference")]
-    model: String,
+    /// Which implementation of Eq. (3): generated (the compiled kernels, about 50 times faster) or
+    /// reference (the run-time assembler). Default: generated when the scene is compiled in, else
+    /// reference.
+    #[arg(long)]
+    model: Option<String>,
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
@@ -65,6 +68,43 @@ impl<O: Observer> Observer for WithProgress<'_, O> {
             bar.set_position(((sample.t - self.t_start) * 1000.0) as u64);
         }
         self.inner.sample(sample)
+    }
+}
+
+/// The model `--model` asks for (see [`Args`]), with its name. The generated kernels must have been
+/// built from the same scene: a layout that differs from the scene's (an edited file, a stale
+/// build) is an error.
+fn choose_model(
+    asked: Option<&str>,
+    scene: &model_spec::Scene,
+) -> Result<(&'static str, Box<dyn Model>), CliError> {
+    let generated = GeneratedModel::find(&scene.name);
+    match (asked, generated) {
+        (Some("reference"), _) | (None, None) => {
+            Ok(("reference", Box::new(ReferenceModel::new(scene))))
+        }
+        (Some("generated") | None, Some(generated)) => {
+            if *generated.layout() != Layout::of_scene(scene) {
+                return Err(CliError::Input(format!(
+                    "the generated kernels of `{}` do not match the scene file (edited since the \
+                     build?): rebuild, or run with --model reference",
+                    scene.name
+                )));
+            }
+            Ok(("generated", Box::new(generated)))
+        }
+        (Some("generated"), None) => {
+            let compiled: Vec<&str> = GeneratedModel::scene_names().collect();
+            Err(CliError::Input(format!(
+                "scene `{}` is not compiled in (compiled: {}); add its file to STEWART_SCENES and \
+                 rebuild, or run with --model reference",
+                scene.name,
+                compiled.join(", ")
+            )))
+        }
+        (Some(other), _) => Err(CliError::Input(format!(
+            "unknown model {other:?} (generated or reference)"
+        ))),
     }
 }
 
@@ -99,14 +139,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             args.constraints
         ))
     })?;
-    let model: Box<dyn Model> = match args.model.as_str() {
-        "reference" => Box::new(ReferenceModel::new(&scene)),
-        other => {
-            return Err(CliError::Input(format!(
-                "unknown model {other:?} (reference)"
-            )))
-        }
-    };
+    let (model_name, model) = choose_model(args.model.as_deref(), &scene)?;
     let mut prepared = prepare_run(model.as_ref(), &scene, run)?;
     let mut settings = SimulationSettings {
         method,
@@ -154,7 +187,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let running = Summary {
         scene: &scene.name,
         run: &run.name,
-        model: &args.model,
+        model: model_name,
         crate_version: env!("CARGO_PKG_VERSION"),
         settings: &settings,
         outcome: "running".to_string(),
