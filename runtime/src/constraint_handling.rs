@@ -178,15 +178,16 @@ impl Inputs for ConstantInputs {
 
 /// Gauss–Newton projection onto the constraint manifold: positions by minimum-norm corrections
 /// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
-/// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`. Costs an `m × m`
-/// normal matrix and its LU per iteration.
+/// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`, refined until
+/// `‖Φ_q q̇‖∞ ≤` [`VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)`. The `m × m` normal matrix is formed from the
+/// sparse entries of Φ_q; one dense LU (`m³/3` flops) per position iteration, or one in all when the
+/// positions are already on the manifold.
 #[derive(Clone, Debug)]
 pub struct Projector {
-    n: usize,
-    m: usize,
     phi: Vec<f64>,
     jac_values: Vec<f64>,
-    jac: Vec<f64>,
+    /// `(index into Φ_q Φ_qᵀ, entry k, entry l)` for every pair of Φ_q entries in one column.
+    products: Vec<(usize, usize, usize)>,
     rows: Vec<f64>,
     correction: Vec<f64>,
     normal_lu: DenseLu,
@@ -198,12 +199,24 @@ impl Projector {
     pub fn new<M: Model + ?Sized>(model: &M) -> Self {
         let layout = model.layout();
         let (n, m) = (layout.coordinates(), layout.constraints());
+        // the products of Φ_q's entries that share a column, summed into (Φ_q Φ_qᵀ)[r][s]
+        let pattern = model.jacobian_pattern();
+        let mut by_column: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        for (k, &(r, c)) in pattern.iter().enumerate() {
+            by_column[c].push((r, k));
+        }
+        let mut products = Vec::new();
+        for entries in &by_column {
+            for &(r, k) in entries {
+                for &(s, l) in entries {
+                    products.push((r * m + s, k, l));
+                }
+            }
+        }
         Projector {
-            n,
-            m,
             phi: vec![0.0; m],
-            jac_values: vec![0.0; model.jacobian_pattern().len()],
-            jac: vec![0.0; m * n],
+            jac_values: vec![0.0; pattern.len()],
+            products,
             rows: vec![0.0; m],
             correction: vec![0.0; n],
             normal_lu: DenseLu::new(m),
@@ -224,6 +237,7 @@ impl Projector {
         q: &mut [f64],
         qd: &mut [f64],
     ) -> Result<(), StepError> {
+        let mut factored = false;
         for iteration in 0..=MAX_NEWTON {
             model.constraints(q, t, &mut self.phi);
             let residual = max_abs(&self.phi);
@@ -241,6 +255,7 @@ impl Projector {
                 });
             }
             self.factor_normal(model, q, t)?;
+            factored = true;
             self.normal_lu.solve(&mut self.phi);
             self.correction.fill(0.0);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
@@ -254,33 +269,48 @@ impl Projector {
                 break;
             }
         }
-        // velocities with Φ_q at the corrected positions
-        self.factor_normal(model, q, t)?;
-        jacobian_times(model, &self.jac_values, qd, &mut self.rows);
-        self.normal_lu.solve(&mut self.rows);
-        for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
-            qd[c] -= v * self.rows[r];
+        // velocities against Φ_q at the corrected positions; the normal matrix of the last position
+        // iteration (a correction away) serves as the iteration matrix of a few refinement steps
+        if factored {
+            model.jacobian_values(q, t, &mut self.jac_values);
+        } else {
+            self.factor_normal(model, q, t)?;
+        }
+        let scale = 1.0 + max_abs(qd);
+        for iteration in 0..=MAX_NEWTON {
+            jacobian_times(model, &self.jac_values, qd, &mut self.rows);
+            let residual = max_abs(&self.rows);
+            if residual <= VELOCITY_TOLERANCE * scale {
+                break;
+            }
+            if iteration == MAX_NEWTON || !residual.is_finite() {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            self.normal_lu.solve(&mut self.rows);
+            for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
+                qd[c] -= v * self.rows[r];
+            }
         }
         Ok(())
     }
 
-    /// Factors `Φ_q Φ_qᵀ` at `q` (leaves Φ_q's values in `jac_values`).
+    /// Factors `Φ_q Φ_qᵀ` at `q`, formed from the sparse entries (leaves Φ_q's values in
+    /// `jac_values`).
     fn factor_normal<M: Model + ?Sized>(
         &mut self,
         model: &M,
         q: &[f64],
         t: f64,
     ) -> Result<(), StepError> {
-        let (n, m) = (self.n, self.m);
-        dense_jacobian(model, q, t, &mut self.jac_values, &mut self.jac);
+        model.jacobian_values(q, t, &mut self.jac_values);
         let a = self.normal_lu.matrix_mut();
-        for r in 0..m {
-            for s in r..m {
-                let (jr, js) = (&self.jac[r * n..(r + 1) * n], &self.jac[s * n..(s + 1) * n]);
-                let acc: f64 = jr.iter().zip(js).map(|(a, b)| a * b).sum();
-                a[r * m + s] = acc;
-                a[s * m + r] = acc;
-            }
+        a.fill(0.0);
+        for &(index, k, l) in &self.products {
+            a[index] += self.jac_values[k] * self.jac_values[l];
         }
         self.normal_lu
             .factor()
