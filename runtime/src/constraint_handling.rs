@@ -180,8 +180,9 @@ impl Inputs for ConstantInputs {
 /// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
 /// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`, refined until
 /// `‖Φ_q q̇‖∞ ≤` [`VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)`. The `m × m` normal matrix is formed from the
-/// sparse entries of Φ_q; one dense LU (`m³/3` flops) per position iteration, or one in all when the
-/// positions are already on the manifold.
+/// sparse entries of Φ_q; its dense LU (`m³/3` flops) is kept from one projection to the next and
+/// refreshed only when an iteration contracts by less than 10 (the corrections stay on the manifold;
+/// with a slightly old matrix they are minimum-norm only to first order).
 #[derive(Clone, Debug)]
 pub struct Projector {
     phi: Vec<f64>,
@@ -191,6 +192,9 @@ pub struct Projector {
     rows: Vec<f64>,
     correction: Vec<f64>,
     normal_lu: DenseLu,
+    /// Whether `normal_lu` holds a factorization (of a nearby state: the iterations refresh it when
+    /// they contract slowly).
+    factored: bool,
     newton_iterations: usize,
 }
 
@@ -220,6 +224,7 @@ impl Projector {
             rows: vec![0.0; m],
             correction: vec![0.0; n],
             normal_lu: DenseLu::new(m),
+            factored: false,
             newton_iterations: 0,
         }
     }
@@ -237,7 +242,7 @@ impl Projector {
         q: &mut [f64],
         qd: &mut [f64],
     ) -> Result<(), StepError> {
-        let mut factored = false;
+        let mut previous = f64::INFINITY;
         for iteration in 0..=MAX_NEWTON {
             model.constraints(q, t, &mut self.phi);
             let residual = max_abs(&self.phi);
@@ -254,8 +259,11 @@ impl Projector {
                     residual,
                 });
             }
-            self.factor_normal(model, q, t)?;
-            factored = true;
+            model.jacobian_values(q, t, &mut self.jac_values);
+            if !self.factored || residual > 0.1 * previous {
+                self.factor_normal(t)?;
+            }
+            previous = residual;
             self.normal_lu.solve(&mut self.phi);
             self.correction.fill(0.0);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
@@ -269,14 +277,13 @@ impl Projector {
                 break;
             }
         }
-        // velocities against Φ_q at the corrected positions; the normal matrix of the last position
-        // iteration (a correction away) serves as the iteration matrix of a few refinement steps
-        if factored {
-            model.jacobian_values(q, t, &mut self.jac_values);
-        } else {
-            self.factor_normal(model, q, t)?;
+        // velocities against the exact Φ_q at the corrected positions
+        model.jacobian_values(q, t, &mut self.jac_values);
+        if !self.factored {
+            self.factor_normal(t)?;
         }
         let scale = 1.0 + max_abs(qd);
+        let mut previous = f64::INFINITY;
         for iteration in 0..=MAX_NEWTON {
             jacobian_times(model, &self.jac_values, qd, &mut self.rows);
             let residual = max_abs(&self.rows);
@@ -290,6 +297,10 @@ impl Projector {
                     residual,
                 });
             }
+            if residual > 0.1 * previous {
+                self.factor_normal(t)?;
+            }
+            previous = residual;
             self.normal_lu.solve(&mut self.rows);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
                 qd[c] -= v * self.rows[r];
@@ -298,23 +309,19 @@ impl Projector {
         Ok(())
     }
 
-    /// Factors `Φ_q Φ_qᵀ` at `q`, formed from the sparse entries (leaves Φ_q's values in
-    /// `jac_values`).
-    fn factor_normal<M: Model + ?Sized>(
-        &mut self,
-        model: &M,
-        q: &[f64],
-        t: f64,
-    ) -> Result<(), StepError> {
-        model.jacobian_values(q, t, &mut self.jac_values);
+    /// Factors `Φ_q Φ_qᵀ`, formed from the sparse entries in `jac_values`.
+    fn factor_normal(&mut self, t: f64) -> Result<(), StepError> {
         let a = self.normal_lu.matrix_mut();
         a.fill(0.0);
         for &(index, k, l) in &self.products {
             a[index] += self.jac_values[k] * self.jac_values[l];
         }
+        self.factored = false;
         self.normal_lu
             .factor()
-            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })
+            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })?;
+        self.factored = true;
+        Ok(())
     }
 }
 
