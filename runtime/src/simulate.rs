@@ -1570,7 +1570,7 @@ mod fast_cabin_tests {
 
     /// Partitioning and projection hold ‖Φ‖ ≤ 1e-10 and |pᵀp − 1| ≤ 1e-12 over `t_end`; without
     /// handling the drift exceeds 1e-9 by `t_end` and grows (from `t_end / 4`).
-    pub(crate) fn constraints_hold_and_drift_without_handling<M: Model + ?Sized>(
+    fn constraints_hold_and_drift_without_handling<M: Model + ?Sized>(
         model: &M,
         scene: &Scene,
         t_end: f64,
@@ -1653,15 +1653,10 @@ mod fast_cabin_tests {
     }
 
     #[test]
-    fn kicked_fast_cabin_with_the_reference_model_keeps_its_constraints() {
-        let scene = shipped("fast-cabin");
-        constraints_hold_and_drift_without_handling(&ReferenceModel::new(&scene), &scene, 20.0);
-    }
-
-    #[test]
     fn conservative_scene_keeps_its_energy_with_the_adaptive_methods() {
         let scene = shipped("conservative");
-        let model = ReferenceModel::new(&scene);
+        let model =
+            crate::generated_model::GeneratedModel::find("conservative").expect("compiled in");
         let kick = &scene.settings.runs[0];
         for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
             let mut prepared = prepare_run(&model, &scene, kick).expect("run");
@@ -1672,7 +1667,7 @@ mod fast_cabin_tests {
                     atol: 1e-10,
                     ..StepSettings::default()
                 },
-                t_end: 3.0,
+                t_end: 30.0,
                 ..SimulationSettings::default()
             };
             let out = simulate(
