@@ -4,7 +4,9 @@
 //! Rewrites are directional and never make code worse: constant folding, `x + 0 → x`, `x − 0 → x`,
 //! `0 − x → −x`, `x − x → 0`, `x + (−y) → x − y`, `x − (−y) → x + y`, `x · 1 → x`, `x · (−1) → −x`,
 //! `x · 0 → 0`, `0 / x → 0`, `x / 1 → x`, `−(−x) → x`, and constants move to the right of `+` and `·`.
-//! There is no general commutativity or associativity (floating-point sums keep their order).
+//! The two operands of a `+` or `·` of non-constants are put in node order, so that `x·y` and `y·x`
+//! are one node: IEEE 754 addition and multiplication of two operands are commutative to the bit, so
+//! this is exact. There is no associativity (floating-point sums keep their grouping).
 //! `x · 0 → 0` and `x − x → 0` are not exact for NaN or infinities; the generator's inputs (states,
 //! forces) are finite, so they are treated as exact here. `−0.0` is folded to `0.0`.
 
@@ -240,6 +242,16 @@ impl Graph {
         }
     }
 
+    /// The operands of a commutative operation in canonical order: by node for two non-constants,
+    /// otherwise as given (a constant is already on the right).
+    fn commutative_order(&self, a: Node, b: Node) -> (Node, Node) {
+        if b < a && self.value(a).is_none() && self.value(b).is_none() {
+            (b, a)
+        } else {
+            (a, b)
+        }
+    }
+
     /// `a + b`.
     pub fn add(&mut self, a: Node, b: Node) -> Node {
         match (self.value(a), self.value(b)) {
@@ -254,6 +266,7 @@ impl Graph {
         if let Some(c) = self.neg_inner(a) {
             return self.sub(b, c);
         }
+        let (a, b) = self.commutative_order(a, b);
         self.intern(Op::Add(a, b))
     }
 
@@ -303,6 +316,7 @@ impl Graph {
             }
             (None, None) => {}
         }
+        let (a, b) = self.commutative_order(a, b);
         self.intern(Op::Mul(a, b))
     }
 
@@ -603,7 +617,7 @@ mod tests {
     }
 
     #[test]
-    fn constants_go_right_but_order_is_kept() {
+    fn constants_go_right_and_commutative_operands_are_ordered() {
         let mut g = Graph::new();
         let x = x(&mut g);
         let y = g.var(Arg::Q, 1);
@@ -612,8 +626,13 @@ mod tests {
         let sum = g.add(two, x);
         assert_eq!(g.op(product), Op::Mul(x, two));
         assert_eq!(g.op(sum), Op::Add(x, two));
-        // no commutativity between variables: x·y and y·x are different nodes
-        assert_ne!(g.mul(x, y), g.mul(y, x));
+        // commutative operations of non-constants are one node whatever the operand order
+        assert_eq!(g.mul(x, y), g.mul(y, x));
+        assert_eq!(g.add(y, x), g.add(x, y));
+        // but no associativity: (x + y) + y and x + (y + y) stay different
+        let xy = g.add(x, y);
+        let yy = g.add(y, y);
+        assert_ne!(g.add(xy, y), g.add(x, yy));
     }
 
     #[test]

@@ -24,20 +24,20 @@
 //!
 //! | kernel | fast-cabin | rigid-base |
 //! |---|---|---|
-//! | constraints | 1 027 | 838 |
-//! | jacobian | 2 003 | 1 420 |
-//! | gamma | 2 803 | 2 149 |
-//! | mass_blocks | 756 | 702 |
+//! | constraints | 941 | 759 |
+//! | jacobian | 1 935 | 1 360 |
+//! | gamma | 2 419 | 1 812 |
+//! | mass_blocks | 728 | 676 |
 //! | velocity_terms | 616 | 572 |
-//! | applied_forces | 1 737 | 990 |
-//! | accelerations | 37 046 | 18 242 |
+//! | applied_forces | 1 640 | 906 |
+//! | accelerations | 36 523 | 17 779 |
 //!
 //! Why this solve: the dense route (the reference) factors the 178 × 178 KKT matrix of fast-cabin,
 //! about 1.9 M flops. Eliminating each body analytically leaves the 66 × 66 Schur complement
 //! `S = C W Cᵀ` of the joint rows; each row touches at most two bodies, so `S` has 699 non-zeros in
 //! its lower triangle and 951 after the fill of the minimum-degree order (leg rows first, then the
 //! U and S rows that couple base and platform). The whole `accelerations` kernel (Jacobian, γ,
-//! velocity terms, `S`, factorization, substitutions) is 37.0 k flops: 4.9 k for Φ_q, γ and the
+//! velocity terms, `S`, factorization, substitutions) is 36.5 k flops: 4.9 k for Φ_q, γ and the
 //! velocity terms, 24.4 k for building and factoring `S` (its last 42 rows, the U and S rows, end
 //! up dense), 5.7 k for the right side and the substitutions, 2 k for `q̈` and `λᵖ`. Measured in `--release` on
 //! the development machine, applied forces plus accelerations take 10–14 µs against 1.2–1.8 ms
