@@ -18,6 +18,7 @@ pub mod output;
 pub mod random;
 pub mod reactions;
 pub mod reference;
+pub mod report;
 pub mod simulate;
 pub mod statics;
 #[cfg(test)]

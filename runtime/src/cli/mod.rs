@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 mod eval;
+mod report;
 mod run;
 
 use std::path::PathBuf;
@@ -30,6 +31,8 @@ enum Command {
     Eval(eval::Args),
     /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
     Run(run::Args),
+    /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
+    Report(report::Args),
     /// Time the generated kernels of a compiled scene against the reference assembler.
     Bench(bench::Args),
 }
@@ -84,6 +87,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
     };
     match result {
