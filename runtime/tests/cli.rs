@@ -190,3 +190,38 @@ fn report_of_a_malformed_trajectory_exits_1_naming_file_line_and_column() {
         "{stderr}"
     );
 }
+
+#[test]
+fn eval_generated_and_reference_agree_and_default_to_generated() {
+    let default = json_of(&stewart(&["eval", "fast-cabin"]));
+    let reference = json_of(&stewart(&["eval", "fast-cabin", "--model", "reference"]));
+    assert_eq!(default["model"], "generated");
+    assert_eq!(reference["model"], "reference");
+    let (a, b) = (
+        default["qdd"].as_array().expect("array"),
+        reference["qdd"].as_array().expect("array"),
+    );
+    for (x, y) in a.iter().zip(b) {
+        let (x, y) = (x.as_f64().expect("number"), y.as_f64().expect("number"));
+        assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{x} vs {y}");
+    }
+}
+
+#[test]
+fn eval_of_a_scene_not_compiled_in_says_so_and_uses_the_reference() {
+    let text =
+        std::fs::read_to_string(model_spec::find_scene("pendulum").expect("pendulum is shipped"))
+            .expect("read pendulum")
+            .replace("name = \"pendulum\"", "name = \"not-compiled\"");
+    let path = scratch("not-compiled.toml", &text);
+    let path = path.to_str().expect("utf-8 path");
+    let output = stewart(&["eval", path]);
+    let err = String::from_utf8_lossy(&output.stderr).to_string();
+    assert!(
+        err.contains("not compiled in") && err.contains("STEWART_SCENES"),
+        "{err}"
+    );
+    assert_eq!(json_of(&output)["model"], "reference");
+    let asked = stewart(&["eval", path, "--model", "generated"]);
+    assert_eq!(asked.status.code(), Some(1));
+}

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::{load_scene, print_json, CliError};
+use super::{load_scene, print_json, print_text, CliError};
 use crate::model::Model;
 use crate::reference::ReferenceModel;
 use crate::statics::static_actuator_forces;
@@ -76,7 +76,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     if args.json {
         print_json(&report)?;
     } else {
-        print_table(&report);
+        print_text(&table(&report))?;
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -91,35 +91,35 @@ fn rank_of(jacobian: &DMatrix<f64>) -> (usize, f64, f64) {
     (rank, tolerance, sv.min())
 }
 
-fn print_table(r: &CheckReport) {
-    println!("scene {}", r.scene);
-    println!("  bodies             {}", r.bodies);
-    println!("  coordinates        {}", r.coordinates);
-    println!(
-        "  constraints        {} ({} joint + {} normalization)",
+/// The human-readable form of the report.
+fn table(r: &CheckReport) -> String {
+    let mut s = format!(
+        "scene {}\n  bodies             {}\n  coordinates        {}\n  \
+         constraints        {} ({} joint + {} normalization)\n  degrees of freedom {}\n  \
+         rank of Φ_q        {} (smallest singular value {:.3e})\n  \
+         residual           {:.3e} (max |Φ| at the initial pose)\n",
+        r.scene,
+        r.bodies,
+        r.coordinates,
         r.constraints,
         r.joint_constraints,
-        r.constraints - r.joint_constraints
-    );
-    println!("  degrees of freedom {}", r.dof);
-    println!(
-        "  rank of Φ_q        {} (smallest singular value {:.3e})",
-        r.rank, r.smallest_singular_value
-    );
-    println!(
-        "  residual           {:.3e} (max |Φ| at the initial pose)",
-        r.constraint_residual
+        r.constraints - r.joint_constraints,
+        r.dof,
+        r.rank,
+        r.smallest_singular_value,
+        r.constraint_residual,
     );
     if r.static_forces.is_empty() {
-        println!("  no actuators");
-        return;
+        s.push_str("  no actuators\n");
+        return s;
     }
-    println!("static actuator forces (N) holding the initial pose at rest:");
+    s.push_str("static actuator forces (N) holding the initial pose at rest:\n");
     for (name, force) in r.actuator_names.iter().zip(&r.static_forces) {
-        println!("  {name:<10} {force:>14.3}");
+        s.push_str(&format!("  {name:<10} {force:>14.3}\n"));
     }
-    println!(
-        "  remaining acceleration {:.3e} (largest, m/s² or rad/s²)",
+    s.push_str(&format!(
+        "  remaining acceleration {:.3e} (largest, m/s² or rad/s²)\n",
         r.static_residual
-    );
+    ));
+    s
 }

@@ -6,10 +6,8 @@ use std::process::ExitCode;
 
 use serde::{Deserialize, Serialize};
 
-use super::{load_scene, print_json, CliError};
-use crate::model::Model;
+use super::{choose_model, load_scene, print_json, CliError, ModelKind};
 use crate::reactions::{joint_reactions, JointReaction};
-use crate::reference::ReferenceModel;
 
 /// Arguments of `stewart eval`.
 #[derive(Debug, clap::Args)]
@@ -23,6 +21,10 @@ pub struct Args {
     /// Print the initial state in the `--state` format instead of evaluating.
     #[arg(long)]
     print_state: bool,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
+    /// reference).
+    #[arg(long, value_enum)]
+    model: Option<ModelKind>,
     /// Output is always JSON; accepted for symmetry with the other commands.
     #[arg(long)]
     json: bool,
@@ -67,7 +69,7 @@ struct EvalReport {
 /// Runs `stewart eval`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let model = ReferenceModel::new(&scene);
+    let (model_name, model) = choose_model(args.model, &scene)?;
     let layout = model.layout();
     let (n, m, k) = (
         layout.coordinates(),
@@ -110,7 +112,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
 
     let report = EvalReport {
         scene: scene.name.clone(),
-        model: "reference",
+        model: model_name,
         t,
         body_accelerations: layout
             .body_names
@@ -121,7 +123,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 linear: [qdd[7 * b], qdd[7 * b + 1], qdd[7 * b + 2]],
             })
             .collect(),
-        reactions: joint_reactions(&model, &scene, &q, t, &lambda)?,
+        reactions: joint_reactions(model.as_ref(), &scene, &q, t, &lambda)?,
         constraint_residual: phi.iter().fold(0.0_f64, |a, v| a.max(v.abs())),
         qdd,
         lambda,

@@ -13,7 +13,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use model_spec::{Scene, SpecErrors};
 
-use crate::model::ModelError;
+use crate::generated_model::GeneratedModel;
+use crate::model::{Layout, Model, ModelError};
+use crate::reference::ReferenceModel;
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
 #[derive(Debug, Parser)]
@@ -67,6 +69,53 @@ pub enum CliError {
     Input(String),
 }
 
+/// Which implementation of Eq. (3) a command evaluates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum ModelKind {
+    /// The kernels `codegen` generated for the scene at build time (about 100 times faster).
+    Generated,
+    /// The run-time reference assembler (Haug's closed forms, dense LU).
+    Reference,
+}
+
+/// The model `--model` asks for, with its name. Without `--model`, the generated kernels when the
+/// scene is compiled in, else the reference with a note on standard error saying how to compile it
+/// in. Generated kernels whose layout differs from the scene file's (an edited file, a stale build)
+/// are an error when asked for and skipped with a note otherwise.
+pub(crate) fn choose_model(
+    asked: Option<ModelKind>,
+    scene: &Scene,
+) -> Result<(&'static str, Box<dyn Model>), CliError> {
+    let reference = || -> (&'static str, Box<dyn Model>) {
+        ("reference", Box::new(ReferenceModel::new(scene)))
+    };
+    if asked == Some(ModelKind::Reference) {
+        return Ok(reference());
+    }
+    let problem = match GeneratedModel::find(&scene.name) {
+        Some(generated) if *generated.layout() == Layout::of_scene(scene) => {
+            return Ok(("generated", Box::new(generated)));
+        }
+        Some(_) => format!(
+            "the generated kernels of `{}` do not match the scene file (edited since the build?); \
+             rebuild (`cargo build --release`) to regenerate them",
+            scene.name
+        ),
+        None => format!(
+            "scene `{}` is not compiled in (compiled: {}); to compile it in, rebuild with its file \
+             listed: `STEWART_SCENES=path/to/{}.toml cargo build --release`",
+            scene.name,
+            GeneratedModel::scene_names().collect::<Vec<_>>().join(", "),
+            scene.name
+        ),
+    };
+    if asked == Some(ModelKind::Generated) {
+        return Err(CliError::Input(problem));
+    }
+    eprintln!("note: {problem}; using the reference model");
+    Ok(reference())
+}
+
 /// Loads a scene given by file path or by its name in `model-spec/scenes/`.
 pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
     let path = model_spec::find_scene(name_or_path)?;
@@ -76,8 +125,21 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
 /// Prints a value as pretty JSON on standard output.
 pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value).map_err(|e| CliError::Input(e.to_string()))?;
-    println!("{text}");
-    Ok(())
+    print_text(&(text + "\n"))
+}
+
+/// Writes `text` to standard output. A reader that went away (`stewart … | head`) is not an
+/// error: what it did not read is simply not wanted.
+pub(crate) fn print_text(text: &str) -> Result<(), CliError> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Io {
+            path: PathBuf::from("<stdout>"),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// Runs the tool with the process arguments; the binary's whole `main`.

@@ -7,13 +7,10 @@ use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{load_scene, CliError};
+use super::{choose_model, load_scene, CliError, ModelKind};
 use crate::constraint_handling::ConstraintHandling;
-use crate::generated_model::GeneratedModel;
 use crate::integrate::Method;
-use crate::model::{Layout, Model};
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
-use crate::reference::ReferenceModel;
 use crate::simulate::{prepare_run, simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
@@ -36,11 +33,10 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
-    /// Which implementation of Eq. (3): generated (the compiled kernels, about 50 times faster) or
-    /// reference (the run-time assembler). Default: generated when the scene is compiled in, else
-    /// reference.
-    #[arg(long)]
-    model: Option<String>,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
+    /// reference).
+    #[arg(long, value_enum)]
+    model: Option<ModelKind>,
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
@@ -68,43 +64,6 @@ impl<O: Observer> Observer for WithProgress<'_, O> {
             bar.set_position(((sample.t - self.t_start) * 1000.0) as u64);
         }
         self.inner.sample(sample)
-    }
-}
-
-/// The model `--model` asks for (see [`Args`]), with its name. The generated kernels must have been
-/// built from the same scene: a layout that differs from the scene's (an edited file, a stale
-/// build) is an error.
-fn choose_model(
-    asked: Option<&str>,
-    scene: &model_spec::Scene,
-) -> Result<(&'static str, Box<dyn Model>), CliError> {
-    let generated = GeneratedModel::find(&scene.name);
-    match (asked, generated) {
-        (Some("reference"), _) | (None, None) => {
-            Ok(("reference", Box::new(ReferenceModel::new(scene))))
-        }
-        (Some("generated") | None, Some(generated)) => {
-            if *generated.layout() != Layout::of_scene(scene) {
-                return Err(CliError::Input(format!(
-                    "the generated kernels of `{}` do not match the scene file (edited since the \
-                     build?): rebuild, or run with --model reference",
-                    scene.name
-                )));
-            }
-            Ok(("generated", Box::new(generated)))
-        }
-        (Some("generated"), None) => {
-            let compiled: Vec<&str> = GeneratedModel::scene_names().collect();
-            Err(CliError::Input(format!(
-                "scene `{}` is not compiled in (compiled: {}); add its file to STEWART_SCENES and \
-                 rebuild, or run with --model reference",
-                scene.name,
-                compiled.join(", ")
-            )))
-        }
-        (Some(other), _) => Err(CliError::Input(format!(
-            "unknown model {other:?} (generated or reference)"
-        ))),
     }
 }
 
@@ -139,7 +98,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             args.constraints
         ))
     })?;
-    let (model_name, model) = choose_model(args.model.as_deref(), &scene)?;
+    let (model_name, model) = choose_model(args.model, &scene)?;
     let mut prepared = prepare_run(model.as_ref(), &scene, run)?;
     let mut settings = SimulationSettings {
         method,
