@@ -1,6 +1,7 @@
 //! Runs the generator on every `*.toml` of `model_spec::scenes_dir()` and on the files listed in
 //! `STEWART_SCENES` (separated as in `PATH`), writing `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs`
-//! (each only if its contents changed). An invalid spec prints the same errors `stewart check` gives
+//! (each only if its contents changed). Relative paths in `STEWART_SCENES` are taken from the
+//! workspace root. An invalid spec prints the same errors `stewart check` gives
 //! and fails the build without a backtrace.
 
 use std::path::{Path, PathBuf};
@@ -20,7 +21,15 @@ fn main() {
         .unwrap_or_default();
     specs.sort();
     if let Some(extra) = std::env::var_os("STEWART_SCENES") {
-        specs.extend(std::env::split_paths(&extra).filter(|p| !p.as_os_str().is_empty()));
+        // a build script runs in its package's folder: relative paths are taken from the workspace
+        // root, where a user runs `cargo build`
+        let root = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_default());
+        let root = root.parent().unwrap_or(&root).to_path_buf();
+        specs.extend(
+            std::env::split_paths(&extra)
+                .filter(|p| !p.as_os_str().is_empty())
+                .map(|p| root.join(p)),
+        );
     }
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_default());
 
