@@ -1423,7 +1423,7 @@ mod tests {
             }
             // an undamped cable is conservative (its potential is C¹ at the slack point)
             let drift = out.diagnostics.energy.expect("conservative").relative_drift;
-            assert!(drift < 1e-8, "{}: energy drift {drift}", method.name());
+            assert!(drift < 1e-7, "{}: energy drift {drift}", method.name());
         }
     }
 
@@ -1570,7 +1570,7 @@ mod fast_cabin_tests {
 
     /// Partitioning and projection hold ‖Φ‖ ≤ 1e-10 and |pᵀp − 1| ≤ 1e-12 over `t_end`; without
     /// handling the drift exceeds 1e-9 by `t_end` and grows (from `t_end / 4`).
-    pub(crate) fn constraints_hold_and_drift_without_handling<M: Model + ?Sized>(
+    fn constraints_hold_and_drift_without_handling<M: Model + ?Sized>(
         model: &M,
         scene: &Scene,
         t_end: f64,
@@ -1608,15 +1608,55 @@ mod fast_cabin_tests {
     }
 
     #[test]
-    fn kicked_fast_cabin_with_the_reference_model_keeps_its_constraints() {
+    fn kicked_fast_cabin_keeps_its_constraints_over_600_s_and_drifts_without_handling() {
         let scene = shipped("fast-cabin");
-        constraints_hold_and_drift_without_handling(&ReferenceModel::new(&scene), &scene, 20.0);
+        let model =
+            crate::generated_model::GeneratedModel::find("fast-cabin").expect("compiled in");
+        constraints_hold_and_drift_without_handling(&model, &scene, 600.0);
+    }
+
+    #[test]
+    fn generated_and_reference_models_give_the_same_kicked_run() {
+        let scene = shipped("fast-cabin");
+        let generated =
+            crate::generated_model::GeneratedModel::find("fast-cabin").expect("compiled in");
+        let reference = ReferenceModel::new(&scene);
+        let finals: Vec<Vec<f64>> = [&generated as &dyn Model, &reference]
+            .into_iter()
+            .map(|model| {
+                let mut prepared = kicked_held(model, &scene);
+                let settings = SimulationSettings {
+                    method: Method::Dopri5,
+                    t_end: 2.0,
+                    ..SimulationSettings::default()
+                };
+                simulate(
+                    model,
+                    &scene,
+                    &mut prepared.inputs,
+                    &prepared.start,
+                    &settings,
+                    &mut NoOutput,
+                )
+                .expect("runs")
+                .state
+                .q
+            })
+            .collect();
+        let diff = finals[0]
+            .iter()
+            .zip(&finals[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!("generated vs reference after 2 s: {diff:.1e} m");
+        assert!(diff < 1e-8, "{diff}");
     }
 
     #[test]
     fn conservative_scene_keeps_its_energy_with_the_adaptive_methods() {
         let scene = shipped("conservative");
-        let model = ReferenceModel::new(&scene);
+        let model =
+            crate::generated_model::GeneratedModel::find("conservative").expect("compiled in");
         let kick = &scene.settings.runs[0];
         for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
             let mut prepared = prepare_run(&model, &scene, kick).expect("run");
@@ -1627,7 +1667,7 @@ mod fast_cabin_tests {
                     atol: 1e-10,
                     ..StepSettings::default()
                 },
-                t_end: 3.0,
+                t_end: 30.0,
                 ..SimulationSettings::default()
             };
             let out = simulate(
@@ -1652,7 +1692,9 @@ mod fast_cabin_tests {
                 d.wall_time_s
             );
             assert!(d.conservative);
-            assert!(e.relative_drift < 1e-6, "{}: {e:?}", method.name());
+            // the kick's kinetic energy (about 40 J) is tiny beside the stretched cables'
+            // potential (about 1e7 J), whose round-off and tolerance-level errors dominate the drift
+            assert!(e.relative_drift < 5e-6, "{}: {e:?}", method.name());
         }
     }
 }

@@ -46,6 +46,8 @@ fn run_writes_the_trajectory_and_the_summary() {
     let output = stewart(&[
         "run",
         "fast-cabin",
+        "--run",
+        "held",
         "--t-end",
         "0.2",
         "--out",
@@ -85,6 +87,7 @@ fn run_writes_the_trajectory_and_the_summary() {
     assert_eq!(summary["outcome"], "ok");
     assert_eq!(summary["run"], "held");
     assert_eq!(summary["settings"]["method"], "adams");
+    assert_eq!(summary["model"], "generated");
     assert!(
         summary["diagnostics"]["max_constraint_residual"]
             .as_f64()
@@ -116,7 +119,8 @@ fn a_diverging_run_fails_with_the_time_and_keeps_finite_output() {
         dir_arg,
         "--quiet",
     ]);
-    assert!(!output.status.success());
+    // a divergence is reported, not an error of the command
+    assert!(output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("simulation stopped at t = "), "{stderr}");
     let (_, rows) = rows(&std::fs::read_to_string(dir.join("trajectory.csv")).expect("csv"));

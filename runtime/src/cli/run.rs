@@ -14,16 +14,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use model_spec::settings::Run;
 use model_spec::Scene;
 
-use super::{load_scene, CliError};
+use super::{choose_model, load_scene, CliError, ModelKind};
 use crate::constraint_handling::ConstraintHandling;
 use crate::experiment::{analyse_divergence, prepare_experiment};
 use crate::integrate::Method;
-use crate::model::Model;
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
-use crate::reference::ReferenceModel;
 use crate::report::{self, ReportOptions, RunReport, Verdict, AXES};
 use crate::simulate::{simulate, Observer, Sample, SimulationSettings};
-use crate::GeneratedModel;
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]
@@ -48,10 +45,10 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
-    /// Which implementation of Eq. (3): generated (compiled kernels; the default when the scene is
-    /// compiled in) or reference (run-time assembler).
-    #[arg(long)]
-    model: Option<String>,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
+    /// reference).
+    #[arg(long, value_enum)]
+    model: Option<ModelKind>,
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
@@ -114,29 +111,6 @@ fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliErr
     } else {
         defaults
     })
-}
-
-/// The model of `scene`: `generated` when asked for or (by default) when the scene is compiled in
-/// with this layout, else `reference`.
-pub(crate) fn pick_model(
-    scene: &Scene,
-    asked: Option<&str>,
-) -> Result<(Box<dyn Model>, &'static str), CliError> {
-    let compiled = GeneratedModel::find(&scene.name)
-        .filter(|g| g.layout() == &crate::model::Layout::of_scene(scene));
-    match (asked, compiled) {
-        (Some("reference"), _) | (None, None) => {
-            Ok((Box::new(ReferenceModel::new(scene)), "reference"))
-        }
-        (Some("generated") | None, Some(g)) => Ok((Box::new(g), "generated")),
-        (Some("generated"), None) => Err(CliError::Input(format!(
-            "scene {} is not compiled in (or its layout differs from the compiled one); use --model reference",
-            scene.name
-        ))),
-        (Some(other), _) => Err(CliError::Input(format!(
-            "unknown model {other:?} (generated, reference)"
-        ))),
-    }
 }
 
 /// What one run gave, for the closing table.
@@ -212,7 +186,7 @@ fn run_one(
         }
         None => scene_of_runs,
     };
-    let (model, model_name) = pick_model(scene, args.model.as_deref())?;
+    let (model_name, model) = choose_model(args.model, scene)?;
     let mut experiment = prepare_experiment(model.as_ref(), scene, run)
         .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
     if run.controller.is_some() {
@@ -331,7 +305,7 @@ fn run_one(
         Err(e) => {
             // a run that stopped at once has too little to report on: say so and go on
             let verdict = format!("no report: {e}; outcome {outcome}");
-            eprintln!("  {verdict}");
+            eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
             return Ok(RunOutcome {
                 name: run.name.clone(),
                 report: None,
@@ -353,11 +327,11 @@ fn run_one(
             append_divergence(dir, &text).map_err(io(&dir.join(report::REPORT_FILE)))?;
         }
     }
+    if matches!(report.verdict, Verdict::Diverged { .. }) {
+        eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+    }
     if !args.quiet {
         print!("{}", report::console_table(&report));
-        if matches!(report.verdict, Verdict::Diverged { .. }) {
-            println!("  {verdict}");
-        }
         println!(
             "  wrote {}, {}, {} and {} plots",
             csv_path.display(),

@@ -5,8 +5,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::run::pick_model;
-use super::{load_scene, print_json, CliError};
+use super::{choose_model, load_scene, print_json, CliError, ModelKind};
 use crate::study::run_study;
 
 /// Arguments of `stewart study`.
@@ -17,9 +16,9 @@ pub struct Args {
     /// The run to vary (default `wind`).
     #[arg(long, default_value = "wind")]
     run: String,
-    /// Which implementation of Eq. (3) (default generated when compiled in).
-    #[arg(long)]
-    model: Option<String>,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in).
+    #[arg(long, value_enum)]
+    model: Option<ModelKind>,
     /// Output directory (default out/<scene>/study/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -45,7 +44,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             run.name
         )));
     }
-    let (model, _) = pick_model(&scene, args.model.as_deref())?;
+    let (_, model) = choose_model(args.model, &scene)?;
     let quiet = args.json;
     let study = run_study(model.as_ref(), &scene, run, |case| {
         if !quiet {
