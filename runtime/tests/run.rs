@@ -101,7 +101,7 @@ fn run_writes_the_trajectory_and_the_summary() {
 }
 
 #[test]
-fn a_diverging_run_fails_with_the_time_and_keeps_finite_output() {
+fn a_diverging_run_is_reported_with_the_time_and_keeps_finite_output() {
     let dir = out_dir("run-diverging");
     let dir_arg = dir.to_str().expect("utf-8 path");
     let output = stewart(&[

@@ -283,15 +283,17 @@ impl Observer for Forces {
 fn a_sampled_servo_applies_the_previous_force_until_the_lag_and_the_new_one_after() {
     let (scene, mut run) = fast_cabin_run("wind");
     let controller = run.controller.as_mut().expect("controlled");
-    // the sampled servo at T = 0.1 s diverges within a second (see the study); at 0.02 s it holds
+    // the sampled servo diverges within about a second from T = 0.02 s up (`stewart study`); at
+    // T = 0.01 s (the lag capped at the period, as the study does) it holds
     controller.servo = Servo::Sampled;
-    controller.period = 0.02;
+    controller.period = 0.01;
+    controller.lag = 0.01;
     let (period, lag) = (controller.period, controller.lag);
     let model = GeneratedModel::find("fast-cabin").expect("compiled in");
     assert_eq!(model.layout().actuators(), 6);
     let mut experiment = prepare_experiment(&model, &scene, &run).expect("prepared");
     let mut settings = settings(1.0);
-    settings.output_interval = 0.005;
+    settings.output_interval = 0.002;
     let mut forces = Forces(Vec::new());
     let start = experiment.start.clone();
     simulate(
@@ -319,7 +321,7 @@ fn a_sampled_servo_applies_the_previous_force_until_the_lag_and_the_new_one_afte
             (k, us[0])
         })
         .collect();
-    assert!(values.len() >= 25);
+    assert!(values.len() >= 90);
     // each update brings a new force (the wind moves the base and the legs), but for the start:
     // before the first lag u = u_ff, and the samples at t = 0 and at the first lag see the base
     // still (nearly) at rest
