@@ -354,4 +354,45 @@ mod tests {
         assert!((-9_300.0..-8_500.0).contains(&mean), "{mean}");
         assert!(solution.residual < 1e-6, "{}", solution.residual);
     }
+
+    #[test]
+    fn holding_the_balanced_base_gives_the_same_leg_forces() {
+        // at the initial pose the cables hold the base: holding it must give the same leg forces
+        let s = crate::test_scenes::fast_cabin();
+        let model = ReferenceModel::new(&s);
+        let q = s.initial_coordinates();
+        let free = static_actuator_forces(&model, &q, 0.0).unwrap();
+        let held = static_actuator_forces_held(&model, &q, 0.0, &[0]).unwrap();
+        for (a, b) in free.forces.iter().zip(&held.forces) {
+            assert!((a - b).abs() < 1e-6 * a.abs(), "{a} vs {b}");
+        }
+        assert!(held.residual < 1e-6, "{}", held.residual);
+        // an index outside the bodies is reported
+        assert!(static_actuator_forces_held(&model, &q, 0.0, &[99]).is_err());
+    }
+
+    #[test]
+    fn assemble_moves_the_legs_to_a_shifted_base_and_keeps_the_fixed_bodies() {
+        let s = crate::test_scenes::fast_cabin();
+        let model = ReferenceModel::new(&s);
+        let mut q = s.initial_coordinates();
+        q[0] += 0.2; // the base 0.2 m along x, the platform where it was
+        let before = q.clone();
+        let mut fixed = vec![false; s.bodies.len()];
+        fixed[0] = true;
+        fixed[1] = true;
+        let iterations = assemble(&model, &mut q, 0.0, &fixed).unwrap();
+        let mut phi = vec![0.0; model.layout().constraints()];
+        model.constraints(&q, 0.0, &mut phi);
+        let residual = phi.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(
+            residual <= 1e-12,
+            "{residual:e} after {iterations} iterations"
+        );
+        assert!(iterations > 0);
+        assert_eq!(&q[..14], &before[..14], "base and platform untouched");
+        // and with the base held there, the legs still hold the platform (a residual of 0)
+        let held = static_actuator_forces_held(&model, &q, 0.0, &[0]).unwrap();
+        assert!(held.residual < 1e-6, "{}", held.residual);
+    }
 }
