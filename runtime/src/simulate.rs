@@ -1667,7 +1667,7 @@ mod fast_cabin_tests {
                     atol: 1e-10,
                     ..StepSettings::default()
                 },
-                t_end: 30.0,
+                t_end: 600.0,
                 ..SimulationSettings::default()
             };
             let out = simulate(
@@ -1692,9 +1692,16 @@ mod fast_cabin_tests {
                 d.wall_time_s
             );
             assert!(d.conservative);
-            // the kick's kinetic energy (about 40 J) is tiny beside the stretched cables'
-            // potential (about 1e7 J), whose round-off and tolerance-level errors dominate the drift
-            assert!(e.relative_drift < 5e-6, "{}: {e:?}", method.name());
+            // over 600 s: the kick's kinetic energy (about 40 J) is tiny beside the stretched cables'
+            // potential (about 6e6 J), whose round-off and tolerance-level errors dominate the drift
+            // (measured 5.5e-6 Adams, 6.1e-6 DOPRI5, 2.2e-5 Radau5 of the kinetic energy, i.e.
+            // below 2e-10 of the total)
+            assert!(e.relative_drift < 5e-5, "{}: {e:?}", method.name());
+            assert!(
+                e.max_drift < 1e-9 * e.initial.abs(),
+                "{}: {e:?}",
+                method.name()
+            );
         }
     }
 }
