@@ -62,6 +62,11 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Uniform on `[−1, 1)` (random states and perturbations in tests and studies).
+    pub fn symmetric(&mut self) -> f64 {
+        2.0 * self.uniform() - 1.0
+    }
+
     /// Standard normal deviate by the Box–Muller transform (one of the pair; the other is dropped
     /// so that the generator has no hidden cache and a clone repeats exactly).
     pub fn normal(&mut self) -> f64 {

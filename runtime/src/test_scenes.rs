@@ -8,22 +8,18 @@ use crate::reference::ReferenceModel;
 use model_spec::{Body, BodyRef, Joint, JointKind, Primitive, Scene, Settings};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-/// splitmix64: a small deterministic generator, so the random states are the same in every run.
-pub struct Rng(u64);
+/// The crate's deterministic generator with the helpers the tests need, so that the random states
+/// are the same in every run.
+pub struct Rng(crate::random::Rng);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Rng(seed)
+        Rng(crate::random::Rng::new(seed))
     }
 
     /// Uniform in [−1, 1).
     pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        2.0 * (z >> 11) as f64 / (1u64 << 53) as f64 - 1.0
+        self.0.symmetric()
     }
 
     pub fn vector3(&mut self) -> Vector3<f64> {

@@ -8,24 +8,13 @@
 
 use generated::Kernels;
 use model_spec::{find_scene, Scene};
+use runtime::random::Rng;
 use runtime::reference::ReferenceModel;
 use runtime::{GeneratedModel, Model};
 
-/// A small deterministic PRNG (xorshift64*), uniform in [−1, 1).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-
-    fn vector(&mut self, len: usize, scale: f64) -> Vec<f64> {
-        (0..len).map(|_| scale * self.next()).collect()
-    }
+/// `len` entries uniform in `[−scale, scale)`.
+fn random_vector(rng: &mut Rng, len: usize, scale: f64) -> Vec<f64> {
+    (0..len).map(|_| scale * rng.symmetric()).collect()
 }
 
 fn load(name: &str) -> Scene {
@@ -76,7 +65,7 @@ fn compiled_scenes() -> Vec<&'static Kernels> {
 
 #[test]
 fn every_kernel_agrees_with_the_reference_at_random_states() {
-    let mut rng = Rng(0x5eed);
+    let mut rng = Rng::new(0x5eed);
     for kernels in compiled_scenes() {
         let scene = load(kernels.name);
         let name = kernels.name;
@@ -88,9 +77,9 @@ fn every_kernel_agrees_with_the_reference_at_random_states() {
         let q0 = scene.initial_coordinates();
         let mut worst = Worst::default();
         for _ in 0..1000 {
-            let q: Vec<f64> = q0.iter().map(|x| x + 0.02 * rng.next()).collect();
-            let qd = rng.vector(n, 1.0);
-            let u = rng.vector(layout.actuators(), 10_000.0);
+            let q: Vec<f64> = q0.iter().map(|x| x + 0.02 * rng.symmetric()).collect();
+            let qd = random_vector(&mut rng, n, 1.0);
+            let u = random_vector(&mut rng, layout.actuators(), 10_000.0);
             let t = 0.0;
             let pair = |f: &dyn Fn(&dyn Model, &mut [f64]), len: usize| {
                 let mut a = vec![0.0; len];
