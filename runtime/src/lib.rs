@@ -10,6 +10,7 @@ pub mod bench;
 pub mod cli;
 pub mod constraint_handling;
 pub mod controller;
+pub mod evidence;
 pub mod forces;
 pub mod generated_model;
 pub mod integrate;

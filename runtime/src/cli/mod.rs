@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 mod eval;
+mod precision;
 mod report;
 mod run;
 
@@ -35,6 +36,8 @@ enum Command {
     Report(report::Args),
     /// Time the generated kernels of a compiled scene against the reference assembler.
     Bench(bench::Args),
+    /// Work–precision data: error against median wall time per integrator, tolerance and model.
+    Precision(precision::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -89,6 +92,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Precision(args) => precision::run(&args),
     };
     match result {
         Ok(code) => code,

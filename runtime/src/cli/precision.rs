@@ -1,0 +1,117 @@
+//! `stewart precision SCENE`: work–precision data (error against median wall time per integrator,
+//! tolerance and model) into `precision.csv`, `precision.md`, `precision.svg` and
+//! `precision.json` in the output directory (default `out/<scene>/precision/`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::{load_scene, print_json, CliError};
+use crate::evidence::plot::{log_log, LogPanel};
+use crate::evidence::precision::{measure, PrecisionOptions};
+
+/// Arguments of `stewart precision`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// Which of the scene's runs.
+    #[arg(long, default_value = "held")]
+    run: String,
+    /// Do not kick the base (by default it starts at 0.2 m/s along x and 0.02 rad/s about y).
+    #[arg(long)]
+    no_kick: bool,
+    /// End time of the generated model's runs, s.
+    #[arg(long, default_value_t = 10.0)]
+    t_end: f64,
+    /// End time of the reference model's runs, s (0: leave the reference model out).
+    #[arg(long, default_value_t = 1.0)]
+    reference_t_end: f64,
+    /// Runs per setting of the generated model (the wall time is their median).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Output directory (default out/<scene>/precision/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `stewart precision`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let options = PrecisionOptions {
+        run: args.run.clone(),
+        kick: !args.no_kick,
+        t_end: args.t_end,
+        reference_model_t_end: args.reference_t_end,
+        repeats: args.repeats,
+        ..PrecisionOptions::standard()
+    };
+    let quiet = args.json;
+    let report = measure(&scene, &options, &mut |p| {
+        if !quiet {
+            let error = p.error.map_or_else(
+                || format!("failed: {}", p.failure.as_deref().unwrap_or("")),
+                |e| format!("{:.2e} m {:.2e} rad", e.position, e.rotation),
+            );
+            eprintln!(
+                "{:>9} {:>6} {:<10} {:>8.3} s  {}",
+                p.model.name(),
+                p.method,
+                p.setting.label(),
+                p.wall_s,
+                error
+            );
+        }
+    })
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("precision"));
+    let io = |path: &PathBuf| {
+        let path = path.clone();
+        move |source| CliError::Io { path, source }
+    };
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(io(&path))
+    };
+    write("precision.csv", &report.csv())?;
+    write("precision.md", &report.markdown())?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Input(e.to_string()))?;
+    write("precision.json", &json)?;
+    let panel = |rotation: bool| LogPanel {
+        title: if rotation {
+            "rotation error".to_string()
+        } else {
+            "position error".to_string()
+        },
+        x_label: "median wall time (s)".to_string(),
+        y_label: if rotation {
+            "max rotation error (rad)".to_string()
+        } else {
+            "max position error (m)".to_string()
+        },
+        lines: report.lines(rotation),
+    };
+    let svg = dir.join("precision.svg");
+    log_log(
+        &svg,
+        &format!("work–precision: {} / {}", scene.name, args.run),
+        &[panel(false), panel(true)],
+    )
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    if args.json {
+        print_json(&report)?;
+    } else {
+        println!("{}", report.markdown());
+        println!(
+            "wrote precision.csv, precision.md, precision.json, precision.svg in {}",
+            dir.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,321 @@
+//! Evidence on the numerics: what the integrators and the two models cost and how accurate they are.
+//!
+//! - [`precision`]: work–precision data (error at a set of output times against the median wall
+//!   time) for every integrator, a ladder of tolerances (or RK4 steps) and both models, against a
+//!   tight reference solution confirmed by a second method (`stewart precision`).
+//! - [`stress`]: stiff and extreme scenes run with every integrator inside step and wall-time
+//!   budgets, each ending completed or with a located error (`stewart stress`).
+//! - [`scaling`]: stacked hexapods of 1, 2, 4, 8 stages: sizes, op counts and time per evaluation
+//!   against the stage count with fitted growth exponents (`stewart scaling`).
+//!
+//! Shared here: the run budget ([`Budget`]), the pose samples a run is compared by
+//! ([`PoseRecorder`], [`pose_errors`]), the log–log plot ([`plot::log_log`]) and the fit of a
+//! growth exponent ([`fit_exponent`]).
+
+pub mod plot;
+pub mod precision;
+
+use std::time::{Duration, Instant};
+
+use model_spec::{BodyRef, Scene};
+use nalgebra::Vector3;
+
+use crate::constraint_handling::Inputs;
+use crate::reference::{body_parameters, body_position};
+use crate::simulate::{Events, Observer, Sample};
+
+/// Why an evidence command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EvidenceError {
+    /// The scene has no run of that name.
+    #[error("scene {scene} has no run {run:?} (runs: {known})")]
+    UnknownRun {
+        /// Scene name.
+        scene: String,
+        /// The run asked for.
+        run: String,
+        /// The runs it has, comma-separated.
+        known: String,
+    },
+    /// The options make no sense (empty ladder, non-positive time, …).
+    #[error("invalid options: {0}")]
+    Options(String),
+    /// The reference solution could not be computed.
+    #[error("reference solution ({method}, tolerance {tol:e}) failed: {message}")]
+    Reference {
+        /// Integrator name.
+        method: &'static str,
+        /// Its tolerance.
+        tol: f64,
+        /// The failure.
+        message: String,
+    },
+    /// The model could not evaluate (e.g. the static forces of a held run).
+    #[error(transparent)]
+    Model(#[from] crate::ModelError),
+    /// A plot could not be drawn.
+    #[error("{path}: cannot draw the plot: {message}")]
+    Plot {
+        /// The SVG file.
+        path: std::path::PathBuf,
+        /// What plotters reported.
+        message: String,
+    },
+}
+
+/// Limits on one run, so that a method that cannot cope stops cleanly instead of running for
+/// hours: a budget of right-hand-side evaluations and of wall time. Wraps the run's events and
+/// inputs; when a limit is passed the next evaluation fails with [`crate::integrate::StepError::Inputs`]
+/// whose message starts with [`Budget::EXCEEDED`], so the run ends with a located error (time,
+/// steps) and its last good, finite state.
+pub struct Budget<'a> {
+    inner: &'a mut dyn Events,
+    max_evaluations: usize,
+    max_wall: Duration,
+    evaluations: usize,
+    started: Instant,
+}
+
+impl<'a> Budget<'a> {
+    /// How the message of an exceeded budget starts.
+    pub const EXCEEDED: &'static str = "budget exceeded";
+
+    /// At most `max_evaluations` evaluations of the right-hand side and `max_wall` of wall time,
+    /// counted from now.
+    pub fn new(inner: &'a mut dyn Events, max_evaluations: usize, max_wall: Duration) -> Self {
+        Budget {
+            inner,
+            max_evaluations,
+            max_wall,
+            evaluations: 0,
+            started: Instant::now(),
+        }
+    }
+}
+
+impl Inputs for Budget<'_> {
+    fn actuator_forces(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        u: &mut [f64],
+    ) -> Result<(), String> {
+        self.evaluations += 1;
+        if self.evaluations > self.max_evaluations {
+            return Err(format!(
+                "{}: more than {} evaluations",
+                Self::EXCEEDED,
+                self.max_evaluations
+            ));
+        }
+        // the clock is read every 64 evaluations (a few ns per evaluation otherwise)
+        if self.evaluations.is_multiple_of(64) && self.started.elapsed() > self.max_wall {
+            return Err(format!(
+                "{}: more than {:.1} s of wall time",
+                Self::EXCEEDED,
+                self.max_wall.as_secs_f64()
+            ));
+        }
+        self.inner.actuator_forces(t, q, qd, u)
+    }
+
+    fn add_forces(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.inner.add_forces(t, q, qd, out);
+    }
+
+    fn potential(&self, scene: &Scene, q: &[f64]) -> Option<f64> {
+        self.inner.potential(scene, q)
+    }
+}
+
+impl Events for Budget<'_> {
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        self.inner.next_time_event(t)
+    }
+
+    fn apply_time_event(&mut self, t: f64, q: &mut [f64], qd: &mut [f64]) -> Result<(), String> {
+        self.inner.apply_time_event(t, q, qd)
+    }
+
+    fn state_function_count(&self) -> usize {
+        self.inner.state_function_count()
+    }
+
+    fn state_functions(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
+        self.inner.state_functions(t, q, qd, out);
+    }
+
+    fn apply_state_event(
+        &mut self,
+        index: usize,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> Result<(), String> {
+        self.inner.apply_state_event(index, t, q, qd)
+    }
+}
+
+/// The bodies whose poses a run is judged by: the hexapod's base (when it is a body) and platform,
+/// else every body.
+pub fn tracked_bodies(scene: &Scene) -> Vec<usize> {
+    match &scene.hexapod {
+        Some(h) => {
+            let mut bodies = Vec::new();
+            if let BodyRef::Body(b) = h.base {
+                bodies.push(b);
+            }
+            bodies.push(h.platform);
+            bodies
+        }
+        None => (0..scene.bodies.len()).collect(),
+    }
+}
+
+/// Keeps the coordinates of every output sample (an [`Observer`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PoseRecorder {
+    /// Sample times, s.
+    pub times: Vec<f64>,
+    /// Coordinates at each sample.
+    pub q: Vec<Vec<f64>>,
+}
+
+impl Observer for PoseRecorder {
+    fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+        self.times.push(sample.t);
+        self.q.push(sample.q.to_vec());
+        Ok(())
+    }
+}
+
+/// Position error (m) and rotation error (rad) of one run against a reference.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PoseError {
+    /// Largest `‖r − r_ref‖` over the compared samples and bodies, m.
+    pub position: f64,
+    /// Largest angle of `A_refᵀ A` over the compared samples and bodies, rad.
+    pub rotation: f64,
+    /// Samples compared (those at equal times, after the first).
+    pub samples: usize,
+}
+
+/// The angle (rad) of the rotation between Euler parameters `p_ref` and `p`:
+/// `2 atan2(‖E(p_ref) p‖, |p_refᵀ p|)`, accurate for small angles.
+pub fn rotation_angle(p_ref: &nalgebra::Vector4<f64>, p: &nalgebra::Vector4<f64>) -> f64 {
+    let v = model_spec::kinematics::e_matrix(p_ref) * p;
+    2.0 * v.norm().atan2(p_ref.dot(p).abs())
+}
+
+/// The errors of `run` against `reference` at the samples both have at the same time (within
+/// 1e-9 s), leaving out the initial one, for `bodies`.
+pub fn pose_errors(run: &PoseRecorder, reference: &PoseRecorder, bodies: &[usize]) -> PoseError {
+    let mut error = PoseError {
+        position: 0.0,
+        rotation: 0.0,
+        samples: 0,
+    };
+    for (k, (&t, q)) in run.times.iter().zip(&run.q).enumerate().skip(1) {
+        let Some(r) = reference
+            .times
+            .get(k)
+            .filter(|&&tr| (tr - t).abs() <= 1e-9)
+            .map(|_| &reference.q[k])
+        else {
+            continue;
+        };
+        error.samples += 1;
+        for &b in bodies {
+            let dr: Vector3<f64> = body_position(q, b) - body_position(r, b);
+            error.position = error.position.max(dr.norm());
+            error.rotation = error.rotation.max(rotation_angle(
+                &body_parameters(r, b),
+                &body_parameters(q, b),
+            ));
+        }
+    }
+    error
+}
+
+/// Least-squares slope of `ln y` against `ln x`: the exponent `a` of `y ≈ c xᵃ`. `None` with fewer
+/// than two usable (positive, finite) points.
+pub fn fit_exponent(points: &[(f64, f64)]) -> Option<f64> {
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0 && x.is_finite() && y.is_finite())
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    if logs.len() < 2 {
+        return None;
+    }
+    let n = logs.len() as f64;
+    let (mx, my) = logs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+    let sxx: f64 = logs.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = logs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Median of `values` (NaN when empty).
+pub fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// The kick the evidence runs give a `held` run without initial velocities, so that something
+/// moves: the body `base` at 0.2 m/s along x and 0.02 rad/s about y (`q̇` is projected onto the
+/// constraints by the simulation). Returns whether the scene has a body `base` to kick.
+pub fn kick_base(scene: &Scene, q: &[f64], qd: &mut [f64]) -> bool {
+    let Some(base) = scene.body_index("base") else {
+        return false;
+    };
+    let e = model_spec::kinematics::e_matrix(&body_parameters(q, base));
+    qd[7 * base] += 0.2;
+    let pd = 0.5 * e.transpose() * Vector3::new(0.0, 0.02, 0.0);
+    for (k, v) in pd.iter().enumerate() {
+        qd[7 * base + 3 + k] += v;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector4;
+
+    #[test]
+    fn exponent_of_a_power_law_is_recovered() {
+        let points: Vec<(f64, f64)> = [1.0, 2.0, 4.0, 8.0]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(1.7)))
+            .collect();
+        let a = fit_exponent(&points).expect("fit");
+        assert!((a - 1.7).abs() < 1e-12, "{a}");
+        assert_eq!(fit_exponent(&[(1.0, 1.0)]), None);
+    }
+
+    #[test]
+    fn rotation_angle_of_a_small_turn() {
+        let angle = 1e-9_f64;
+        let p = Vector4::new((angle / 2.0).cos(), 0.0, (angle / 2.0).sin(), 0.0);
+        let one = Vector4::new(1.0, 0.0, 0.0, 0.0);
+        let got = rotation_angle(&one, &p);
+        assert!((got - angle).abs() < 1e-20, "{got}");
+        // −p is the same rotation
+        assert!(rotation_angle(&p, &(-p)) < 1e-15);
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+}
