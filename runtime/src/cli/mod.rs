@@ -7,6 +7,7 @@ mod eval;
 mod precision;
 mod report;
 mod run;
+mod stress;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -38,6 +39,8 @@ enum Command {
     Bench(bench::Args),
     /// Work–precision data: error against median wall time per integrator, tolerance and model.
     Precision(precision::Args),
+    /// Stiff and extreme scenes with every integrator, inside step and wall-time budgets.
+    Stress(stress::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -93,6 +96,7 @@ pub fn main() -> ExitCode {
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Precision(args) => precision::run(&args),
+        Command::Stress(args) => stress::run(&args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,77 @@
+//! `stewart stress`: the stiff and extreme cases of [`crate::evidence::stress`] with every
+//! integrator; writes `stress.md` and `stress.json` to the output directory (default `out/stress/`).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use super::{print_json, CliError};
+use crate::evidence::stress::{run_suite, StressOptions};
+
+/// Arguments of `stewart stress`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Only these cases (e.g. stiff-cables,conservative); all by default.
+    #[arg(long, value_delimiter = ',')]
+    cases: Vec<String>,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 2.0)]
+    t_end: f64,
+    /// Wall-time budget per run, s.
+    #[arg(long, default_value_t = 20.0)]
+    max_wall: f64,
+    /// Budget of right-hand-side evaluations per run.
+    #[arg(long, default_value_t = 200_000)]
+    max_evaluations: usize,
+    /// Output directory (default out/stress/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `stewart stress`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let options = StressOptions {
+        t_end: args.t_end,
+        max_wall_s: args.max_wall,
+        max_evaluations: args.max_evaluations,
+        cases: args.cases.clone(),
+        ..StressOptions::default()
+    };
+    let quiet = args.json;
+    let report = run_suite(&options, &mut |r| {
+        if !quiet {
+            eprintln!(
+                "{:<14} {:<7} {:>8.3} s wall, t = {:.3} s: {}",
+                r.case,
+                r.method,
+                r.wall_s,
+                r.t_reached,
+                r.failure.as_deref().unwrap_or("completed")
+            );
+        }
+    })
+    .map_err(|e| CliError::Input(e.to_string()))?;
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/stress"));
+    let io = |path: &PathBuf| {
+        let path = path.clone();
+        move |source| CliError::Io { path, source }
+    };
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let md = dir.join("stress.md");
+    std::fs::write(&md, report.markdown()).map_err(io(&md))?;
+    let json_path = dir.join("stress.json");
+    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Input(e.to_string()))?;
+    std::fs::write(&json_path, json).map_err(io(&json_path))?;
+    if args.json {
+        print_json(&report)?;
+    } else {
+        println!("{}", report.markdown());
+        println!("wrote {} and {}", md.display(), json_path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,606 @@
+//! The stress suite (`stewart stress`): stiff and extreme variants of fast-cabin (scene files in
+//! `model-spec/scenes/stress/`, not compiled by `generated` unless listed in `STEWART_SCENES`), each
+//! run with every integrator inside a [`Budget`] of evaluations and wall time and the step-size
+//! floor of [`StepSettings::min_step`], so that a method that cannot cope ends with a located error
+//! (time and reason) and finite output instead of hanging.
+//!
+//! Each result reports: completed or the error, the time reached, wall time, steps, the smallest
+//! step, max ‖Φ‖ (joint rows), max |pᵀp − 1|, the energy drift where the run is conservative, and
+//! the pose error against a reference solution (Radau IIA at a tight tolerance) where that
+//! completed. Cases that need the controller or the wind in runs are listed as pending.
+
+use std::time::Duration;
+
+use model_spec::{BodyRef, Scene};
+use nalgebra::{Matrix6, Vector3};
+use serde::Serialize;
+
+use super::precision::{prepared_run, ModelKind, Setting};
+use super::{pose_errors, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder};
+use crate::integrate::{Method, StepSettings};
+use crate::simulate::{simulate, world_point, PreparedRun};
+use crate::{GeneratedModel, Model, ReferenceModel};
+
+/// A velocity added to one body at the start, world frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Kick {
+    /// Body name.
+    pub body: &'static str,
+    /// Linear velocity of the centre of mass, m/s.
+    pub linear: [f64; 3],
+    /// Angular velocity, rad/s.
+    pub angular: [f64; 3],
+}
+
+/// One case of the suite.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StressCase {
+    /// Case name.
+    pub name: &'static str,
+    /// Scene name or path (`stress/stiff-cables`, `conservative`).
+    pub scene: &'static str,
+    /// The scene's run.
+    pub run: &'static str,
+    /// Velocities added at the start.
+    pub kicks: Vec<Kick>,
+    /// What the case stresses.
+    pub purpose: &'static str,
+    /// Why the case cannot run yet (it needs something not on main).
+    pub pending: Option<&'static str>,
+}
+
+/// What each integrator is expected to do on a case (written next to its result).
+pub fn expectation(case: &str, method: Method) -> &'static str {
+    match (case, method) {
+        ("stiff-cables", Method::Rk4) => {
+            "fails: h = 0.01 s is far beyond the stability limit of ~200 Hz modes (h ω ≲ 2.8)"
+        }
+        ("stiff-cables", Method::Dopri5 | Method::Adams) => {
+            "completes only with steps held to ~1 ms by stability (or runs out of budget)"
+        }
+        ("stiff-cables", Method::Radau5) => {
+            "completes with steps set by the slow motion (L-stable)"
+        }
+        ("light-legs", Method::Rk4) => "may fail: light-leg spin modes are fast",
+        ("light-legs", _) => "completes; steps set by the light legs' fast modes (explicit) or not",
+        ("near-singular", _) => "completes; large leg forces, constraint Jacobian itself regular",
+        ("conservative", Method::Rk4) => "completes; energy drift of order h⁴",
+        ("conservative", _) => "completes; energy drift near the tolerance",
+        _ => "completes",
+    }
+}
+
+impl StressCase {
+    /// The suite: stiff-cables, stiff-servo (pending), light-legs, near-singular, long (pending),
+    /// storm (pending), conservative.
+    pub fn suite() -> Vec<StressCase> {
+        let base_kick = Kick {
+            body: "base",
+            linear: [0.2, 0.0, 0.0],
+            angular: [0.0, 0.02, 0.0],
+        };
+        let controller_pending =
+            "needs the controller (and wind) in runs, not on main yet (branch experiment)";
+        vec![
+            StressCase {
+                name: "stiff-cables",
+                scene: "stress/stiff-cables",
+                run: "held",
+                // no kick: any initial velocity, once projected onto the constraints, moves the base
+                // and sets the fast cable modes ringing, which every accurate method must resolve.
+                // From the static equilibrium the stiff modes are present but not excited: an explicit
+                // method's step is held by stability, an L-stable method's is not.
+                kicks: vec![],
+                purpose: "cable stiffness ×10⁶: base modes in the 100 Hz range, started at rest in equilibrium",
+                pending: None,
+            },
+            StressCase {
+                name: "stiff-servo",
+                scene: "fast-cabin",
+                run: "wind",
+                kicks: vec![],
+                purpose: "PD gains ×100",
+                pending: Some(controller_pending),
+            },
+            StressCase {
+                name: "light-legs",
+                scene: "stress/light-legs",
+                run: "held",
+                kicks: vec![base_kick],
+                purpose: "lower legs of 0.02 kg, inertias ×10⁻³: mass matrix over ~10⁹",
+                pending: None,
+            },
+            StressCase {
+                name: "near-singular",
+                scene: "stress/near-singular",
+                run: "held",
+                kicks: vec![base_kick],
+                purpose:
+                    "platform pairs at a 44.5° half-angle, 0.5° from the architecture singularity",
+                pending: None,
+            },
+            StressCase {
+                name: "long",
+                scene: "fast-cabin",
+                run: "wind",
+                kicks: vec![],
+                purpose: "one simulated hour: drift of ‖Φ‖ and |pᵀp − 1|",
+                pending: Some(controller_pending),
+            },
+            StressCase {
+                name: "storm",
+                scene: "fast-cabin",
+                run: "wind",
+                kicks: vec![],
+                purpose: "ten times the wind: slack cables, stroke limits reached",
+                pending: Some(controller_pending),
+            },
+            StressCase {
+                name: "conservative",
+                scene: "conservative",
+                run: "kick",
+                kicks: vec![],
+                purpose: "no damping, no wind, legs locked, a kick: energy drift",
+                pending: None,
+            },
+        ]
+    }
+
+    /// The case's scene.
+    pub fn load(&self) -> Result<Scene, EvidenceError> {
+        let path = model_spec::find_scene(self.scene)
+            .map_err(|e| EvidenceError::Options(e.to_string()))?;
+        Scene::load(&path).map_err(|e| EvidenceError::Options(e.to_string()))
+    }
+
+    /// The case's run for `model`, with its kicks.
+    pub fn prepare(&self, model: &dyn Model, scene: &Scene) -> Result<PreparedRun, EvidenceError> {
+        let mut prepared = prepared_run(model, scene, self.run, false)?;
+        for kick in &self.kicks {
+            let body = scene.body_index(kick.body).ok_or_else(|| {
+                EvidenceError::Options(format!("scene {} has no body {}", scene.name, kick.body))
+            })?;
+            let q = &prepared.start.q;
+            let e = model_spec::kinematics::e_matrix(&crate::reference::body_parameters(q, body));
+            let pd = 0.5 * e.transpose() * Vector3::from(kick.angular);
+            let qd = &mut prepared.start.qd;
+            for k in 0..3 {
+                qd[7 * body + k] += kick.linear[k];
+            }
+            for k in 0..4 {
+                qd[7 * body + 3 + k] += pd[k];
+            }
+        }
+        Ok(prepared)
+    }
+}
+
+/// How the suite runs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StressOptions {
+    /// Simulated time per run, s. Default 2 s.
+    pub t_end: f64,
+    /// Tolerance of the adaptive methods (rtol = atol). Default 1e-8.
+    pub tol: f64,
+    /// RK4's step, s. Default 0.01 s.
+    pub rk4_step: f64,
+    /// Budget of right-hand-side evaluations per run. Default 200 000.
+    pub max_evaluations: usize,
+    /// Budget of wall time per run, s. Default 20 s.
+    pub max_wall_s: f64,
+    /// Tolerance of the reference solution (Radau IIA). Default 1e-10.
+    pub reference_tol: f64,
+    /// Only these cases (all when empty).
+    pub cases: Vec<String>,
+}
+
+impl Default for StressOptions {
+    fn default() -> Self {
+        StressOptions {
+            t_end: 2.0,
+            tol: 1e-8,
+            rk4_step: 0.01,
+            max_evaluations: 200_000,
+            max_wall_s: 20.0,
+            reference_tol: 1e-10,
+            cases: Vec::new(),
+        }
+    }
+}
+
+/// One integrator on one case.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StressResult {
+    /// Case name.
+    pub case: &'static str,
+    /// Integrator name.
+    pub method: &'static str,
+    /// Its setting.
+    pub setting: Setting,
+    /// What the method is expected to do.
+    pub expected: &'static str,
+    /// Whether it reached the end time.
+    pub completed: bool,
+    /// The error it stopped with (names the time and the reason).
+    pub failure: Option<String>,
+    /// Time reached, s.
+    pub t_reached: f64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: usize,
+    /// Smallest accepted step, s (`None` before the first).
+    pub min_step: Option<f64>,
+    /// Largest max-norm of the joint rows of Φ at step ends.
+    pub max_constraint_residual: f64,
+    /// Largest |pᵀp − 1| at step ends.
+    pub max_norm_error: f64,
+    /// Relative energy drift (of the largest kinetic energy) when conservative.
+    pub energy_drift: Option<f64>,
+    /// Cable slack/taut events located.
+    pub state_events: usize,
+    /// Whether a leg left its stroke.
+    pub stroke_excursion: Option<bool>,
+    /// Every output sample finite (nothing NaN written).
+    pub finite_output: bool,
+    /// Pose error against the reference solution, over the samples both reached.
+    pub error: Option<PoseError>,
+}
+
+/// One case's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaseReport {
+    /// The case.
+    pub case: StressCase,
+    /// Model used.
+    pub model: Option<ModelKind>,
+    /// Condition number of the 6×6 leg Jacobian at the initial pose (scenes with a hexapod).
+    pub leg_jacobian_condition: Option<f64>,
+    /// How the reference solution ended (`None`: completed).
+    pub reference_failure: Option<String>,
+    /// Per integrator (empty when pending).
+    pub results: Vec<StressResult>,
+}
+
+/// The whole suite's report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StressReport {
+    /// The options.
+    pub options: StressOptions,
+    /// Per case.
+    pub cases: Vec<CaseReport>,
+}
+
+/// The condition number (σ_max / σ_min) of the hexapod's 6×6 leg Jacobian at `q`: row `i` is
+/// `[uᵢᵀ, (A bᵢ × uᵢ)ᵀ]` with `uᵢ` the unit leg direction (world) and `A bᵢ` the platform point
+/// relative to the platform's centre of mass; it maps the platform's twist to the leg rates.
+pub fn leg_jacobian_condition(scene: &Scene, q: &[f64]) -> Option<f64> {
+    let h = scene.hexapod.as_ref()?;
+    if h.base_points.len() != 6 {
+        return None;
+    }
+    let platform = BodyRef::Body(h.platform);
+    let centre = world_point(q, platform, &Vector3::zeros());
+    let mut j = Matrix6::zeros();
+    for (i, (a, b)) in h.base_points.iter().zip(&h.platform_points).enumerate() {
+        let bw = world_point(q, platform, b);
+        let u = (bw - world_point(q, h.base, a)).normalize();
+        let m = (bw - centre).cross(&u);
+        for k in 0..3 {
+            j[(i, k)] = u[k];
+            j[(i, 3 + k)] = m[k];
+        }
+    }
+    let s = j.singular_values();
+    Some(s.max() / s.min())
+}
+
+/// Runs `setting` on the prepared case (samples every 0.02 s, largest step 0.1 s); the result
+/// (without its error against the reference) and the samples.
+pub fn run_case(
+    model: &dyn Model,
+    scene: &Scene,
+    case: &StressCase,
+    prepared: &PreparedRun,
+    setting: Setting,
+    options: &StressOptions,
+) -> (StressResult, PoseRecorder) {
+    let mut settings = setting.simulation(options.t_end, 0.02);
+    settings.step.max_step = StepSettings::default().max_step;
+    let mut inputs = prepared.inputs.clone();
+    let mut budget = Budget::new(
+        &mut inputs,
+        options.max_evaluations,
+        Duration::from_secs_f64(options.max_wall_s),
+    );
+    let mut samples = PoseRecorder::default();
+    let result = simulate(
+        model,
+        scene,
+        &mut budget,
+        &prepared.start,
+        &settings,
+        &mut samples,
+    );
+    let (d, failure) = match &result {
+        Ok(done) => (&done.diagnostics, None),
+        Err(f) => (&f.last_good.diagnostics, Some(f.to_string())),
+    };
+    let finite_output = samples.q.iter().flatten().all(|v| v.is_finite());
+    (
+        StressResult {
+            case: case.name,
+            method: setting.method.name(),
+            setting,
+            expected: expectation(case.name, setting.method),
+            completed: failure.is_none(),
+            failure,
+            t_reached: d.t_final,
+            wall_s: d.wall_time_s,
+            steps: d.integrator.accepted,
+            rhs_evaluations: d.integrator.rhs_evaluations,
+            min_step: d
+                .integrator
+                .min_step
+                .is_finite()
+                .then_some(d.integrator.min_step),
+            max_constraint_residual: d.max_constraint_residual,
+            max_norm_error: d.max_norm_error,
+            energy_drift: d.energy.map(|e| e.relative_drift),
+            state_events: d.state_events.len(),
+            stroke_excursion: d.stroke.map(|s| s.excursion),
+            finite_output,
+            error: None,
+        },
+        samples,
+    )
+}
+
+/// The settings each integrator runs with.
+pub fn settings(options: &StressOptions) -> Vec<Setting> {
+    Method::ALL
+        .iter()
+        .map(|&m| match m {
+            Method::Rk4 => Setting::rk4(options.rk4_step),
+            m => Setting::tol(m, options.tol),
+        })
+        .collect()
+}
+
+/// Runs the suite; `progress` hears of every result.
+pub fn run_suite(
+    options: &StressOptions,
+    progress: &mut dyn FnMut(&StressResult),
+) -> Result<StressReport, EvidenceError> {
+    let mut cases = Vec::new();
+    for case in StressCase::suite() {
+        if !options.cases.is_empty() && !options.cases.iter().any(|c| c == case.name) {
+            continue;
+        }
+        if case.pending.is_some() {
+            cases.push(CaseReport {
+                case,
+                model: None,
+                leg_jacobian_condition: None,
+                reference_failure: None,
+                results: Vec::new(),
+            });
+            continue;
+        }
+        let scene = case.load()?;
+        let reference_model = ReferenceModel::new(&scene);
+        let generated = GeneratedModel::find(&scene.name);
+        let (model, kind): (&dyn Model, ModelKind) = match &generated {
+            Some(g) => (g, ModelKind::Generated),
+            None => (&reference_model, ModelKind::Reference),
+        };
+        let prepared = case.prepare(model, &scene)?;
+        let (reference, reference_samples) = run_case(
+            model,
+            &scene,
+            &case,
+            &prepared,
+            Setting::tol(Method::Radau5, options.reference_tol),
+            options,
+        );
+        let bodies = tracked_bodies(&scene);
+        let mut results = Vec::new();
+        for setting in settings(options) {
+            let (mut result, samples) = run_case(model, &scene, &case, &prepared, setting, options);
+            if reference.completed {
+                result.error = Some(pose_errors(&samples, &reference_samples, &bodies));
+            }
+            progress(&result);
+            results.push(result);
+        }
+        cases.push(CaseReport {
+            leg_jacobian_condition: leg_jacobian_condition(&scene, &prepared.start.q),
+            case,
+            model: Some(kind),
+            reference_failure: reference.failure,
+            results,
+        });
+    }
+    Ok(StressReport {
+        options: options.clone(),
+        cases,
+    })
+}
+
+impl StressReport {
+    /// The markdown table, one row per case and integrator (pending cases in one row).
+    pub fn markdown(&self) -> String {
+        let o = &self.options;
+        let mut out = format!(
+            "Each run to t = {} s: RK4 at h = {} s, the adaptive methods at rtol = atol = {:e}; \
+             budget {} evaluations and {} s of wall time per run; error against Radau IIA at {:e} \
+             (max over the samples of the base and platform position error).\n\n",
+            o.t_end, o.rk4_step, o.tol, o.max_evaluations, o.max_wall_s, o.reference_tol
+        );
+        out.push_str(
+            "| case | method | expected | outcome | t reached (s) | wall (s) | steps | smallest step (s) | max ‖Φ‖ | max \\|pᵀp−1\\| | energy drift | events | error vs ref (m) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for c in &self.cases {
+            if let Some(why) = c.case.pending {
+                out.push_str(&format!(
+                    "| {} | all | {} | pending: {} | | | | | | | | | |\n",
+                    c.case.name, c.case.purpose, why
+                ));
+                continue;
+            }
+            for r in &c.results {
+                let outcome = match &r.failure {
+                    None => "completed".to_string(),
+                    Some(f) => format!("failed: {}", f.replace('|', "/")),
+                };
+                let opt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1e}"));
+                out.push_str(&format!(
+                    "| {} | {} | {} | {} | {:.3} | {:.2} | {} | {} | {:.1e} | {:.1e} | {} | {} | {} |\n",
+                    c.case.name,
+                    r.method,
+                    r.expected,
+                    outcome,
+                    r.t_reached,
+                    r.wall_s,
+                    r.steps,
+                    opt(r.min_step),
+                    r.max_constraint_residual,
+                    r.max_norm_error,
+                    opt(r.energy_drift),
+                    r.state_events,
+                    opt(r.error.map(|e| e.position)),
+                ));
+            }
+        }
+        out.push('\n');
+        for c in &self.cases {
+            if let Some(k) = c.leg_jacobian_condition {
+                out.push_str(&format!(
+                    "- {} ({} model): condition number of the 6×6 leg Jacobian at the start {:.1}{}\n",
+                    c.case.name,
+                    c.model.map_or("", ModelKind::name),
+                    k,
+                    c.reference_failure
+                        .as_ref()
+                        .map_or(String::new(), |f| format!("; the reference run failed: {f}"))
+                ));
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::SimulationError;
+
+    fn case(name: &str) -> StressCase {
+        StressCase::suite()
+            .into_iter()
+            .find(|c| c.name == name)
+            .expect("a case")
+    }
+
+    /// RK4 at h = 0.01 s on stiff-cables (h ω ≫ 2.8) stops with a step error before 0.5 s, and
+    /// every sample written to the trajectory CSV is a finite number.
+    #[test]
+    fn rk4_with_a_large_step_fails_cleanly_on_stiff_cables() {
+        let case = case("stiff-cables");
+        let scene = case.load().expect("scene");
+        let model = ReferenceModel::new(&scene);
+        let prepared = case.prepare(&model, &scene).expect("run");
+        let mut settings = Setting::rk4(0.01).simulation(0.5, 0.01);
+        settings.step.max_step = 0.1;
+        let mut inputs = prepared.inputs.clone();
+        let mut csv = crate::output::TrajectoryCsv::new(Vec::new(), &scene).expect("csv");
+        let failure = simulate(
+            &model,
+            &scene,
+            &mut inputs,
+            &prepared.start,
+            &settings,
+            &mut csv,
+        )
+        .expect_err("RK4 is unstable here");
+        eprintln!("{failure}");
+        let SimulationError::Step { t, .. } = failure.error else {
+            panic!("a step error: {failure}");
+        };
+        assert!(t < 0.5, "{t}");
+        let text = String::from_utf8(csv.into_inner()).expect("utf-8");
+        for row in text.lines().skip(1) {
+            for field in row.split(',') {
+                let v: f64 = field.parse().expect("a number");
+                assert!(v.is_finite(), "{row}");
+            }
+        }
+        assert!(failure.last_good.state.q.iter().all(|v| v.is_finite()));
+    }
+
+    /// Radau IIA completes stiff-cables over 0.2 s with steps far above the explicit stability
+    /// limit (~1 ms) and keeps the constraints to 1e-9.
+    #[test]
+    fn radau_completes_stiff_cables_on_a_short_window() {
+        let case = case("stiff-cables");
+        let scene = case.load().expect("scene");
+        let model = ReferenceModel::new(&scene);
+        let prepared = case.prepare(&model, &scene).expect("run");
+        let options = StressOptions {
+            t_end: 0.2,
+            tol: 1e-6,
+            ..StressOptions::default()
+        };
+        let (result, samples) = run_case(
+            &model,
+            &scene,
+            &case,
+            &prepared,
+            Setting::tol(Method::Radau5, options.tol),
+            &options,
+        );
+        eprintln!("{result:?}");
+        assert!(result.completed, "{:?}", result.failure);
+        assert!(result.steps < 100, "{} steps", result.steps);
+        assert!(result.max_constraint_residual < 1e-9);
+        assert!(result.finite_output && samples.times.len() == 11);
+    }
+
+    /// A budget of 50 evaluations stops a run cleanly with the budget's message.
+    #[test]
+    fn an_exceeded_budget_is_a_clean_error() {
+        let case = case("conservative");
+        let scene = case.load().expect("scene");
+        let model = ReferenceModel::new(&scene);
+        let prepared = case.prepare(&model, &scene).expect("run");
+        let options = StressOptions {
+            max_evaluations: 50,
+            ..StressOptions::default()
+        };
+        let (result, _) = run_case(
+            &model,
+            &scene,
+            &case,
+            &prepared,
+            Setting::tol(Method::Dopri5, 1e-8),
+            &options,
+        );
+        let failure = result.failure.expect("stopped");
+        assert!(failure.contains(Budget::EXCEEDED), "{failure}");
+        assert!(result.t_reached < options.t_end && result.finite_output);
+    }
+
+    #[test]
+    fn near_singular_leg_jacobian_is_worse_conditioned_than_fast_cabin() {
+        let near = case("near-singular").load().expect("scene");
+        let fast =
+            Scene::load(&model_spec::find_scene("fast-cabin").expect("shipped")).expect("valid");
+        let k_near = leg_jacobian_condition(&near, &near.initial_coordinates()).expect("hexapod");
+        let k_fast = leg_jacobian_condition(&fast, &fast.initial_coordinates()).expect("hexapod");
+        eprintln!("condition: near-singular {k_near:.1}, fast-cabin {k_fast:.1}");
+        assert!(k_near > 10.0 * k_fast, "{k_near} vs {k_fast}");
+    }
+}
