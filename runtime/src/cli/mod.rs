@@ -7,6 +7,7 @@ mod eval;
 mod precision;
 mod report;
 mod run;
+mod scaling;
 mod stress;
 
 use std::path::PathBuf;
@@ -41,6 +42,8 @@ enum Command {
     Precision(precision::Args),
     /// Stiff and extreme scenes with every integrator, inside step and wall-time budgets.
     Stress(stress::Args),
+    /// Cost against size: stacked hexapods of 1, 2, 4, 8 stages, generated and reference.
+    Scaling(scaling::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -97,6 +100,7 @@ pub fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Precision(args) => precision::run(&args),
         Command::Stress(args) => stress::run(&args),
+        Command::Scaling(args) => scaling::run(&args),
     };
     match result {
         Ok(code) => code,

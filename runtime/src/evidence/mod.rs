@@ -14,6 +14,7 @@
 
 pub mod plot;
 pub mod precision;
+pub mod scaling;
 pub mod stress;
 
 use std::time::{Duration, Instant};
