@@ -61,8 +61,10 @@ pub fn expectation(case: &str, method: Method) -> &'static str {
         ("stiff-cables", Method::Radau5) => {
             "completes with steps set by the slow motion (L-stable)"
         }
-        ("light-legs", Method::Rk4) => "may fail: light-leg spin modes are fast",
-        ("light-legs", _) => "completes; steps set by the light legs' fast modes (explicit) or not",
+        ("light-legs", _) => {
+            "completes like fast-cabin: a light part's own freedom is its spin about the leg (no \
+             stiffness on it), so the scaling shows in the conditioning of the solve, not in the steps"
+        }
         ("near-singular", _) => "completes; large leg forces, constraint Jacobian itself regular",
         ("conservative", Method::Rk4) => "completes; energy drift of order h⁴",
         ("conservative", _) => "completes; energy drift near the tolerance",
@@ -447,7 +449,9 @@ impl StressReport {
             if let Some(why) = c.case.pending {
                 out.push_str(&format!(
                     "| {} | all | {} | pending: {} | | | | | | | | | |\n",
-                    c.case.name, c.case.purpose, why
+                    c.case.name,
+                    c.case.purpose.replace('|', "\\|"),
+                    why
                 ));
                 continue;
             }
