@@ -7,12 +7,10 @@ use std::process::ExitCode;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{load_scene, CliError};
+use super::{choose_model, load_scene, CliError, ModelKind};
 use crate::constraint_handling::ConstraintHandling;
 use crate::integrate::Method;
-use crate::model::Model;
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
-use crate::reference::ReferenceModel;
 use crate::simulate::{prepare_run, simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
@@ -35,9 +33,10 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
-    /// Which implementation of Eq. (3): generated (compiled kernels) or reference (run-time assembler).
-    #[arg(long, default_value = "reference")]
-    model: String,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
+    /// reference).
+    #[arg(long, value_enum)]
+    model: Option<ModelKind>,
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
@@ -99,14 +98,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             args.constraints
         ))
     })?;
-    let model: Box<dyn Model> = match args.model.as_str() {
-        "reference" => Box::new(ReferenceModel::new(&scene)),
-        other => {
-            return Err(CliError::Input(format!(
-                "unknown model {other:?} (reference)"
-            )))
-        }
-    };
+    let (model_name, model) = choose_model(args.model, &scene)?;
     let mut prepared = prepare_run(model.as_ref(), &scene, run)?;
     let mut settings = SimulationSettings {
         method,
@@ -154,7 +146,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let running = Summary {
         scene: &scene.name,
         run: &run.name,
-        model: &args.model,
+        model: model_name,
         crate_version: env!("CARGO_PKG_VERSION"),
         settings: &settings,
         outcome: "running".to_string(),
