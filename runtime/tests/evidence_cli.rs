@@ -1,0 +1,116 @@
+//! `stewart precision` and `stewart stress` as a user runs them: files written, JSON keys, a
+//! located error for an unknown run.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn stewart(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stewart"))
+        .args(args)
+        .output()
+        .expect("the stewart binary runs")
+}
+
+fn json_of(output: &Output) -> Value {
+    assert!(
+        output.status.success(),
+        "stewart failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("stdout is JSON")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
+}
+
+#[test]
+fn precision_writes_its_files_and_every_point_has_an_error_or_a_failure() {
+    let dir = out_dir("precision-cli");
+    let report = json_of(&stewart(&[
+        "precision",
+        "fast-cabin",
+        "--t-end",
+        "0.3",
+        "--reference-t-end",
+        "0",
+        "--repeats",
+        "1",
+        "--json",
+        "--out",
+        dir.to_str().expect("utf-8 path"),
+    ]));
+    for file in [
+        "precision.csv",
+        "precision.md",
+        "precision.json",
+        "precision.svg",
+    ] {
+        assert!(dir.join(file).is_file(), "{file}");
+    }
+    let points = report["points"].as_array().expect("points");
+    // the standard ladder on the generated model only: 5 RK4 steps + 3 methods × 8 tolerances
+    assert_eq!(points.len(), 29);
+    for p in points {
+        assert_eq!(p["model"], "generated");
+        assert!(
+            p["error"]["position"].is_number() || p["failure"].is_string(),
+            "{p}"
+        );
+    }
+    let agreement = report["reference"]["agreement"]["position"]
+        .as_f64()
+        .expect("number");
+    assert!(agreement < 1e-9, "{agreement}");
+}
+
+#[test]
+fn precision_names_the_runs_of_the_scene_for_an_unknown_one() {
+    let output = stewart(&["precision", "fast-cabin", "--run", "no-such-run"]);
+    assert!(!output.status.success());
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        err.contains("no run \"no-such-run\"") && err.contains("held"),
+        "{err}"
+    );
+}
+
+#[test]
+fn stress_reports_completed_and_pending_cases() {
+    let dir = out_dir("stress-cli");
+    let report = json_of(&stewart(&[
+        "stress",
+        "--cases",
+        "conservative,stiff-servo",
+        "--t-end",
+        "0.2",
+        "--json",
+        "--out",
+        dir.to_str().expect("utf-8 path"),
+    ]));
+    assert!(dir.join("stress.md").is_file() && dir.join("stress.json").is_file());
+    let cases = report["cases"].as_array().expect("cases");
+    assert_eq!(cases.len(), 2);
+    let conservative = cases
+        .iter()
+        .find(|c| c["case"]["name"] == "conservative")
+        .expect("conservative");
+    let results = conservative["results"].as_array().expect("results");
+    assert_eq!(results.len(), 4);
+    for r in results {
+        assert_eq!(r["completed"], true, "{r}");
+        assert_eq!(r["finite_output"], true);
+        assert!(
+            r["energy_drift"].as_f64().expect("conservative") < 1e-4,
+            "{r}"
+        );
+    }
+    let pending = cases
+        .iter()
+        .find(|c| c["case"]["name"] == "stiff-servo")
+        .expect("stiff-servo");
+    assert!(pending["case"]["pending"].is_string());
+    assert!(pending["results"].as_array().expect("results").is_empty());
+}
