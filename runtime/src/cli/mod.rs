@@ -4,8 +4,11 @@
 mod bench;
 mod check;
 mod eval;
+mod precision;
 mod report;
 mod run;
+mod scaling;
+mod stress;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,6 +40,12 @@ enum Command {
     Report(report::Args),
     /// Time the generated kernels of a compiled scene against the reference assembler.
     Bench(bench::Args),
+    /// Work–precision data: error against median wall time per integrator, tolerance and model.
+    Precision(precision::Args),
+    /// Stiff and extreme scenes with every integrator, inside step and wall-time budgets.
+    Stress(stress::Args),
+    /// Cost against size: stacked hexapods of 1, 2, 4, 8 stages, generated and reference.
+    Scaling(scaling::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -151,6 +160,9 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Precision(args) => precision::run(&args),
+        Command::Stress(args) => stress::run(&args),
+        Command::Scaling(args) => scaling::run(&args),
     };
     match result {
         Ok(code) => code,
