@@ -86,7 +86,7 @@ fn run_writes_the_trajectory_and_the_summary() {
             .expect("JSON");
     assert_eq!(summary["outcome"], "ok");
     assert_eq!(summary["run"], "held");
-    assert_eq!(summary["settings"]["method"], "adams");
+    assert_eq!(summary["settings"]["method"], "dopri5");
     assert_eq!(summary["model"], "generated");
     assert!(
         summary["diagnostics"]["max_constraint_residual"]
