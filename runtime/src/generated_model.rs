@@ -6,7 +6,6 @@
 use generated::Kernels;
 
 use crate::model::{Layout, Model, ModelError};
-use crate::reference::check_size;
 
 /// A compiled scene's generated kernels as a [`Model`].
 #[derive(Clone, Debug)]
@@ -106,12 +105,8 @@ impl Model for GeneratedModel {
         qdd: &mut [f64],
         lambda: &mut [f64],
     ) -> Result<(), ModelError> {
-        let (n, m) = (self.layout.coordinates(), self.layout.constraints());
-        check_size("q", q.len(), n)?;
-        check_size("q̇", qd.len(), n)?;
-        check_size("forces", forces.len(), n)?;
-        check_size("q̈", qdd.len(), n)?;
-        check_size("λ", lambda.len(), m)?;
+        self.layout
+            .check_acceleration_arguments(q, qd, forces, qdd, lambda)?;
         (self.kernels.accelerations)(q, qd, t, forces, qdd, lambda).map_err(|e| {
             ModelError::Singular {
                 t,

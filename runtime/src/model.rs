@@ -101,6 +101,41 @@ impl Layout {
     pub fn actuators(&self) -> usize {
         self.actuator_names.len()
     }
+
+    /// The sizes [`Model::accelerations`] requires of its slices (`n` for `q`, `q̇`, the forces and
+    /// `q̈`, `m` for `λ`), as one check every implementation makes.
+    pub fn check_acceleration_arguments(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        forces: &[f64],
+        qdd: &[f64],
+        lambda: &[f64],
+    ) -> Result<(), ModelError> {
+        let (n, m) = (self.coordinates(), self.constraints());
+        check_size("q", q.len(), n)?;
+        check_size("q̇", qd.len(), n)?;
+        check_size("forces", forces.len(), n)?;
+        check_size("q̈", qdd.len(), n)?;
+        check_size("λ", lambda.len(), m)
+    }
+}
+
+/// Fails with [`ModelError::Size`] unless `got == expected`.
+pub(crate) fn check_size(
+    what: &'static str,
+    got: usize,
+    expected: usize,
+) -> Result<(), ModelError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(ModelError::Size {
+            what,
+            got,
+            expected,
+        })
+    }
 }
 
 /// The kernels of Eq. (3) for one scene. All outputs are written into caller-provided slices of the

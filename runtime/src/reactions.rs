@@ -17,8 +17,9 @@ use model_spec::{BodyRef, Scene};
 use nalgebra::{DMatrix, Vector3};
 use serde::Serialize;
 
+use crate::model::check_size;
 use crate::model::{Model, ModelError};
-use crate::reference::{body_parameters, body_position, check_size};
+use crate::reference::{body_parameters, body_position};
 
 /// The reaction of one joint on its two bodies (world frame, SI).
 #[derive(Clone, Debug, PartialEq, Serialize)]

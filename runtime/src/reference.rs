@@ -283,23 +283,6 @@ impl ReferenceModel {
     }
 }
 
-/// Fails with [`ModelError::Size`] unless `got == expected`.
-pub(crate) fn check_size(
-    what: &'static str,
-    got: usize,
-    expected: usize,
-) -> Result<(), ModelError> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(ModelError::Size {
-            what,
-            got,
-            expected,
-        })
-    }
-}
-
 /// Solves the square system `a x = b` by dense LU with partial pivoting after a symmetric
 /// equilibration (`D a D`, with `D` from a few Ruiz sweeps so that every row and column has a largest
 /// entry near 1: the masses of fast-cabin span 20 kg to 46 t). The system counts as singular when a
@@ -501,12 +484,9 @@ impl Model for ReferenceModel {
         qdd: &mut [f64],
         lambda: &mut [f64],
     ) -> Result<(), ModelError> {
+        self.layout
+            .check_acceleration_arguments(q, qd, forces, qdd, lambda)?;
         let (n, m) = (self.layout.coordinates(), self.layout.constraints());
-        check_size("q", q.len(), n)?;
-        check_size("q̇", qd.len(), n)?;
-        check_size("forces", forces.len(), n)?;
-        check_size("q̈", qdd.len(), n)?;
-        check_size("λ", lambda.len(), m)?;
         let mut rhs = DVector::zeros(n + m);
         rhs.rows_mut(0, n).copy_from_slice(forces);
         let mut terms = vec![0.0; 4 * self.layout.bodies()];

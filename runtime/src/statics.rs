@@ -16,8 +16,9 @@ use model_spec::BodyRef;
 use nalgebra::Vector3;
 
 use crate::forces::{add_point_force, add_torque};
+use crate::model::check_size;
 use crate::model::{Model, ModelError};
-use crate::reference::{body_parameters, body_position, check_size};
+use crate::reference::{body_parameters, body_position};
 
 /// The result of [`static_actuator_forces`].
 #[derive(Clone, Debug, PartialEq)]
