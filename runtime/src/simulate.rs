@@ -818,7 +818,8 @@ pub fn simulate<M: Model + ?Sized>(
                     Some(integrator.stats()),
                 ));
             }
-            if ode.needs_repartition() {
+            let repartitioned = ode.needs_repartition();
+            if repartitioned {
                 if let Err(e) = ode.repartition(&run.q, t) {
                     return Err(fail(
                         &run,
@@ -830,7 +831,12 @@ pub fn simulate<M: Model + ?Sized>(
                 run.diagnostics.repartitions += 1;
             }
             ode.state_of(&run.q, &run.qd, &mut y);
-            if let Err(e) = integrator.start(&mut ode, t, &y) {
+            let started = if repartitioned {
+                integrator.start(&mut ode, t, &y)
+            } else {
+                integrator.restart(&mut ode, t, &y)
+            };
+            if let Err(e) = started {
                 return Err(fail(
                     &run,
                     t,
@@ -940,7 +946,7 @@ pub fn simulate<M: Model + ?Sized>(
             if t_new - root > settings.event_tolerance {
                 // discard the step: re-integrate from its start up to the root
                 pending_root = Some((i, root, new_side));
-                if let Err(e) = integrator.start(&mut ode, t_before, &y_before) {
+                if let Err(e) = integrator.restart(&mut ode, t_before, &y_before) {
                     let stats = *integrator.stats();
                     return Err(fail(
                         &run,

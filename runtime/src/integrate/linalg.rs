@@ -82,17 +82,10 @@ impl DenseLu {
             b.swap(k, self.pivots[k]);
         }
         for r in 1..n {
-            let mut s = b[r];
-            for c in 0..r {
-                s -= a[r * n + c] * b[c];
-            }
-            b[r] = s;
+            b[r] -= dot(&a[r * n..r * n + r], &b[..r]);
         }
         for r in (0..n).rev() {
-            let mut s = b[r];
-            for c in r + 1..n {
-                s -= a[r * n + c] * b[c];
-            }
+            let s = b[r] - dot(&a[r * n + r + 1..(r + 1) * n], &b[r + 1..]);
             b[r] = s / a[r * n + r];
         }
     }
@@ -104,6 +97,25 @@ impl DenseLu {
             .map(|k| self.lu[k * n + k].abs())
             .fold((f64::INFINITY, 0.0), |(lo, hi), v| (lo.min(v), hi.max(v)))
     }
+}
+
+/// `x · y` with four partial sums, so that the compiler can keep several multiply–adds in flight
+/// (a single running sum serializes them: the triangular solves ran at ~2 flops/ns).
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let tail: f64 = xc
+        .remainder()
+        .iter()
+        .zip(yc.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    let mut acc = [0.0; 4];
+    for (a, b) in xc.zip(yc) {
+        for k in 0..4 {
+            acc[k] += a[k] * b[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[cfg(test)]

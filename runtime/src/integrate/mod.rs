@@ -205,6 +205,14 @@ pub trait Integrator {
     /// which never evaluates `f` beyond its `t_stop` (event handlers rely on this).
     fn start(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError>;
 
+    /// Restarts at `(t, y)` after a jump of the inputs (an event) on the same variables: the
+    /// solution's history goes as in [`Integrator::start`], but what describes the system may stay
+    /// (Radau IIA keeps its Jacobian and step size, refreshed as soon as Newton's iteration stalls;
+    /// a controller's events come every few steps). The default starts over.
+    fn restart(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError> {
+        self.start(sys, t, y)
+    }
+
     /// Takes one accepted step, never beyond `t_stop`; a step that reaches `t_stop` ends on it exactly.
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError>;
 

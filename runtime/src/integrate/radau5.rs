@@ -334,6 +334,18 @@ impl Integrator for Radau5 {
         Ok(())
     }
 
+    fn restart(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError> {
+        let (jacobian_valid, h) = (self.jacobian_valid, self.h);
+        self.start(sys, t, y)?;
+        // a kept Jacobian is not fresh: the first Newton failure recomputes it
+        self.jacobian_valid = jacobian_valid;
+        self.jacobian_fresh = false;
+        if self.settings.fixed_step.is_none() && h.is_finite() {
+            self.h = h;
+        }
+        Ok(())
+    }
+
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError> {
         let s = self.settings;
         let n = self.dim();
@@ -364,7 +376,10 @@ impl Integrator for Radau5 {
             if !self.jacobian_valid {
                 self.update_jacobian(sys)?;
             }
-            if self.h_factored != h {
+            // a step clipped onto an event differs from the factored one by rounding only
+            // (NaN: nothing factored for the current Jacobian)
+            let factored = (self.h_factored - h).abs() <= 1e-9 * h;
+            if !factored {
                 self.factor(h)?;
             }
             let extrapolate = !self.first_step && self.t > self.t_prev;
