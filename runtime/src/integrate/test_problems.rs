@@ -239,6 +239,46 @@ mod tests {
         assert!(st.accepted < 500, "{} steps", st.accepted);
     }
 
+    /// Restarting every 0.1 s (as at a controller's events) on the stiff Prothero–Robinson problem:
+    /// `restart` keeps Radau IIA's Jacobian, so it evaluates far fewer than `start` does, at the
+    /// same accuracy.
+    #[test]
+    fn radau5_restart_keeps_its_jacobian_across_events() {
+        let settings = StepSettings {
+            rtol: 1e-6,
+            atol: 1e-6,
+            ..StepSettings::default()
+        };
+        let run = |keep: bool| {
+            let mut integ = Method::Radau5.build(1, settings);
+            let mut sys = ProtheroRobinson { lambda: -1e6 };
+            integ.start(&mut sys, 0.0, &[0.0]).expect("start");
+            for k in 1..=50 {
+                let t_event = 0.1 * k as f64;
+                while integ.t() < t_event {
+                    integ.step(&mut sys, t_event).expect("step");
+                }
+                let y = integ.y().to_vec();
+                if keep {
+                    integ.restart(&mut sys, t_event, &y).expect("restart");
+                } else {
+                    integ.start(&mut sys, t_event, &y).expect("start");
+                }
+            }
+            (
+                (integ.y()[0] - 5f64.sin()).abs(),
+                integ.stats().jacobian_evaluations,
+            )
+        };
+        let (kept_error, kept) = run(true);
+        let (fresh_error, fresh) = run(false);
+        eprintln!(
+            "Jacobians: restart {kept}, start {fresh}; errors {kept_error:.1e}, {fresh_error:.1e}"
+        );
+        assert!(kept_error < 1e-5 && fresh_error < 1e-5);
+        assert!(fresh >= 50 && kept < 10, "{kept} vs {fresh}");
+    }
+
     #[test]
     fn radau5_solves_van_der_pol_at_epsilon_1e_6() {
         // Hairer & Wanner's reference solution at t = 2 (their test set, VDPOL, ε = 1e-6)
