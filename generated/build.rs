@@ -1,16 +1,15 @@
-//! Runs the generator on every `*.toml` of `model_spec::scenes_dir()` and on the files listed in
-//! `STEWART_SCENES` (separated as in `PATH`), writing `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs`
-//! (each only if its contents changed). Relative paths in `STEWART_SCENES` are taken from the
-//! workspace root. An invalid spec prints the same errors `stewart check` gives
-//! and fails the build without a backtrace.
+//! Runs the generator on every `*.toml` of `model_spec::scenes_dir()` and of its `stress/` folder,
+//! and on the files listed in `STEWART_SCENES` (separated as in `PATH`), writing
+//! `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs` (each only if its contents changed). Relative
+//! paths in `STEWART_SCENES` are taken from the workspace root. An invalid spec prints the same
+//! errors `stewart check` gives and fails the build without a backtrace.
 
 use std::path::{Path, PathBuf};
 
-fn main() {
-    let dir = model_spec::scenes_dir();
+/// The `*.toml` files of `dir`, sorted (none when it cannot be read).
+fn scene_files(dir: &Path) -> Vec<PathBuf> {
     println!("cargo:rerun-if-changed={}", dir.display());
-    println!("cargo:rerun-if-env-changed=STEWART_SCENES");
-    let mut specs: Vec<PathBuf> = std::fs::read_dir(&dir)
+    let mut specs: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|entries| {
             entries
                 .flatten()
@@ -20,6 +19,16 @@ fn main() {
         })
         .unwrap_or_default();
     specs.sort();
+    specs
+}
+
+fn main() {
+    let dir = model_spec::scenes_dir();
+    println!("cargo:rerun-if-env-changed=STEWART_SCENES");
+    // the shipped scenes and the stress suite's (`stewart stress`); not the stacks of
+    // `stewart scaling`, which compile only when listed
+    let mut specs = scene_files(&dir);
+    specs.extend(scene_files(&dir.join("stress")));
     if let Some(extra) = std::env::var_os("STEWART_SCENES") {
         // a build script runs in its package's folder: relative paths are taken from the workspace
         // root, where a user runs `cargo build`

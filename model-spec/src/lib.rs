@@ -66,15 +66,21 @@ pub fn scene_names() -> Vec<String> {
     names
 }
 
-/// The scene file for `name_or_path`: an existing path as is, else `scenes_dir()/<name>.toml`.
+/// The scene file for `name_or_path`: an existing path as is, else `scenes_dir()/<name>.toml`,
+/// else the stress suite's `scenes_dir()/stress/<name>.toml` (compiled like the shipped scenes).
 pub fn find_scene(name_or_path: &str) -> Result<PathBuf, SpecErrors> {
     let path = Path::new(name_or_path);
     if path.is_file() {
         return Ok(path.to_path_buf());
     }
-    let shipped = scenes_dir().join(format!("{name_or_path}.toml"));
-    if shipped.is_file() {
-        return Ok(shipped);
+    let file = format!("{name_or_path}.toml");
+    for shipped in [
+        scenes_dir().join(&file),
+        scenes_dir().join("stress").join(&file),
+    ] {
+        if shipped.is_file() {
+            return Ok(shipped);
+        }
     }
     Err(SpecErrors::single(
         name_or_path,

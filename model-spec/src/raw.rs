@@ -63,7 +63,7 @@
 //! # wind_scale = 1.0             # factor on the whole wind force; seed = 7 overrides [wind]'s seed
 //! # controller = true            # the [controller] drives the actuators (then no `actuators`)
 //! # period = 0.02                # overrides of [controller]: period, reference, servo,
-//! #                              # feedforward, measurement_noise
+//! #                              # feedforward, measurement_noise, lag, kp, kv
 //! # step = [0.5, 0, 0]           # controller runs: step of the platform's ideal position, m
 //! # scene = "fast-cabin-locked"  # simulate on this scene variant (wind, controller from here)
 //! # default = true               # run it when `stewart run SCENE` names no run
@@ -333,6 +333,12 @@ pub struct RawRun {
     pub feedforward: Option<Spanned<crate::settings::Feedforward>>,
     /// Controller override: measurement noise, m.
     pub measurement_noise: Option<Spanned<f64>>,
+    /// Controller override: lag of the applied update, s.
+    pub lag: Option<Spanned<f64>>,
+    /// Controller override: position gain, N/m.
+    pub kp: Option<Spanned<f64>>,
+    /// Controller override: velocity gain, N s/m.
+    pub kv: Option<Spanned<f64>>,
     /// Step of the platform's ideal position, world, m (controller runs).
     pub step: Option<Spanned<[f64; 3]>>,
     /// The scene variant the run is simulated on.

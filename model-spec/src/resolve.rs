@@ -301,6 +301,9 @@ impl Resolver<'_, '_> {
                 "measurement_noise",
                 run.measurement_noise.as_ref().map(Spanned::span),
             ),
+            ("lag", run.lag.as_ref().map(Spanned::span)),
+            ("kp", run.kp.as_ref().map(Spanned::span)),
+            ("kv", run.kv.as_ref().map(Spanned::span)),
             ("step", run.step.as_ref().map(Spanned::span)),
         ];
         if run.controller {
@@ -327,6 +330,15 @@ impl Resolver<'_, '_> {
                     }
                     if let Some(v) = &run.measurement_noise {
                         c.measurement_noise = *v.get_ref();
+                    }
+                    if let Some(v) = &run.lag {
+                        c.lag = *v.get_ref();
+                    }
+                    if let Some(v) = &run.kp {
+                        c.kp = *v.get_ref();
+                    }
+                    if let Some(v) = &run.kv {
+                        c.kv = *v.get_ref();
                     }
                     self.controller_ranges(&what, &c);
                     controller = Some(c);

@@ -25,7 +25,8 @@ pub struct Run {
     /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
     pub wind_scale: f64,
     /// The controller during the run (`controller = true`): the scene's `[controller]` with the
-    /// run's overrides (`period`, `reference`, `servo`, `feedforward`, `measurement_noise`); it
+    /// run's overrides (`period`, `reference`, `servo`, `feedforward`, `measurement_noise`, `lag`,
+    /// `kp`, `kv`); it
     /// then sets the actuator forces and `actuators` is not used. `None`: no controller.
     pub controller: Option<Controller>,
     /// Step of the platform's ideal position from its initial one at t = 0 (`step`), world, m

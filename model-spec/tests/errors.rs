@@ -377,3 +377,30 @@ fn runs_wind_and_controller_are_typed() {
     let e = errors(&text.replace("t_end = 2.0", "t_end = -1.0"));
     assert_eq!(e, ["t.toml: run \"go\": t_end must be > 0, got -1"]);
 }
+
+#[test]
+fn controller_overrides_of_a_run_need_the_controller_and_stay_in_range() {
+    let text = with_body(
+        "\n[[runs]]\nname = \"go\"\nt_end = 2.0\ncontroller = true\nkp = 4e5\nkv = 1e3\nlag = 0.05\n\n\
+         [controller]\nperiod = 0.1\nlag = 0.02\nkp = 2e5\nkv = 24500\n",
+    );
+    let scene = ok(&text);
+    let ctl = scene.settings.runs[0]
+        .controller
+        .as_ref()
+        .expect("controlled");
+    assert_eq!((ctl.kp, ctl.kv, ctl.lag, ctl.period), (4e5, 1e3, 0.05, 0.1));
+    let e = errors(&text.replace("kp = 4e5", "kp = -4e5"));
+    assert_eq!(e, ["t.toml: run \"go\": kp must be > 0, got -400000"]);
+    let e = errors(&text.replace("lag = 0.05", "lag = 0.5"));
+    assert_eq!(
+        e,
+        ["t.toml: run \"go\": lag 0.5 s must not exceed the period 0.1 s"]
+    );
+    let e = errors(&text.replace("controller = true\n", ""));
+    assert_eq!(e.len(), 3, "{e:?}");
+    assert!(
+        e[0].starts_with("t.toml:") && e[0].contains("run \"go\": lag needs controller = true"),
+        "{e:?}"
+    );
+}

@@ -41,7 +41,7 @@ fn fast_cabin_counts() {
         .all(|s| s.tension_only && s.body_i == BodyRef::Ground));
     assert_eq!(scene.actuators.len(), 6);
     assert!(scene.settings.wind.is_some() && scene.settings.controller.is_some());
-    // SCENE.md, Runs, and the two runs without a controller
+    // SCENE.md, Runs, the stress suite's three, and the two runs without a controller
     let names: Vec<&str> = scene
         .settings
         .runs
@@ -57,6 +57,9 @@ fn fast_cabin_counts() {
             "wind-locked",
             "step-x",
             "step-z",
+            "stiff-servo",
+            "storm",
+            "long",
             "held",
             "free"
         ]
@@ -72,6 +75,11 @@ fn fast_cabin_counts() {
     let period = |name: &str| run(name).controller.as_ref().map(|c| c.period);
     assert_eq!(period("wind"), Some(0.1));
     assert_eq!(period("wind-fast"), Some(0.02));
+    // the stress runs' overrides
+    let servo = run("stiff-servo").controller.as_ref().expect("controlled");
+    assert_eq!((servo.kp, servo.kv, servo.lag), (2.0e7, 2.45e6, 0.005));
+    assert_eq!(run("storm").wind_scale, 20.0);
+    assert_eq!(run("long").t_end, 3600.0);
     assert_eq!(
         run("wind-model-ff")
             .controller
@@ -213,6 +221,13 @@ fn find_scene_by_name_path_and_error() {
     assert_eq!(by_name, scenes_dir().join("rigid-base.toml"));
     let by_path = find_scene(by_name.to_str().expect("utf-8 path")).expect("by path");
     assert_eq!(by_path, by_name);
+    // the stress suite's scenes by their names too (`stress/…` is a path from the folder)
+    let stress = scenes_dir().join("stress").join("light-legs.toml");
+    assert_eq!(find_scene("light-legs").expect("stress scene"), stress);
+    assert_eq!(
+        find_scene("stress/light-legs").expect("stress scene"),
+        stress
+    );
     let message = find_scene("no-such-scene")
         .expect_err("missing")
         .to_string();
