@@ -78,7 +78,7 @@ fn precision_names_the_runs_of_the_scene_for_an_unknown_one() {
 }
 
 #[test]
-fn stress_reports_completed_and_pending_cases() {
+fn stress_reports_every_case_it_runs_with_each_integrator() {
     let dir = out_dir("stress-cli");
     let report = json_of(&stewart(&[
         "stress",
@@ -93,13 +93,17 @@ fn stress_reports_completed_and_pending_cases() {
     assert!(dir.join("stress.md").is_file() && dir.join("stress.json").is_file());
     let cases = report["cases"].as_array().expect("cases");
     assert_eq!(cases.len(), 2);
-    let conservative = cases
-        .iter()
-        .find(|c| c["case"]["name"] == "conservative")
-        .expect("conservative");
-    let results = conservative["results"].as_array().expect("results");
-    assert_eq!(results.len(), 4);
-    for r in results {
+    let results = |name: &str| {
+        cases
+            .iter()
+            .find(|c| c["case"]["name"] == name)
+            .and_then(|c| c["results"].as_array())
+            .cloned()
+            .expect(name)
+    };
+    let conservative = results("conservative");
+    assert_eq!(conservative.len(), 4);
+    for r in &conservative {
         assert_eq!(r["completed"], true, "{r}");
         assert_eq!(r["finite_output"], true);
         assert!(
@@ -107,10 +111,11 @@ fn stress_reports_completed_and_pending_cases() {
             "{r}"
         );
     }
-    let pending = cases
-        .iter()
-        .find(|c| c["case"]["name"] == "stiff-servo")
-        .expect("stiff-servo");
-    assert!(pending["case"]["pending"].is_string());
-    assert!(pending["results"].as_array().expect("results").is_empty());
+    // the stiff servo: RK4 at the controller's period fails cleanly, Radau IIA completes
+    let servo = results("stiff-servo");
+    let by_method = |m: &str| servo.iter().find(|r| r["method"] == m).expect(m);
+    assert_eq!(by_method("rk4")["completed"], false);
+    assert!(by_method("rk4")["failure"].is_string());
+    assert_eq!(by_method("rk4")["finite_output"], true);
+    assert_eq!(by_method("radau5")["completed"], true);
 }

@@ -14,12 +14,14 @@ use crate::evidence::precision::{measure, PrecisionOptions};
 pub struct Args {
     /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
     scene: String,
-    /// Which of the scene's runs.
-    #[arg(long, default_value = "held")]
-    run: String,
-    /// Do not kick the base (by default it starts at 0.2 m/s along x and 0.02 rad/s about y).
+    /// Which of the scene's runs, its wind and controller included (default: the first marked
+    /// `default`, else the first listed; fast-cabin's is `wind`).
     #[arg(long)]
-    no_kick: bool,
+    run: Option<String>,
+    /// Kick the base at the start (0.2 m/s along x, 0.02 rad/s about y), for a run in which
+    /// nothing moves (e.g. `held`).
+    #[arg(long)]
+    kick: bool,
     /// End time of the generated model's runs, s.
     #[arg(long, default_value_t = 10.0)]
     t_end: f64,
@@ -40,9 +42,19 @@ pub struct Args {
 /// Runs `stewart precision`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
+    let runs = &scene.settings.runs;
+    let run = match &args.run {
+        Some(name) => name.clone(),
+        None => runs
+            .iter()
+            .find(|r| r.default)
+            .or(runs.first())
+            .map(|r| r.name.clone())
+            .ok_or_else(|| CliError::Input(format!("scene {} has no runs", scene.name)))?,
+    };
     let options = PrecisionOptions {
-        run: args.run.clone(),
-        kick: !args.no_kick,
+        run,
+        kick: args.kick,
         t_end: args.t_end,
         reference_model_t_end: args.reference_t_end,
         repeats: args.repeats,
@@ -100,7 +112,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let svg = dir.join("precision.svg");
     log_log(
         &svg,
-        &format!("work–precision: {} / {}", scene.name, args.run),
+        &format!("work–precision: {} / {}", scene.name, report.options.run),
         &[panel(false), panel(true)],
     )
     .map_err(|e| CliError::Input(e.to_string()))?;

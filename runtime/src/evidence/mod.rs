@@ -23,6 +23,8 @@ use model_spec::{BodyRef, Scene};
 use nalgebra::Vector3;
 
 use crate::constraint_handling::Inputs;
+use crate::experiment::{prepare_experiment, Experiment, ExperimentError};
+use crate::model::Model;
 use crate::reference::{body_parameters, body_position};
 use crate::simulate::{Events, Observer, Sample};
 
@@ -55,6 +57,9 @@ pub enum EvidenceError {
     /// The model could not evaluate (e.g. the static forces of a held run).
     #[error(transparent)]
     Model(#[from] crate::ModelError),
+    /// The run could not be set up (its wind, its controller's feedforward).
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
     /// A plot could not be drawn.
     #[error("{path}: cannot draw the plot: {message}")]
     Plot {
@@ -269,6 +274,46 @@ pub fn median(values: &[f64]) -> f64 {
         n if n % 2 == 1 => v[n / 2],
         n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
+}
+
+/// The run `name` of `scene` for `model`, its wind and controller included, ending at `t_end`
+/// (s; `None`: the run's own end), with the base kicked ([`kick_base`]) when `kick`. A run is
+/// prepared afresh for every simulation (its controller keeps state).
+pub fn prepare_case<'m>(
+    model: &'m dyn Model,
+    scene: &Scene,
+    name: &str,
+    t_end: Option<f64>,
+    kick: bool,
+) -> Result<Experiment<'m>, EvidenceError> {
+    let runs = &scene.settings.runs;
+    let run = runs
+        .iter()
+        .find(|r| r.name == name)
+        .ok_or_else(|| EvidenceError::UnknownRun {
+            scene: scene.name.clone(),
+            run: name.to_string(),
+            known: runs
+                .iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
+    if let Some(variant) = &run.scene {
+        return Err(EvidenceError::Options(format!(
+            "run {name} of {} is simulated on the scene {variant}: give that scene a run instead",
+            scene.name
+        )));
+    }
+    let mut run = run.clone();
+    if let Some(t_end) = t_end {
+        run.t_end = t_end;
+    }
+    let mut experiment = prepare_experiment(model, scene, &run)?;
+    if kick {
+        kick_base(scene, &experiment.start.q, &mut experiment.start.qd);
+    }
+    Ok(experiment)
 }
 
 /// The kick the evidence runs give a `held` run without initial velocities, so that something

@@ -15,11 +15,13 @@ use model_spec::Scene;
 use serde::Serialize;
 
 use super::{
-    kick_base, median, pose_errors, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder,
+    median, pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError,
+    PoseRecorder,
 };
 use crate::constraint_handling::ConstraintHandling;
+use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::simulate::{prepare_run, simulate, PreparedRun, SimulationSettings};
+use crate::simulate::{simulate, SimulationSettings};
 use crate::{GeneratedModel, Model, ReferenceModel};
 
 /// Largest step of the adaptive methods in the work–precision runs, s.
@@ -114,7 +116,7 @@ impl ModelKind {
 /// What `stewart precision` does.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PrecisionOptions {
-    /// The scene's run (default: `held`), prepared by [`prepare_run`].
+    /// The scene's run (default: `held`), its wind and controller included ([`prepare_case`]).
     pub run: String,
     /// Give the body `base` the kick of [`kick_base`] (for a run in which nothing moves). Default true.
     pub kick: bool,
@@ -227,33 +229,6 @@ pub struct PrecisionReport {
     pub points: Vec<PrecisionPoint>,
 }
 
-/// The run `name` of `scene` for `model`, with the kick when asked.
-pub fn prepared_run(
-    model: &dyn Model,
-    scene: &Scene,
-    name: &str,
-    kick: bool,
-) -> Result<PreparedRun, EvidenceError> {
-    let runs = &scene.settings.runs;
-    let run = runs
-        .iter()
-        .find(|r| r.name == name)
-        .ok_or_else(|| EvidenceError::UnknownRun {
-            scene: scene.name.clone(),
-            run: name.to_string(),
-            known: runs
-                .iter()
-                .map(|r| r.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })?;
-    let mut prepared = prepare_run(model, scene, run)?;
-    if kick {
-        kick_base(scene, &prepared.start.q, &mut prepared.start.qd);
-    }
-    Ok(prepared)
-}
-
 /// A model's ladder: kind, the model when available, settings, end time (s), repeats.
 type Ladder<'a> = (ModelKind, Option<&'a dyn Model>, &'a [Setting], f64, usize);
 
@@ -269,18 +244,17 @@ struct Outcome {
 fn run_once(
     model: &dyn Model,
     scene: &Scene,
-    prepared: &PreparedRun,
+    mut experiment: Experiment<'_>,
     settings: &SimulationSettings,
     max_wall: Duration,
 ) -> Outcome {
-    let mut inputs = prepared.inputs.clone();
-    let mut budget = Budget::new(&mut inputs, usize::MAX, max_wall);
+    let mut budget = Budget::new(&mut experiment.inputs, usize::MAX, max_wall);
     let mut samples = PoseRecorder::default();
     let result = simulate(
         model,
         scene,
         &mut budget,
-        &prepared.start,
+        &experiment.start,
         settings,
         &mut samples,
     );
@@ -323,11 +297,10 @@ pub fn measure(
         None => (&reference_model, ModelKind::Reference),
     };
     let solve = |setting: &Setting| -> Result<Outcome, EvidenceError> {
-        let prepared = prepared_run(best, scene, &options.run, options.kick)?;
         let out = run_once(
             best,
             scene,
-            &prepared,
+            prepare_case(best, scene, &options.run, Some(t_ref), options.kick)?,
             &setting.simulation(t_ref, options.interval),
             Duration::from_secs(3600),
         );
@@ -368,13 +341,14 @@ pub fn measure(
         if t_end <= 0.0 {
             continue;
         }
-        let prepared = prepared_run(model, scene, &options.run, options.kick)?;
         for setting in ladder {
             let settings = setting.simulation(t_end, options.interval);
             let mut walls = Vec::with_capacity(repeats);
             let mut last = None;
             for _ in 0..repeats {
-                let out = run_once(model, scene, &prepared, &settings, max_wall);
+                let experiment =
+                    prepare_case(model, scene, &options.run, Some(t_end), options.kick)?;
+                let out = run_once(model, scene, experiment, &settings, max_wall);
                 walls.push(out.wall_s);
                 let failed = out.failure.is_some();
                 last = Some(out);

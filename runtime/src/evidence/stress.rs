@@ -1,13 +1,17 @@
 //! The stress suite (`stewart stress`): stiff and extreme variants of fast-cabin (scene files in
-//! `model-spec/scenes/stress/`, not compiled by `generated` unless listed in `STEWART_SCENES`), each
+//! `model-spec/scenes/stress/`, compiled by `generated` like the shipped scenes), each
 //! run with every integrator inside a [`Budget`] of evaluations and wall time and the step-size
 //! floor of [`StepSettings::min_step`], so that a method that cannot cope ends with a located error
 //! (time and reason) and finite output instead of hanging.
 //!
+//! The cases with the wind and the controller (`stiff-servo`, `long`, `storm`) are runs of
+//! fast-cabin itself, simulated with [`crate::experiment`] as `stewart run` does, except that a leg
+//! leaving its stroke is reported, not a stop.
+//!
 //! Each result reports: completed or the error, the time reached, wall time, steps, the smallest
-//! step, max ‖Φ‖ (joint rows), max |pᵀp − 1|, the energy drift where the run is conservative, and
-//! the pose error against a reference solution (Radau IIA at a tight tolerance) where that
-//! completed. Cases that need the controller or the wind in runs are listed as pending.
+//! step, max ‖Φ‖ (joint rows), max |pᵀp − 1|, the energy drift where the run is conservative, the
+//! cables' slack/taut events, whether a leg left its stroke, and the pose error against a
+//! reference solution (Radau IIA at a tight tolerance) where that completed.
 
 use std::time::Duration;
 
@@ -15,22 +19,14 @@ use model_spec::{BodyRef, Scene};
 use nalgebra::{Matrix6, Vector3};
 use serde::Serialize;
 
-use super::precision::{prepared_run, ModelKind, Setting};
-use super::{pose_errors, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder};
+use super::precision::{ModelKind, Setting};
+use super::{
+    pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder,
+};
+use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::simulate::{simulate, world_point, PreparedRun};
+use crate::simulate::{simulate, world_point};
 use crate::{GeneratedModel, Model, ReferenceModel};
-
-/// A velocity added to one body at the start, world frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Kick {
-    /// Body name.
-    pub body: &'static str,
-    /// Linear velocity of the centre of mass, m/s.
-    pub linear: [f64; 3],
-    /// Angular velocity, rad/s.
-    pub angular: [f64; 3],
-}
 
 /// One case of the suite.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -39,14 +35,20 @@ pub struct StressCase {
     pub name: &'static str,
     /// Scene name or path (`stress/stiff-cables`, `conservative`).
     pub scene: &'static str,
-    /// The scene's run.
+    /// The scene's run (its wind and controller included).
     pub run: &'static str,
-    /// Velocities added at the start.
-    pub kicks: Vec<Kick>,
+    /// Give the base the kick of [`super::kick_base`] at the start.
+    pub kick: bool,
+    /// Simulated time, s (`None`: the suite's window, [`StressOptions::t_end`]).
+    pub t_end: Option<f64>,
+    /// Wall-time budget per run, s, for a case that needs more than the suite's
+    /// ([`StressOptions::max_wall_s`]); its evaluation budget then grows with its simulated time.
+    pub max_wall_s: Option<f64>,
+    /// Whether the case is judged against a reference solution (`false` when one would cost more
+    /// than the case itself).
+    pub reference: bool,
     /// What the case stresses.
     pub purpose: &'static str,
-    /// Why the case cannot run yet (it needs something not on main).
-    pub pending: Option<&'static str>,
 }
 
 /// What each integrator is expected to do on a case (written next to its result).
@@ -61,11 +63,32 @@ pub fn expectation(case: &str, method: Method) -> &'static str {
         ("stiff-cables", Method::Radau5) => {
             "completes with steps set by the slow motion (L-stable)"
         }
+        ("stiff-servo", Method::Rk4) => {
+            "fails: h = 0.005 s (the period) is beyond the stability limit of the servo's damping \
+             (~3 000 /s: h ≲ 1 ms)"
+        }
+        ("stiff-servo", Method::Dopri5 | Method::Adams) => {
+            "completes with steps held below ~1 ms by stability, not accuracy"
+        }
+        ("stiff-servo", Method::Radau5) => {
+            "completes with steps up to the controller's 5 ms period (L-stable)"
+        }
         ("light-legs", _) => {
             "completes like fast-cabin: a light part's own freedom is its spin about the leg (no \
              stiffness on it), so the scaling shows in the conditioning of the solve, not in the steps"
         }
         ("near-singular", _) => "completes; large leg forces, constraint Jacobian itself regular",
+        ("storm" | "long", Method::Adams) => {
+            "completes; restarted at every controller event (two per period), it runs on its starter \
+             (DOPRI5) nearly all the time"
+        }
+        ("long", _) => {
+            "completes; ‖Φ‖ and |pᵀp − 1| stay at round-off over the hour (the constraints are \
+             enforced at every step, so nothing drifts)"
+        }
+        ("storm", _) => {
+            "completes through the cables' slack/taut events; legs leave their stroke (reported)"
+        }
         ("conservative", Method::Rk4) => "completes; energy drift of order h⁴",
         ("conservative", _) => "completes; energy drift near the tolerance",
         _ => "completes",
@@ -73,78 +96,83 @@ pub fn expectation(case: &str, method: Method) -> &'static str {
 }
 
 impl StressCase {
-    /// The suite: stiff-cables, stiff-servo (pending), light-legs, near-singular, long (pending),
-    /// storm (pending), conservative.
+    /// The suite: stiff-cables, stiff-servo, light-legs, near-singular, long, storm, conservative.
     pub fn suite() -> Vec<StressCase> {
-        let base_kick = Kick {
-            body: "base",
-            linear: [0.2, 0.0, 0.0],
-            angular: [0.0, 0.02, 0.0],
+        let case = |name, scene, run, kick, purpose| StressCase {
+            name,
+            scene,
+            run,
+            kick,
+            t_end: None,
+            max_wall_s: None,
+            reference: true,
+            purpose,
         };
-        let controller_pending =
-            "needs the controller (and wind) in runs, not on main yet (branch experiment)";
         vec![
+            // no kick: any initial velocity, once projected onto the constraints, moves the base
+            // and sets the fast cable modes ringing, which every accurate method must resolve.
+            // From the static equilibrium the stiff modes are present but not excited: an explicit
+            // method's step is held by stability, an L-stable method's is not.
+            case(
+                "stiff-cables",
+                "stress/stiff-cables",
+                "held",
+                false,
+                "cable stiffness ×10⁶: base modes in the 100 Hz range, started at rest in equilibrium",
+            ),
+            case(
+                "stiff-servo",
+                "fast-cabin",
+                "stiff-servo",
+                false,
+                "wind, PD gains ×100 at T = 0.005 s (at 0.02 s these gains make the sampled loop \
+                 diverge within 0.6 s)",
+            ),
+            case(
+                "light-legs",
+                "stress/light-legs",
+                "held",
+                true,
+                "lower legs of 0.02 kg, inertias ×10⁻³: mass matrix over ~10⁹",
+            ),
+            case(
+                "near-singular",
+                "stress/near-singular",
+                "held",
+                true,
+                "platform pairs at a 44.5° half-angle, 0.5° from the architecture singularity",
+            ),
             StressCase {
-                name: "stiff-cables",
-                scene: "stress/stiff-cables",
-                run: "held",
-                // no kick: any initial velocity, once projected onto the constraints, moves the base
-                // and sets the fast cable modes ringing, which every accurate method must resolve.
-                // From the static equilibrium the stiff modes are present but not excited: an explicit
-                // method's step is held by stability, an L-stable method's is not.
-                kicks: vec![],
-                purpose: "cable stiffness ×10⁶: base modes in the 100 Hz range, started at rest in equilibrium",
-                pending: None,
+                t_end: Some(3600.0),
+                max_wall_s: Some(300.0),
+                reference: false,
+                ..case(
+                    "long",
+                    "fast-cabin",
+                    "long",
+                    false,
+                    "wind-fast for one simulated hour (`wind` itself diverges at 57 s): drift of \
+                     ‖Φ‖ and |pᵀp − 1|",
+                )
             },
             StressCase {
-                name: "stiff-servo",
-                scene: "fast-cabin",
-                run: "wind",
-                kicks: vec![],
-                purpose: "PD gains ×100",
-                pending: Some(controller_pending),
+                t_end: Some(20.0),
+                ..case(
+                    "storm",
+                    "fast-cabin",
+                    "storm",
+                    false,
+                    "wind-fast with twenty times the wind: slack cables, stroke limits reached \
+                     (ten times leaves every cable taut for 200 s)",
+                )
             },
-            StressCase {
-                name: "light-legs",
-                scene: "stress/light-legs",
-                run: "held",
-                kicks: vec![base_kick],
-                purpose: "lower legs of 0.02 kg, inertias ×10⁻³: mass matrix over ~10⁹",
-                pending: None,
-            },
-            StressCase {
-                name: "near-singular",
-                scene: "stress/near-singular",
-                run: "held",
-                kicks: vec![base_kick],
-                purpose:
-                    "platform pairs at a 44.5° half-angle, 0.5° from the architecture singularity",
-                pending: None,
-            },
-            StressCase {
-                name: "long",
-                scene: "fast-cabin",
-                run: "wind",
-                kicks: vec![],
-                purpose: "one simulated hour: drift of ‖Φ‖ and |pᵀp − 1|",
-                pending: Some(controller_pending),
-            },
-            StressCase {
-                name: "storm",
-                scene: "fast-cabin",
-                run: "wind",
-                kicks: vec![],
-                purpose: "ten times the wind: slack cables, stroke limits reached",
-                pending: Some(controller_pending),
-            },
-            StressCase {
-                name: "conservative",
-                scene: "conservative",
-                run: "kick",
-                kicks: vec![],
-                purpose: "no damping, no wind, legs locked, a kick: energy drift",
-                pending: None,
-            },
+            case(
+                "conservative",
+                "conservative",
+                "kick",
+                false,
+                "no damping, no wind, legs locked, a kick: energy drift",
+            ),
         ]
     }
 
@@ -155,25 +183,30 @@ impl StressCase {
         Scene::load(&path).map_err(|e| EvidenceError::Options(e.to_string()))
     }
 
-    /// The case's run for `model`, with its kicks.
-    pub fn prepare(&self, model: &dyn Model, scene: &Scene) -> Result<PreparedRun, EvidenceError> {
-        let mut prepared = prepared_run(model, scene, self.run, false)?;
-        for kick in &self.kicks {
-            let body = scene.body_index(kick.body).ok_or_else(|| {
-                EvidenceError::Options(format!("scene {} has no body {}", scene.name, kick.body))
-            })?;
-            let q = &prepared.start.q;
-            let e = model_spec::kinematics::e_matrix(&crate::reference::body_parameters(q, body));
-            let pd = 0.5 * e.transpose() * Vector3::from(kick.angular);
-            let qd = &mut prepared.start.qd;
-            for k in 0..3 {
-                qd[7 * body + k] += kick.linear[k];
+    /// Simulated time of the case, s.
+    pub fn t_end(&self, options: &StressOptions) -> f64 {
+        self.t_end.unwrap_or(options.t_end)
+    }
+
+    /// The case's budget per run: (evaluations, wall time in s).
+    pub fn budget(&self, options: &StressOptions) -> (usize, f64) {
+        match self.max_wall_s {
+            Some(wall) => {
+                let ratio = (self.t_end(options) / options.t_end).max(1.0);
+                ((options.max_evaluations as f64 * ratio) as usize, wall)
             }
-            for k in 0..4 {
-                qd[7 * body + 3 + k] += pd[k];
-            }
+            None => (options.max_evaluations, options.max_wall_s),
         }
-        Ok(prepared)
+    }
+
+    /// The case's run for `model`, prepared afresh (its controller keeps state).
+    pub fn prepare<'m>(
+        &self,
+        model: &'m dyn Model,
+        scene: &Scene,
+        options: &StressOptions,
+    ) -> Result<Experiment<'m>, EvidenceError> {
+        prepare_case(model, scene, self.run, Some(self.t_end(options)), self.kick)
     }
 }
 
@@ -257,12 +290,12 @@ pub struct CaseReport {
     /// The case.
     pub case: StressCase,
     /// Model used.
-    pub model: Option<ModelKind>,
+    pub model: ModelKind,
     /// Condition number of the 6×6 leg Jacobian at the initial pose (scenes with a hexapod).
     pub leg_jacobian_condition: Option<f64>,
     /// How the reference solution ended (`None`: completed).
     pub reference_failure: Option<String>,
-    /// Per integrator (empty when pending).
+    /// Per integrator.
     pub results: Vec<StressResult>,
 }
 
@@ -299,30 +332,31 @@ pub fn leg_jacobian_condition(scene: &Scene, q: &[f64]) -> Option<f64> {
     Some(s.max() / s.min())
 }
 
-/// Runs `setting` on the prepared case (samples every 0.02 s, largest step 0.1 s); the result
-/// (without its error against the reference) and the samples.
+/// Runs `setting` on `experiment` (a fresh preparation of `case`; samples every 0.02 s, largest
+/// step 0.1 s) within the case's budget; the result (without its error against the reference) and
+/// the samples.
 pub fn run_case(
     model: &dyn Model,
     scene: &Scene,
     case: &StressCase,
-    prepared: &PreparedRun,
+    mut experiment: Experiment<'_>,
     setting: Setting,
     options: &StressOptions,
 ) -> (StressResult, PoseRecorder) {
-    let mut settings = setting.simulation(options.t_end, 0.02);
+    let mut settings = setting.simulation(case.t_end(options), 0.02);
     settings.step.max_step = StepSettings::default().max_step;
-    let mut inputs = prepared.inputs.clone();
+    let (max_evaluations, max_wall_s) = case.budget(options);
     let mut budget = Budget::new(
-        &mut inputs,
-        options.max_evaluations,
-        Duration::from_secs_f64(options.max_wall_s),
+        &mut experiment.inputs,
+        max_evaluations,
+        Duration::from_secs_f64(max_wall_s),
     );
     let mut samples = PoseRecorder::default();
     let result = simulate(
         model,
         scene,
         &mut budget,
-        &prepared.start,
+        &experiment.start,
         &settings,
         &mut samples,
     );
@@ -381,16 +415,6 @@ pub fn run_suite(
         if !options.cases.is_empty() && !options.cases.iter().any(|c| c == case.name) {
             continue;
         }
-        if case.pending.is_some() {
-            cases.push(CaseReport {
-                case,
-                model: None,
-                leg_jacobian_condition: None,
-                reference_failure: None,
-                results: Vec::new(),
-            });
-            continue;
-        }
         let scene = case.load()?;
         let reference_model = ReferenceModel::new(&scene);
         let generated = GeneratedModel::find(&scene.name);
@@ -398,30 +422,32 @@ pub fn run_suite(
             Some(g) => (g, ModelKind::Generated),
             None => (&reference_model, ModelKind::Reference),
         };
-        let prepared = case.prepare(model, &scene)?;
-        let (reference, reference_samples) = run_case(
-            model,
-            &scene,
-            &case,
-            &prepared,
-            Setting::tol(Method::Radau5, options.reference_tol),
-            options,
-        );
+        let reference = if case.reference {
+            let setting = Setting::tol(Method::Radau5, options.reference_tol);
+            let experiment = case.prepare(model, &scene, options)?;
+            Some(run_case(model, &scene, &case, experiment, setting, options))
+        } else {
+            None
+        };
         let bodies = tracked_bodies(&scene);
         let mut results = Vec::new();
         for setting in settings(options) {
-            let (mut result, samples) = run_case(model, &scene, &case, &prepared, setting, options);
-            if reference.completed {
-                result.error = Some(pose_errors(&samples, &reference_samples, &bodies));
+            let experiment = case.prepare(model, &scene, options)?;
+            let (mut result, samples) =
+                run_case(model, &scene, &case, experiment, setting, options);
+            if let Some((r, reference_samples)) = &reference {
+                if r.completed {
+                    result.error = Some(pose_errors(&samples, reference_samples, &bodies));
+                }
             }
             progress(&result);
             results.push(result);
         }
         cases.push(CaseReport {
-            leg_jacobian_condition: leg_jacobian_condition(&scene, &prepared.start.q),
+            leg_jacobian_condition: leg_jacobian_condition(&scene, &scene.initial_coordinates()),
             case,
-            model: Some(kind),
-            reference_failure: reference.failure,
+            model: kind,
+            reference_failure: reference.and_then(|(r, _)| r.failure),
             results,
         });
     }
@@ -432,7 +458,7 @@ pub fn run_suite(
 }
 
 impl StressReport {
-    /// The markdown table, one row per case and integrator (pending cases in one row).
+    /// The markdown table, one row per case and integrator.
     pub fn markdown(&self) -> String {
         let o = &self.options;
         let mut out = format!(
@@ -442,19 +468,10 @@ impl StressReport {
             o.t_end, o.rk4_step, o.tol, o.max_evaluations, o.max_wall_s, o.reference_tol
         );
         out.push_str(
-            "| case | method | expected | outcome | t reached (s) | wall (s) | steps | smallest step (s) | max ‖Φ‖ | max \\|pᵀp−1\\| | energy drift | events | error vs ref (m) |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "| case | method | expected | outcome | t reached (s) | wall (s) | steps | smallest step (s) | max ‖Φ‖ | max \\|pᵀp−1\\| | energy drift | cable events | left stroke | error vs ref (m) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for c in &self.cases {
-            if let Some(why) = c.case.pending {
-                out.push_str(&format!(
-                    "| {} | all | {} | pending: {} | | | | | | | | | |\n",
-                    c.case.name,
-                    c.case.purpose.replace('|', "\\|"),
-                    why
-                ));
-                continue;
-            }
             for r in &c.results {
                 let outcome = match &r.failure {
                     None => "completed".to_string(),
@@ -462,7 +479,7 @@ impl StressReport {
                 };
                 let opt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1e}"));
                 out.push_str(&format!(
-                    "| {} | {} | {} | {} | {:.3} | {:.2} | {} | {} | {:.1e} | {:.1e} | {} | {} | {} |\n",
+                    "| {} | {} | {} | {} | {:.3} | {:.2} | {} | {} | {:.1e} | {:.1e} | {} | {} | {} | {} |\n",
                     c.case.name,
                     r.method,
                     r.expected,
@@ -475,7 +492,9 @@ impl StressReport {
                     r.max_norm_error,
                     opt(r.energy_drift),
                     r.state_events,
-                    opt(r.error.map(|e| e.position)),
+                    r.stroke_excursion
+                        .map_or("–", |left| if left { "yes" } else { "no" }),
+                    opt(r.error.filter(|e| e.samples > 0).map(|e| e.position)),
                 ));
             }
         }
@@ -485,7 +504,7 @@ impl StressReport {
                 out.push_str(&format!(
                     "- {} ({} model): condition number of the 6×6 leg Jacobian at the start {:.1}{}\n",
                     c.case.name,
-                    c.model.map_or("", ModelKind::name),
+                    c.model.name(),
                     k,
                     c.reference_failure
                         .as_ref()
@@ -516,15 +535,16 @@ mod tests {
         let case = case("stiff-cables");
         let scene = case.load().expect("scene");
         let model = ReferenceModel::new(&scene);
-        let prepared = case.prepare(&model, &scene).expect("run");
+        let mut prepared = case
+            .prepare(&model, &scene, &StressOptions::default())
+            .expect("run");
         let mut settings = Setting::rk4(0.01).simulation(0.5, 0.01);
         settings.step.max_step = 0.1;
-        let mut inputs = prepared.inputs.clone();
         let mut csv = crate::output::TrajectoryCsv::new(Vec::new(), &scene).expect("csv");
         let failure = simulate(
             &model,
             &scene,
-            &mut inputs,
+            &mut prepared.inputs,
             &prepared.start,
             &settings,
             &mut csv,
@@ -552,17 +572,17 @@ mod tests {
         let case = case("stiff-cables");
         let scene = case.load().expect("scene");
         let model = ReferenceModel::new(&scene);
-        let prepared = case.prepare(&model, &scene).expect("run");
         let options = StressOptions {
             t_end: 0.2,
             tol: 1e-6,
             ..StressOptions::default()
         };
+        let prepared = case.prepare(&model, &scene, &options).expect("run");
         let (result, samples) = run_case(
             &model,
             &scene,
             &case,
-            &prepared,
+            prepared,
             Setting::tol(Method::Radau5, options.tol),
             &options,
         );
@@ -579,22 +599,70 @@ mod tests {
         let case = case("conservative");
         let scene = case.load().expect("scene");
         let model = ReferenceModel::new(&scene);
-        let prepared = case.prepare(&model, &scene).expect("run");
         let options = StressOptions {
             max_evaluations: 50,
             ..StressOptions::default()
         };
+        let prepared = case.prepare(&model, &scene, &options).expect("run");
         let (result, _) = run_case(
             &model,
             &scene,
             &case,
-            &prepared,
+            prepared,
             Setting::tol(Method::Dopri5, 1e-8),
             &options,
         );
         let failure = result.failure.expect("stopped");
         assert!(failure.contains(Budget::EXCEEDED), "{failure}");
         assert!(result.t_reached < options.t_end && result.finite_output);
+    }
+
+    /// Runs `method` on a case of fast-cabin (generated model when compiled in) over `t_end`.
+    fn fast_cabin_case(name: &str, setting: Setting, t_end: f64) -> StressResult {
+        let case = StressCase {
+            t_end: Some(t_end),
+            ..case(name)
+        };
+        let scene = case.load().expect("scene");
+        let reference = ReferenceModel::new(&scene);
+        let generated = GeneratedModel::find(&scene.name);
+        let model: &dyn Model = match &generated {
+            Some(g) => g,
+            None => &reference,
+        };
+        let options = StressOptions::default();
+        let prepared = case.prepare(model, &scene, &options).expect("run");
+        let (result, _) = run_case(model, &scene, &case, prepared, setting, &options);
+        eprintln!("{result:?}");
+        result
+    }
+
+    /// With the PD gains ×100 the servo is stiff: RK4 at the 5 ms period blows up (cleanly, with
+    /// finite output), Radau IIA runs with steps near the period and DOPRI5's steps stay below
+    /// 1 ms.
+    #[test]
+    fn stiff_servo_holds_the_explicit_methods_steps_but_not_radaus() {
+        let rk4 = fast_cabin_case("stiff-servo", Setting::rk4(0.01), 0.2);
+        assert!(!rk4.completed && rk4.finite_output, "{:?}", rk4.failure);
+        let radau = fast_cabin_case("stiff-servo", Setting::tol(Method::Radau5, 1e-6), 0.2);
+        assert!(radau.completed, "{:?}", radau.failure);
+        assert!(radau.steps < 100, "{} steps", radau.steps);
+        let dopri = fast_cabin_case("stiff-servo", Setting::tol(Method::Dopri5, 1e-6), 0.2);
+        assert!(
+            dopri.completed && dopri.steps > 2 * radau.steps,
+            "{}",
+            dopri.steps
+        );
+    }
+
+    /// Ten times the wind: the run completes through cable events and reports legs outside their
+    /// stroke instead of stopping.
+    #[test]
+    fn storm_completes_through_slack_cables_and_reports_the_stroke() {
+        let result = fast_cabin_case("storm", Setting::tol(Method::Dopri5, 1e-6), 10.0);
+        assert!(result.completed, "{:?}", result.failure);
+        assert!(result.state_events > 0);
+        assert_eq!(result.stroke_excursion, Some(true));
     }
 
     #[test]
