@@ -462,9 +462,10 @@ impl StressReport {
     pub fn markdown(&self) -> String {
         let o = &self.options;
         let mut out = format!(
-            "Each run to t = {} s: RK4 at h = {} s, the adaptive methods at rtol = atol = {:e}; \
-             budget {} evaluations and {} s of wall time per run; error against Radau IIA at {:e} \
-             (max over the samples of the base and platform position error).\n\n",
+            "Each run to t = {} s unless its case sets a time: RK4 at h = {} s, the adaptive \
+             methods at rtol = atol = {:e}, partitioning (the paper's constraint handling); budget \
+             {} evaluations and {} s of wall time per run unless the case sets more; error against \
+             Radau IIA at {:e} (max over the samples of the base and platform position error).\n\n",
             o.t_end, o.rk4_step, o.tol, o.max_evaluations, o.max_wall_s, o.reference_tol
         );
         out.push_str(
@@ -500,17 +501,31 @@ impl StressReport {
         }
         out.push('\n');
         for c in &self.cases {
+            let (evaluations, wall) = c.case.budget(o);
+            out.push_str(&format!(
+                "- {} ({}, run `{}`, {} model, to t = {} s, budget {} evaluations and {} s): {}",
+                c.case.name,
+                c.case.scene,
+                c.case.run,
+                c.model.name(),
+                c.case.t_end(o),
+                evaluations,
+                wall,
+                c.case.purpose
+            ));
             if let Some(k) = c.leg_jacobian_condition {
                 out.push_str(&format!(
-                    "- {} ({} model): condition number of the 6×6 leg Jacobian at the start {:.1}{}\n",
-                    c.case.name,
-                    c.model.name(),
-                    k,
-                    c.reference_failure
-                        .as_ref()
-                        .map_or(String::new(), |f| format!("; the reference run failed: {f}"))
+                    "; condition number of the 6×6 leg Jacobian at the start {k:.1}"
                 ));
             }
+            match (&c.reference_failure, c.case.reference) {
+                (Some(f), _) => out.push_str(&format!("; the reference run failed: {f}")),
+                (None, false) => {
+                    out.push_str("; no reference solution (it would cost more than the case)")
+                }
+                (None, true) => {}
+            }
+            out.push('\n');
         }
         out
     }
