@@ -316,30 +316,14 @@ impl Resolver<'_, '_> {
             match &scene.controller {
                 Some(c) => {
                     let mut c = c.clone();
-                    if let Some(v) = &run.period {
-                        c.period = *v.get_ref();
-                    }
-                    if let Some(v) = &run.reference {
-                        c.reference = *v.get_ref();
-                    }
-                    if let Some(v) = &run.servo {
-                        c.servo = *v.get_ref();
-                    }
-                    if let Some(v) = &run.feedforward {
-                        c.feedforward = *v.get_ref();
-                    }
-                    if let Some(v) = &run.measurement_noise {
-                        c.measurement_noise = *v.get_ref();
-                    }
-                    if let Some(v) = &run.lag {
-                        c.lag = *v.get_ref();
-                    }
-                    if let Some(v) = &run.kp {
-                        c.kp = *v.get_ref();
-                    }
-                    if let Some(v) = &run.kv {
-                        c.kv = *v.get_ref();
-                    }
+                    override_with(&mut c.period, &run.period);
+                    override_with(&mut c.lag, &run.lag);
+                    override_with(&mut c.kp, &run.kp);
+                    override_with(&mut c.kv, &run.kv);
+                    override_with(&mut c.reference, &run.reference);
+                    override_with(&mut c.servo, &run.servo);
+                    override_with(&mut c.feedforward, &run.feedforward);
+                    override_with(&mut c.measurement_noise, &run.measurement_noise);
                     self.controller_ranges(&what, &c);
                     controller = Some(c);
                 }
@@ -701,5 +685,12 @@ fn frame(bodies: &[Body], body: BodyRef) -> Frame {
             r: bodies[k].position,
             a: rotation(&bodies[k].orientation),
         },
+    }
+}
+
+/// A run's override of a section's value: `value` when the run gives one.
+fn override_with<T: Copy>(target: &mut T, value: &Option<Spanned<T>>) {
+    if let Some(v) = value {
+        *target = *v.get_ref();
     }
 }
