@@ -90,7 +90,14 @@ pub fn expectation(case: &str, method: Method) -> &'static str {
             "completes through the cables' slack/taut events; legs leave their stroke (reported)"
         }
         ("conservative", Method::Rk4) => "completes; energy drift of order h⁴",
-        ("conservative", _) => "completes; energy drift near the tolerance",
+        ("conservative", Method::Radau5) => {
+            "completes; the largest energy drift of the four (L-stable: it damps what it does not \
+             resolve)"
+        }
+        ("conservative", _) => {
+            "completes; energy drift above the tolerance (a local error control does not bound \
+             the global drift) but far below 1e-4"
+        }
         _ => "completes",
     }
 }
@@ -457,6 +464,11 @@ pub fn run_suite(
     })
 }
 
+/// `text` as the content of a markdown table cell (its `|` escaped).
+fn table_cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
 impl StressReport {
     /// The markdown table, one row per case and integrator.
     pub fn markdown(&self) -> String {
@@ -476,14 +488,14 @@ impl StressReport {
             for r in &c.results {
                 let outcome = match &r.failure {
                     None => "completed".to_string(),
-                    Some(f) => format!("failed: {}", f.replace('|', "/")),
+                    Some(f) => format!("failed: {}", table_cell(f)),
                 };
                 let opt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.1e}"));
                 out.push_str(&format!(
                     "| {} | {} | {} | {} | {:.3} | {:.2} | {} | {} | {:.1e} | {:.1e} | {} | {} | {} | {} |\n",
                     c.case.name,
                     r.method,
-                    r.expected,
+                    table_cell(r.expected),
                     outcome,
                     r.t_reached,
                     r.wall_s,
@@ -678,6 +690,32 @@ mod tests {
         assert!(result.completed, "{:?}", result.failure);
         assert!(result.state_events > 0);
         assert_eq!(result.stroke_excursion, Some(true));
+    }
+
+    /// Every row of the table has its 14 columns, whatever the texts in it (an expectation
+    /// quoting |pᵀp − 1| included).
+    #[test]
+    fn every_table_row_has_all_its_cells() {
+        let options = StressOptions {
+            t_end: 0.1,
+            cases: vec!["conservative".to_string()],
+            ..StressOptions::default()
+        };
+        let mut report = run_suite(&options, &mut |_| {}).expect("suite");
+        for result in &mut report.cases[0].results {
+            result.expected = expectation("long", Method::Rk4);
+            result.failure = Some("a | b".to_string());
+        }
+        let text = report.markdown();
+        let rows: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("| conservative"))
+            .collect();
+        assert_eq!(rows.len(), 4);
+        for row in rows {
+            let cells = row.replace("\\|", "").matches('|').count() - 1;
+            assert_eq!(cells, 14, "{row}");
+        }
     }
 
     #[test]
