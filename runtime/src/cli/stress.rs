@@ -10,13 +10,14 @@ use crate::evidence::stress::{run_suite, StressOptions};
 /// Arguments of `stewart stress`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Only these cases (e.g. stiff-cables,conservative); all by default.
+    /// Only these cases (stiff-cables, stiff-servo, light-legs, near-singular, long, storm,
+    /// conservative); all by default. The whole suite takes about 8 minutes, `long` 7 of them.
     #[arg(long, value_delimiter = ',')]
     cases: Vec<String>,
-    /// Simulated time per run, s.
+    /// Simulated time per run, s, for the cases that set none (storm runs 20 s, long 3600 s).
     #[arg(long, default_value_t = 2.0)]
     t_end: f64,
-    /// Wall-time budget per run, s.
+    /// Wall-time budget per run, s, for the cases that set none (long: 300 s).
     #[arg(long, default_value_t = 20.0)]
     max_wall: f64,
     /// Budget of right-hand-side evaluations per run.

@@ -417,8 +417,20 @@ pub fn run_suite(
     options: &StressOptions,
     progress: &mut dyn FnMut(&StressResult),
 ) -> Result<StressReport, EvidenceError> {
+    let suite = StressCase::suite();
+    if let Some(unknown) = options
+        .cases
+        .iter()
+        .find(|name| !suite.iter().any(|c| c.name == name.as_str()))
+    {
+        let names: Vec<&str> = suite.iter().map(|c| c.name).collect();
+        return Err(EvidenceError::Options(format!(
+            "no stress case {unknown:?} (cases: {})",
+            names.join(", ")
+        )));
+    }
     let mut cases = Vec::new();
-    for case in StressCase::suite() {
+    for case in suite {
         if !options.cases.is_empty() && !options.cases.iter().any(|c| c == case.name) {
             continue;
         }
@@ -716,6 +728,21 @@ mod tests {
             let cells = row.replace("\\|", "").matches('|').count() - 1;
             assert_eq!(cells, 14, "{row}");
         }
+    }
+
+    #[test]
+    fn an_unknown_case_is_named_with_the_known_ones() {
+        let options = StressOptions {
+            cases: vec!["conservative".to_string(), "stiff-cable".to_string()],
+            ..StressOptions::default()
+        };
+        let message = run_suite(&options, &mut |_| {})
+            .expect_err("unknown")
+            .to_string();
+        assert!(
+            message.contains("\"stiff-cable\"") && message.contains("stiff-cables, stiff-servo"),
+            "{message}"
+        );
     }
 
     #[test]
