@@ -118,7 +118,8 @@ impl ModelKind {
 pub struct PrecisionOptions {
     /// The scene's run (default: `held`), its wind and controller included ([`prepare_case`]).
     pub run: String,
-    /// Give the body `base` the kick of [`kick_base`] (for a run in which nothing moves). Default true.
+    /// Give the body `base` the kick of [`super::kick_base`] (for a run in which nothing moves).
+    /// Default true.
     pub kick: bool,
     /// End time of the generated model's runs, s. Default 10 s.
     pub t_end: f64,
