@@ -252,7 +252,43 @@ pub struct Settings {
     pub controller: Option<crate::settings::Controller>,
 }
 
+/// A run asked for by a name the scene does not have.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("scene {scene} has no run {run:?} (runs: {})", known.join(", "))]
+pub struct UnknownRun {
+    /// The scene's name.
+    pub scene: String,
+    /// The name asked for.
+    pub run: String,
+    /// The scene's runs, in file order.
+    pub known: Vec<String>,
+}
+
 impl Scene {
+    /// The run called `name`.
+    pub fn run(&self, name: &str) -> Result<&crate::settings::Run, UnknownRun> {
+        let runs = &self.settings.runs;
+        runs.iter()
+            .find(|r| r.name == name)
+            .ok_or_else(|| UnknownRun {
+                scene: self.name.clone(),
+                run: name.to_string(),
+                known: runs.iter().map(|r| r.name.clone()).collect(),
+            })
+    }
+
+    /// The runs a command runs when none is named: those marked `default = true`, else the first
+    /// one listed (none when the scene has no runs).
+    pub fn default_runs(&self) -> Vec<&crate::settings::Run> {
+        let runs = &self.settings.runs;
+        let defaults: Vec<_> = runs.iter().filter(|r| r.default).collect();
+        if defaults.is_empty() {
+            runs.first().into_iter().collect()
+        } else {
+            defaults
+        }
+    }
+
     /// Number of generalized coordinates (7 per moving body).
     pub fn coordinates(&self) -> usize {
         7 * self.bodies.len()

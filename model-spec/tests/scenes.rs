@@ -272,3 +272,24 @@ fn constraint_residuals_follow_the_definitions() {
     // A = E Gᵀ scales by pᵀp off the sphere: the hinge point moves, the dot-1 rows stay 0.
     assert!(phi[3].abs() < 1e-15 && phi[4].abs() < 1e-15);
 }
+
+#[test]
+fn runs_by_name_and_by_default() {
+    let scene = shipped("fast-cabin");
+    assert_eq!(scene.run("storm").expect("listed").name, "storm");
+    let names = |runs: Vec<&model_spec::settings::Run>| -> Vec<String> {
+        runs.iter().map(|r| r.name.clone()).collect()
+    };
+    assert_eq!(names(scene.default_runs()), ["wind", "wind-fast"]);
+    let message = scene.run("gale").expect_err("unknown").to_string();
+    assert!(
+        message.starts_with("scene fast-cabin has no run \"gale\" (runs: wind, wind-fast, "),
+        "{message}"
+    );
+    // without a `default = true` the first run listed
+    let pendulum = shipped("pendulum");
+    assert_eq!(
+        names(pendulum.default_runs()),
+        [pendulum.settings.runs[0].name.clone()]
+    );
+}

@@ -42,15 +42,13 @@ pub struct Args {
 /// Runs `stewart precision`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let runs = &scene.settings.runs;
     let run = match &args.run {
         Some(name) => name.clone(),
-        None => runs
-            .iter()
-            .find(|r| r.default)
-            .or(runs.first())
+        None => scene
+            .default_runs()
+            .first()
             .map(|r| r.name.clone())
-            .ok_or_else(|| CliError::Input(format!("scene {} has no runs", scene.name)))?,
+            .ok_or_else(|| CliError::Input(format!("scene {} defines no [[runs]]", scene.name)))?,
     };
     let options = PrecisionOptions {
         run,

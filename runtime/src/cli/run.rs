@@ -96,26 +96,12 @@ fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliErr
     if args.all {
         return Ok(runs.iter().collect());
     }
-    if let Some(name) = &args.run {
-        return runs
-            .iter()
-            .find(|r| &r.name == name)
-            .map(|r| vec![r])
-            .ok_or_else(|| {
-                let known: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-                CliError::Input(format!(
-                    "scene {} has no run {name:?} (runs: {})",
-                    scene.name,
-                    known.join(", ")
-                ))
-            });
+    match &args.run {
+        Some(name) => Ok(vec![scene
+            .run(name)
+            .map_err(|e| CliError::Input(e.to_string()))?]),
+        None => Ok(scene.default_runs()),
     }
-    let defaults: Vec<&Run> = runs.iter().filter(|r| r.default).collect();
-    Ok(if defaults.is_empty() {
-        vec![&runs[0]]
-    } else {
-        defaults
-    })
 }
 
 /// What one run gave, for the closing table.

@@ -31,13 +31,8 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
     let run = scene
-        .settings
-        .runs
-        .iter()
-        .find(|r| r.name == args.run)
-        .ok_or_else(|| {
-            CliError::Input(format!("scene {} has no run {:?}", scene.name, args.run))
-        })?;
+        .run(&args.run)
+        .map_err(|e| CliError::Input(e.to_string()))?;
     if run.controller.is_none() {
         return Err(CliError::Input(format!(
             "run {} has no controller to study",

@@ -32,15 +32,8 @@ use crate::simulate::{Events, Observer, Sample};
 #[derive(Debug, thiserror::Error)]
 pub enum EvidenceError {
     /// The scene has no run of that name.
-    #[error("scene {scene} has no run {run:?} (runs: {known})")]
-    UnknownRun {
-        /// Scene name.
-        scene: String,
-        /// The run asked for.
-        run: String,
-        /// The runs it has, comma-separated.
-        known: String,
-    },
+    #[error(transparent)]
+    UnknownRun(#[from] model_spec::UnknownRun),
     /// The options make no sense (empty ladder, non-positive time, …).
     #[error("invalid options: {0}")]
     Options(String),
@@ -286,19 +279,7 @@ pub fn prepare_case<'m>(
     t_end: Option<f64>,
     kick: bool,
 ) -> Result<Experiment<'m>, EvidenceError> {
-    let runs = &scene.settings.runs;
-    let run = runs
-        .iter()
-        .find(|r| r.name == name)
-        .ok_or_else(|| EvidenceError::UnknownRun {
-            scene: scene.name.clone(),
-            run: name.to_string(),
-            known: runs
-                .iter()
-                .map(|r| r.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-        })?;
+    let run = scene.run(name)?;
     if let Some(variant) = &run.scene {
         return Err(EvidenceError::Options(format!(
             "run {name} of {} is simulated on the scene {variant}: give that scene a run instead",
