@@ -17,6 +17,7 @@ pub mod generated_model;
 pub mod integrate;
 pub mod model;
 pub mod output;
+pub mod plot_style;
 pub mod random;
 pub mod reactions;
 pub mod reference;

@@ -13,6 +13,8 @@ use std::path::Path;
 use model_spec::settings::{Reference, Run, Servo};
 use model_spec::{BodyRef, Scene};
 use plotters::prelude::*;
+
+use crate::plot_style::{legend_background, line_color, LEGEND_BORDER};
 use serde::Serialize;
 
 use crate::experiment::{prepare_experiment, ExperimentError};
@@ -383,13 +385,8 @@ impl Study {
             .y_desc("platform RMS |X, Y, Z| (mm)")
             .draw()
             .map_err(|e| e.to_string())?;
-        let colors = [
-            RGBColor(31, 119, 180),
-            RGBColor(255, 127, 14),
-            RGBColor(44, 160, 44),
-            RGBColor(214, 39, 40),
-        ];
-        for ((combination, _), color) in self.largest_stable_period.iter().zip(colors) {
+        for (k, (combination, _)) in self.largest_stable_period.iter().enumerate() {
+            let color = line_color(k);
             let cases: Vec<&Case> = self
                 .cases
                 .iter()
@@ -419,8 +416,8 @@ impl Study {
         }
         chart
             .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
+            .background_style(legend_background())
+            .border_style(LEGEND_BORDER)
             .draw()
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())

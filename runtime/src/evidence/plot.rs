@@ -6,6 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::EvidenceError;
+use crate::plot_style::{legend_background, line_color, BOLD_GRID, LEGEND_BORDER, LIGHT_GRID};
 
 /// One set of log–log axes.
 pub struct LogPanel {
@@ -18,17 +19,6 @@ pub struct LogPanel {
     /// Labelled lines of `(x, y)` points; non-positive values are left out.
     pub lines: Vec<(String, Vec<(f64, f64)>)>,
 }
-
-const COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
 
 /// The decade range `[10^⌊log min⌋, 10^⌈log max⌉]` of the positive values.
 fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -86,8 +76,8 @@ pub fn log_log(path: &Path, title: &str, panels: &[LogPanel]) -> Result<(), Evid
             .axis_desc_style(("sans-serif", 14))
             .x_label_formatter(&|v| format!("{v:.0e}"))
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .light_line_style(RGBColor(240, 240, 240))
-            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(BOLD_GRID)
             .draw()
             .map_err(|e| fail(&e))?;
         for (k, (label, pts)) in panel.lines.iter().enumerate() {
@@ -97,7 +87,7 @@ pub fn log_log(path: &Path, title: &str, panels: &[LogPanel]) -> Result<(), Evid
                 .copied()
                 .filter(|(x, y)| *x > 0.0 && *y > 0.0)
                 .collect();
-            let color = COLORS[k % COLORS.len()];
+            let color = line_color(k);
             let style = color.stroke_width(2);
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), style))
@@ -112,8 +102,8 @@ pub fn log_log(path: &Path, title: &str, panels: &[LogPanel]) -> Result<(), Evid
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
             .label_font(("sans-serif", 12))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
+            .background_style(legend_background())
+            .border_style(LEGEND_BORDER)
             .draw()
             .map_err(|e| fail(&e))?;
     }

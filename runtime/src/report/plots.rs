@@ -11,6 +11,10 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use crate::plot_style::{
+    legend_background, line_color, BOLD_GRID, LEGEND_BORDER, LIGHT_GRID, PALETTE,
+};
+
 use super::stats::{deviations, Pose, AXES, AXIS_UNITS};
 use super::trajectory::Trajectory;
 use super::{ReportError, ReportOptions, RunReport};
@@ -40,22 +44,10 @@ struct Figure {
     panels: Vec<Panel>,
 }
 
-const BASE_COLOR: RGBColor = RGBColor(31, 119, 180);
-const PLATFORM_COLOR: RGBColor = RGBColor(214, 39, 40);
+const BASE_COLOR: RGBColor = PALETTE[0];
+const PLATFORM_COLOR: RGBColor = PALETTE[3];
 const LIMIT_COLOR: RGBColor = RGBColor(0, 0, 0);
 const TARGET_COLOR: RGBColor = RGBColor(110, 110, 110);
-/// Leg colours (the usual ten-colour cycle, minus grey).
-const LEG_COLORS: [RGBColor; 9] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
 
 /// Above this many samples a line is thinned to the minimum and maximum of each of
 /// `BUCKETS` time buckets (keeps the SVGs small, the envelope exact).
@@ -197,12 +189,7 @@ fn figures(
             .enumerate()
             .map(|(i, leg)| {
                 let values = trajectory.require(&format!("{leg}.{signal}"))?;
-                Ok(line(
-                    leg.clone(),
-                    values,
-                    scale,
-                    LEG_COLORS[i % LEG_COLORS.len()],
-                ))
+                Ok(line(leg.clone(), values, scale, line_color(i)))
             })
             .collect()
     };
@@ -373,8 +360,8 @@ fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
             .axis_desc_style(("sans-serif", 15))
             .x_label_formatter(&|v| tick_label(*v, x_span))
             .y_label_formatter(&|v| tick_label(*v, y_span))
-            .light_line_style(RGBColor(240, 240, 240))
-            .bold_line_style(RGBColor(215, 215, 215))
+            .light_line_style(LIGHT_GRID)
+            .bold_line_style(BOLD_GRID)
             .draw()
             .map_err(|e| fail(&e))?;
         for series in &panel.series {
@@ -400,8 +387,8 @@ fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
             .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
+            .background_style(legend_background())
+            .border_style(LEGEND_BORDER)
             .draw()
             .map_err(|e| fail(&e))?;
     }
