@@ -1,7 +1,12 @@
 //! The look every SVG plot shares (the run report's, work–precision, scaling, the study's): one
 //! palette, one grid, one legend frame, so that a change of style is made once.
 
-use plotters::style::{Color, RGBAColor, RGBColor, WHITE};
+use plotters::chart::{ChartContext, SeriesLabelPosition};
+use plotters::coord::CoordTranslate;
+use plotters::drawing::DrawingAreaErrorKind;
+use plotters::element::PathElement;
+use plotters::prelude::DrawingBackend;
+use plotters::style::{Color, RGBAColor, RGBColor, ShapeStyle, WHITE};
 
 /// Line colours in order: the usual ten-colour cycle, minus grey.
 pub const PALETTE: [RGBColor; 9] = [
@@ -33,4 +38,28 @@ pub const LEGEND_BORDER: RGBColor = RGBColor(160, 160, 160);
 /// The legend's background: white, a little see-through so that lines under it still show.
 pub fn legend_background() -> RGBAColor {
     WHITE.mix(0.85)
+}
+
+/// Draws the legend of `chart`'s labelled series in the shared frame, at its upper right, in
+/// `font_size` px.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", font_size))
+        .background_style(legend_background())
+        .border_style(LEGEND_BORDER)
+        .draw()
+}
+
+/// The legend's sample of a line drawn in `style`: a short stroke at the legend's anchor.
+pub fn legend_line(style: ShapeStyle) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style)
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::EvidenceError;
-use crate::plot_style::{legend_background, line_color, BOLD_GRID, LEGEND_BORDER, LIGHT_GRID};
+use crate::plot_style::{draw_legend, legend_line, line_color, BOLD_GRID, LIGHT_GRID};
 
 /// One set of log–log axes.
 pub struct LogPanel {
@@ -93,19 +93,12 @@ pub fn log_log(path: &Path, title: &str, panels: &[LogPanel]) -> Result<(), Evid
                 .draw_series(LineSeries::new(pts.iter().copied(), style))
                 .map_err(|e| fail(&e))?
                 .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                .legend(legend_line(style));
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
                 .map_err(|e| fail(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 12))
-            .background_style(legend_background())
-            .border_style(LEGEND_BORDER)
-            .draw()
-            .map_err(|e| fail(&e))?;
+        draw_legend(&mut chart, 12).map_err(|e| fail(&e))?;
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())

@@ -11,9 +11,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::plot_style::{
-    legend_background, line_color, BOLD_GRID, LEGEND_BORDER, LIGHT_GRID, PALETTE,
-};
+use crate::plot_style::{draw_legend, legend_line, line_color, BOLD_GRID, LIGHT_GRID, PALETTE};
 
 use super::stats::{deviations, Pose, AXES, AXIS_UNITS};
 use super::trajectory::Trajectory;
@@ -380,17 +378,10 @@ fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
             if !series.label.is_empty() {
                 drawn
                     .label(series.label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+                    .legend(legend_line(style));
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font(("sans-serif", 13))
-            .background_style(legend_background())
-            .border_style(LEGEND_BORDER)
-            .draw()
-            .map_err(|e| fail(&e))?;
+        draw_legend(&mut chart, 13).map_err(|e| fail(&e))?;
     }
     root.present().map_err(|e| fail(&e))?;
     Ok(())
