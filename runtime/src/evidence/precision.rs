@@ -104,6 +104,18 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
+    /// The faster of a scene's two models: its generated kernels when the scene is compiled in,
+    /// else the reference assembler.
+    pub fn fastest<'a>(
+        generated: &'a Option<GeneratedModel>,
+        reference: &'a ReferenceModel,
+    ) -> (&'a dyn Model, ModelKind) {
+        match generated {
+            Some(g) => (g, ModelKind::Generated),
+            None => (reference, ModelKind::Reference),
+        }
+    }
+
     /// `generated` or `reference`.
     pub fn name(self) -> &'static str {
         match self {
@@ -293,10 +305,7 @@ pub fn measure(
     let generated = GeneratedModel::find(&scene.name);
     let max_wall = Duration::from_secs_f64(options.max_wall_s);
     let t_ref = options.t_end.max(options.reference_model_t_end);
-    let (best, best_kind): (&dyn Model, ModelKind) = match &generated {
-        Some(g) => (g, ModelKind::Generated),
-        None => (&reference_model, ModelKind::Reference),
-    };
+    let (best, best_kind) = ModelKind::fastest(&generated, &reference_model);
     let solve = |setting: &Setting| -> Result<Outcome, EvidenceError> {
         let out = run_once(
             best,

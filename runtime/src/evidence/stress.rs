@@ -28,6 +28,18 @@ use crate::integrate::{Method, StepSettings};
 use crate::simulate::{simulate, world_point};
 use crate::{GeneratedModel, Model, ReferenceModel};
 
+/// How long a case simulates.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CaseTime {
+    /// The suite's window, [`StressOptions::t_end`].
+    Window,
+    /// The whole run, to the `t_end` its scene file gives.
+    WholeRun,
+    /// This many seconds.
+    Seconds(f64),
+}
+
 /// One case of the suite.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct StressCase {
@@ -39,8 +51,8 @@ pub struct StressCase {
     pub run: &'static str,
     /// Give the base the kick of [`super::kick_base`] at the start.
     pub kick: bool,
-    /// Simulated time, s (`None`: the suite's window, [`StressOptions::t_end`]).
-    pub t_end: Option<f64>,
+    /// How long it simulates.
+    pub time: CaseTime,
     /// Wall-time budget per run, s, for a case that needs more than the suite's
     /// ([`StressOptions::max_wall_s`]); its evaluation budget then grows with its simulated time.
     pub max_wall_s: Option<f64>,
@@ -110,7 +122,7 @@ impl StressCase {
             scene,
             run,
             kick,
-            t_end: None,
+            time: CaseTime::Window,
             max_wall_s: None,
             reference: true,
             purpose,
@@ -150,7 +162,7 @@ impl StressCase {
                 "platform pairs at a 44.5° half-angle, 0.5° from the architecture singularity",
             ),
             StressCase {
-                t_end: Some(3600.0),
+                time: CaseTime::WholeRun,
                 max_wall_s: Some(300.0),
                 reference: false,
                 ..case(
@@ -163,7 +175,7 @@ impl StressCase {
                 )
             },
             StressCase {
-                t_end: Some(20.0),
+                time: CaseTime::Seconds(20.0),
                 ..case(
                     "storm",
                     "fast-cabin",
@@ -190,16 +202,20 @@ impl StressCase {
         Scene::load(&path).map_err(|e| EvidenceError::Options(e.to_string()))
     }
 
-    /// Simulated time of the case, s.
-    pub fn t_end(&self, options: &StressOptions) -> f64 {
-        self.t_end.unwrap_or(options.t_end)
+    /// Simulated time of the case on its scene, s.
+    pub fn t_end(&self, scene: &Scene, options: &StressOptions) -> Result<f64, EvidenceError> {
+        Ok(match self.time {
+            CaseTime::Window => options.t_end,
+            CaseTime::WholeRun => scene.run(self.run)?.t_end,
+            CaseTime::Seconds(t) => t,
+        })
     }
 
-    /// The case's budget per run: (evaluations, wall time in s).
-    pub fn budget(&self, options: &StressOptions) -> (usize, f64) {
+    /// The case's budget per run when it simulates `t_end` (s): (evaluations, wall time in s).
+    pub fn budget(&self, options: &StressOptions, t_end: f64) -> (usize, f64) {
         match self.max_wall_s {
             Some(wall) => {
-                let ratio = (self.t_end(options) / options.t_end).max(1.0);
+                let ratio = (t_end / options.t_end).max(1.0);
                 ((options.max_evaluations as f64 * ratio) as usize, wall)
             }
             None => (options.max_evaluations, options.max_wall_s),
@@ -213,7 +229,8 @@ impl StressCase {
         scene: &Scene,
         options: &StressOptions,
     ) -> Result<Experiment<'m>, EvidenceError> {
-        prepare_case(model, scene, self.run, Some(self.t_end(options)), self.kick)
+        let t_end = self.t_end(scene, options)?;
+        prepare_case(model, scene, self.run, Some(t_end), self.kick)
     }
 }
 
@@ -298,6 +315,8 @@ pub struct CaseReport {
     pub case: StressCase,
     /// Model used.
     pub model: ModelKind,
+    /// Simulated time of each run, s.
+    pub t_end: f64,
     /// Condition number of the 6×6 leg Jacobian at the initial pose (scenes with a hexapod).
     pub leg_jacobian_condition: Option<f64>,
     /// How the reference solution ended (`None`: completed).
@@ -350,9 +369,9 @@ pub fn run_case(
     setting: Setting,
     options: &StressOptions,
 ) -> (StressResult, PoseRecorder) {
-    let mut settings = setting.simulation(case.t_end(options), 0.02);
+    let mut settings = setting.simulation(experiment.t_end, 0.02);
     settings.step.max_step = StepSettings::default().max_step;
-    let (max_evaluations, max_wall_s) = case.budget(options);
+    let (max_evaluations, max_wall_s) = case.budget(options, experiment.t_end);
     let mut budget = Budget::new(
         &mut experiment.inputs,
         max_evaluations,
@@ -437,10 +456,7 @@ pub fn run_suite(
         let scene = case.load()?;
         let reference_model = ReferenceModel::new(&scene);
         let generated = GeneratedModel::find(&scene.name);
-        let (model, kind): (&dyn Model, ModelKind) = match &generated {
-            Some(g) => (g, ModelKind::Generated),
-            None => (&reference_model, ModelKind::Reference),
-        };
+        let (model, kind) = ModelKind::fastest(&generated, &reference_model);
         let reference = if case.reference {
             let setting = Setting::tol(Method::Radau5, options.reference_tol);
             let experiment = case.prepare(model, &scene, options)?;
@@ -463,6 +479,7 @@ pub fn run_suite(
             results.push(result);
         }
         cases.push(CaseReport {
+            t_end: case.t_end(&scene, options)?,
             leg_jacobian_condition: leg_jacobian_condition(&scene, &scene.initial_coordinates()),
             case,
             model: kind,
@@ -525,14 +542,14 @@ impl StressReport {
         }
         out.push('\n');
         for c in &self.cases {
-            let (evaluations, wall) = c.case.budget(o);
+            let (evaluations, wall) = c.case.budget(o, c.t_end);
             out.push_str(&format!(
                 "- {} ({}, run `{}`, {} model, to t = {} s, budget {} evaluations and {} s): {}",
                 c.case.name,
                 c.case.scene,
                 c.case.run,
                 c.model.name(),
-                c.case.t_end(o),
+                c.t_end,
                 evaluations,
                 wall,
                 c.case.purpose
@@ -659,16 +676,13 @@ mod tests {
     /// Runs `method` on a case of fast-cabin (generated model when compiled in) over `t_end`.
     fn fast_cabin_case(name: &str, setting: Setting, t_end: f64) -> StressResult {
         let case = StressCase {
-            t_end: Some(t_end),
+            time: CaseTime::Seconds(t_end),
             ..case(name)
         };
         let scene = case.load().expect("scene");
         let reference = ReferenceModel::new(&scene);
         let generated = GeneratedModel::find(&scene.name);
-        let model: &dyn Model = match &generated {
-            Some(g) => g,
-            None => &reference,
-        };
+        let (model, _) = ModelKind::fastest(&generated, &reference);
         let options = StressOptions::default();
         let prepared = case.prepare(model, &scene, &options).expect("run");
         let (result, _) = run_case(model, &scene, &case, prepared, setting, &options);
