@@ -1,25 +1,9 @@
 //! The `stewart` binary as a user runs it: exit codes, JSON keys, error messages.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-use serde_json::Value;
-
-fn stewart(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-        .args(args)
-        .output()
-        .expect("the stewart binary runs")
-}
-
-fn json_of(output: &Output) -> Value {
-    assert!(
-        output.status.success(),
-        "stewart failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).expect("stdout is JSON")
-}
+mod common;
+use common::{json_of, stewart};
 
 /// A scratch file in the target directory, unique per test.
 fn scratch(name: &str, contents: &str) -> PathBuf {

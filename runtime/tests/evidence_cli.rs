@@ -1,30 +1,8 @@
 //! `stewart precision` and `stewart stress` as a user runs them: files written, JSON keys, a
 //! located error for an unknown run.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-use serde_json::Value;
-
-fn stewart(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-        .args(args)
-        .output()
-        .expect("the stewart binary runs")
-}
-
-fn json_of(output: &Output) -> Value {
-    assert!(
-        output.status.success(),
-        "stewart failed: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    serde_json::from_slice(&output.stdout).expect("stdout is JSON")
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
-}
+mod common;
+use common::{json_of, out_dir, stewart};
 
 #[test]
 fn precision_writes_its_files_and_every_point_has_an_error_or_a_failure() {

@@ -1,20 +1,7 @@
 //! `stewart run` as a user runs it: the files it writes, its error for a diverging run.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn stewart(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stewart"))
-        .args(args)
-        .output()
-        .expect("the stewart binary runs")
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+mod common;
+use common::{out_dir, stewart};
 
 /// Every data row of a trajectory CSV, parsed; asserts that every field is a finite number.
 fn rows(csv: &str) -> (Vec<String>, Vec<Vec<f64>>) {
