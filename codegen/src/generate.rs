@@ -194,6 +194,7 @@ pub fn generate(scene: &Scene, spec: &str) -> Generated {
         /// The kernels and metadata of this scene.
         pub static KERNELS: Kernels = Kernels {
             name: NAME,
+            fingerprint: FINGERPRINT,
             coordinates: COORDINATES,
             constraint_rows: CONSTRAINT_ROWS,
             joint_rows: JOINT_ROWS,
@@ -238,6 +239,10 @@ fn metadata(
         quote! { &[#(#values),*] }
     };
     let name = &scene.name;
+    let fingerprint = syn::LitInt::new(
+        &format!("0x{:016x}", model_spec::fingerprint(scene)),
+        proc_macro2::Span::call_site(),
+    );
     let n = index(scene.coordinates());
     let m = index(scene.constraint_equations());
     let rows = index(scene.joint_equations());
@@ -268,6 +273,8 @@ fn metadata(
     quote! {
         /// Scene name.
         pub const NAME: &str = #name;
+        /// `model_spec::fingerprint` of the scene these kernels were generated from.
+        pub const FINGERPRINT: u64 = #fingerprint;
         /// Number of coordinates `n` (7 per moving body).
         pub const COORDINATES: usize = #n;
         /// Number of constraint rows `m` (joint rows, then one normalization per body).

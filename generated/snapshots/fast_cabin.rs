@@ -3,6 +3,8 @@
 use super::{Kernels, OpCount, Singular};
 /// Scene name.
 pub const NAME: &str = "fast-cabin";
+/// `model_spec::fingerprint` of the scene these kernels were generated from.
+pub const FINGERPRINT: u64 = 0x1f18c95846f036a0;
 /// Number of coordinates `n` (7 per moving body).
 pub const COORDINATES: usize = 98;
 /// Number of constraint rows `m` (joint rows, then one normalization per body).
@@ -24924,6 +24926,7 @@ fn accelerations_part14(
 /// The kernels and metadata of this scene.
 pub static KERNELS: Kernels = Kernels {
     name: NAME,
+    fingerprint: FINGERPRINT,
     coordinates: COORDINATES,
     constraint_rows: CONSTRAINT_ROWS,
     joint_rows: JOINT_ROWS,

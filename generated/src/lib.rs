@@ -54,6 +54,9 @@ pub type AccelerationsFn =
 pub struct Kernels {
     /// Scene name, e.g. `fast-cabin`.
     pub name: &'static str,
+    /// `model_spec::fingerprint` of the resolved scene the kernels were generated from: a scene
+    /// whose fingerprint differs (an edited file without a rebuild) needs other kernels.
+    pub fingerprint: u64,
     /// Number of coordinates `n` (7 per moving body).
     pub coordinates: usize,
     /// Number of constraint rows `m` (joint rows, then one normalization per body).

@@ -14,6 +14,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod fingerprint;
 mod hexapod;
 mod joints;
 pub mod kinematics;
@@ -27,6 +28,7 @@ pub mod validate;
 use std::path::{Path, PathBuf};
 
 pub use error::{Location, SpecError, SpecErrors};
+pub use fingerprint::fingerprint;
 pub use model::*;
 pub use residuals::constraint_residuals;
 pub use resolve::GROUND;

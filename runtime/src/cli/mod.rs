@@ -18,7 +18,7 @@ use clap::{Parser, Subcommand};
 use model_spec::{Scene, SpecErrors};
 
 use crate::generated_model::GeneratedModel;
-use crate::model::{Layout, Model, ModelError};
+use crate::model::{Model, ModelError};
 use crate::reference::ReferenceModel;
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
@@ -92,8 +92,9 @@ pub(crate) enum ModelKind {
 
 /// The model `--model` asks for, with its name. Without `--model`, the generated kernels when the
 /// scene is compiled in, else the reference with a note on standard error saying how to compile it
-/// in. Generated kernels whose layout differs from the scene file's (an edited file, a stale build)
-/// are an error when asked for and skipped with a note otherwise.
+/// in. Generated kernels whose fingerprint ([`model_spec::fingerprint`]) differs from the scene
+/// file's (an edited file, a stale build) are an error when asked for and skipped with a note
+/// otherwise.
 pub(crate) fn choose_model(
     asked: Option<ModelKind>,
     scene: &Scene,
@@ -105,12 +106,12 @@ pub(crate) fn choose_model(
         return Ok(reference());
     }
     let problem = match GeneratedModel::find(&scene.name) {
-        Some(generated) if *generated.layout() == Layout::of_scene(scene) => {
+        Some(generated) if generated.kernels().fingerprint == model_spec::fingerprint(scene) => {
             return Ok(("generated", Box::new(generated)));
         }
         Some(_) => format!(
-            "the generated kernels of `{}` do not match the scene file (edited since the build?); \
-             rebuild (`cargo build --release`) to regenerate them",
+            "the generated kernels of `{}` were generated from another version of the scene (the \
+             file was edited since the build); rebuild (`cargo build --release`) to regenerate them",
             scene.name
         ),
         None => format!(
