@@ -26,11 +26,11 @@
 // Index loops over several parallel arrays read closer to the formulas than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
-use crate::forces::{add_point_force, add_torque};
-use crate::integrate::linalg::{DenseLu, SingularMatrix};
+use crate::forces::{actuator_potential, apply_load, load_potential};
 use crate::integrate::{OdeSystem, StepError};
+use crate::linalg::{DenseLu, SingularMatrix};
 use crate::Model;
-use model_spec::{BodyRef, Load};
+use model_spec::Load;
 
 /// Tolerance of the Newton iterations on `Φ = 0` (max-norm of Φ; the rows are in m, m² or
 /// dimensionless).
@@ -146,31 +146,14 @@ impl Inputs for ConstantInputs {
 
     fn add_forces(&mut self, _t: f64, q: &[f64], _qd: &[f64], out: &mut [f64]) {
         for load in &self.loads {
-            match load {
-                Load::Force {
-                    body, point, force, ..
-                } => add_point_force(q, BodyRef::Body(*body), point, force, out),
-                Load::Torque { body, torque, .. } => {
-                    add_torque(q, BodyRef::Body(*body), torque, out)
-                }
-            }
+            apply_load(q, load, out);
         }
     }
 
     fn potential(&self, scene: &model_spec::Scene, q: &[f64]) -> Option<f64> {
-        let mut potential = crate::simulate::actuator_potential(scene, q, &self.u);
+        let mut potential = actuator_potential(scene, q, &self.u);
         for load in &self.loads {
-            let Load::Force {
-                body, point, force, ..
-            } = load
-            else {
-                return None;
-            };
-            potential -= force.dot(&crate::simulate::world_point(
-                q,
-                BodyRef::Body(*body),
-                point,
-            ));
+            potential += load_potential(q, load)?;
         }
         Some(potential)
     }

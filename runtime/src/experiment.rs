@@ -5,7 +5,7 @@
 //!   to the applied forces at every right-hand side.
 //! - The controller's samples and lags are known-time events: the loop stops exactly on each and
 //!   restarts the integrator; at a sample the base pose and the legs' lengths and rates are read
-//!   from the state (the same [`crate::output::leg_length_and_rate`] the CSV uses).
+//!   from the state (the same [`crate::state::leg_length_and_rate`] the CSV uses).
 //! - The actuator forces come from [`Controller::force`] at every right-hand side (the
 //!   `continuous` servo follows the actual legs; the `sampled` servo's force is held).
 //! - Feedforward: both settings solve the statics of the platform at its ideal pose with the base
@@ -20,10 +20,10 @@ use model_spec::settings::Run;
 use model_spec::{BodyRef, Hexapod, Scene};
 
 use crate::constraint_handling::{ConstantInputs, Inputs};
-use crate::controller::{BoxError, Controller, ControllerError, Pose};
+use crate::controller::{BoxError, Controller, ControllerError};
 use crate::model::{Model, ModelError};
-use crate::output::leg_length_and_rate;
 use crate::simulate::{prepare_run, Events, State};
+use crate::state::{leg_length_and_rate, Pose};
 use crate::statics::{assemble, static_actuator_forces_held};
 use crate::wind::{Wind, WindError};
 
@@ -69,11 +69,6 @@ pub struct HeldStatics<'m> {
     actuators: Vec<usize>,
 }
 
-fn set_pose(q: &mut [f64], body: usize, pose: &Pose) {
-    q[7 * body..7 * body + 3].copy_from_slice(pose.position.as_slice());
-    q[7 * body + 3..7 * body + 7].copy_from_slice(pose.orientation.normalize().as_slice());
-}
-
 impl<'m> HeldStatics<'m> {
     /// For `scene`'s hexapod on `model`, the platform's ideal pose `ideal_platform`.
     pub fn new(
@@ -110,9 +105,9 @@ impl<'m> HeldStatics<'m> {
     /// The forces (N, one per leg in leg order) for the base at `base`.
     pub fn forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), ModelError> {
         if let BodyRef::Body(k) = self.base {
-            set_pose(&mut self.q, k, base);
+            base.write_into(&mut self.q, k);
         }
-        set_pose(&mut self.q, self.platform, &self.ideal_platform);
+        self.ideal_platform.write_into(&mut self.q, self.platform);
         assemble(self.model, &mut self.q, 0.0, &self.fixed)?;
         let solution = static_actuator_forces_held(self.model, &self.q, 0.0, &self.held)?;
         for (o, &a) in out.iter_mut().zip(&self.actuators) {

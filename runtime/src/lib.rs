@@ -15,6 +15,7 @@ pub mod experiment;
 pub mod forces;
 pub mod generated_model;
 pub mod integrate;
+pub mod linalg;
 pub mod model;
 pub mod output;
 pub mod plot_style;
@@ -23,6 +24,7 @@ pub mod reactions;
 pub mod reference;
 pub mod report;
 pub mod simulate;
+pub mod state;
 pub mod statics;
 pub mod study;
 #[cfg(test)]

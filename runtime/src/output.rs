@@ -11,36 +11,12 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use model_spec::{BodyRef, Hexapod, Scene};
-use nalgebra::Vector3;
+use model_spec::{Hexapod, Scene};
 use serde::Serialize;
 
-use crate::reference::{body_parameters, body_position};
-use crate::simulate::{line_length_and_rate, Diagnostics, Observer, Sample, SimulationSettings};
+use crate::simulate::{Diagnostics, Observer, Sample, SimulationSettings};
+use crate::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
 use crate::wind::Wind;
-
-/// The rotation vector (axis times angle, rad, angle in `[0, π]`) of the Euler parameters `p`.
-pub fn rotation_vector(p: &nalgebra::Vector4<f64>) -> Vector3<f64> {
-    let p = if p[0] < 0.0 { -p } else { *p };
-    let e = Vector3::new(p[1], p[2], p[3]);
-    let s = e.norm();
-    if s < 1e-300 {
-        return Vector3::zeros();
-    }
-    let angle = 2.0 * s.atan2(p[0]);
-    e * (angle / s)
-}
-
-/// Length `l_i = |a_i(world) − b_i(world)|` (m) and rate `l̇_i` (m/s) of leg `i` of `hexapod` at
-/// `(q, q̇)`: what the CSV reports and the controller measures.
-pub fn leg_length_and_rate(hexapod: &Hexapod, i: usize, q: &[f64], qd: &[f64]) -> (f64, f64) {
-    line_length_and_rate(
-        q,
-        qd,
-        (hexapod.base, &hexapod.base_points[i]),
-        (BodyRef::Body(hexapod.platform), &hexapod.platform_points[i]),
-    )
-}
 
 /// Writes the trajectory CSV (an [`Observer`]).
 pub struct TrajectoryCsv<W: Write> {
@@ -172,23 +148,4 @@ pub fn write_summary(path: &Path, summary: &Summary<'_>) -> std::io::Result<()> 
 /// The files of an output directory.
 pub fn output_files(dir: &Path) -> (PathBuf, PathBuf) {
     (dir.join("trajectory.csv"), dir.join("summary.json"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use model_spec::kinematics::{from_axis_angle, rotation};
-
-    #[test]
-    fn rotation_vector_inverts_axis_angle() {
-        let axis = Vector3::new(1.0, -2.0, 0.5).normalize();
-        for angle in [1e-9, 0.3, 2.0, 3.1] {
-            let p = from_axis_angle(&axis, angle);
-            let rv = rotation_vector(&p);
-            assert!((rv - axis * angle).norm() < 1e-12, "{angle}: {rv}");
-            // and −p is the same rotation
-            assert!((rotation_vector(&-p) - rv).norm() < 1e-12);
-            assert!((rotation(&p) - rotation(&-p)).norm() < 1e-15);
-        }
-    }
 }

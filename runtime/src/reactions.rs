@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use crate::model::check_size;
 use crate::model::{Model, ModelError};
-use crate::reference::{body_parameters, body_position};
+use crate::state::{body_parameters, body_position};
 
 /// The reaction of one joint on its two bodies (world frame, SI).
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -24,37 +24,13 @@
 //! pivoting; a zero row or a pivot below `(n + m) ε` of the equilibrated matrix is reported as
 //! [`ModelError::Singular`] (fast-cabin's smallest pivot is about 2e-3).
 
-use model_spec::kinematics::{g_matrix, rotation, skew};
-use model_spec::{BodyRef, Joint, Load, Primitive, Scene};
-use nalgebra::{
-    DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, RowSVector, SMatrix, Vector3, Vector4,
-};
+use model_spec::kinematics::{g_matrix, rotation};
+use model_spec::{BodyRef, Joint, Primitive, Scene};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, RowSVector, SMatrix, Vector3, Vector4};
 
-use crate::forces::{add_point_force, add_torque};
+use crate::forces::{add_point_force, apply_load};
 use crate::model::{Layout, Model, ModelError};
-
-/// `B(p, a′) = ∂(A(p) a′)/∂p` (3×4), Haug's closed form. Exact for any `p`, unit or not (`A = E Gᵀ`
-/// is a quadratic form in `p`); `B` is linear in `p`, so `B(ṗ, a′) ṗ` is the quadratic-velocity part
-/// of the acceleration of `A a′`.
-pub fn b_matrix(p: &Vector4<f64>, a: &Vector3<f64>) -> Matrix3x4<f64> {
-    let e = Vector3::new(p[1], p[2], p[3]);
-    let e0_plus_e = Matrix3::identity() * p[0] + skew(&e);
-    let mut b = Matrix3x4::zeros();
-    b.set_column(0, &(e0_plus_e * a));
-    b.fixed_view_mut::<3, 3>(0, 1)
-        .copy_from(&(e * a.transpose() - e0_plus_e * skew(a)));
-    2.0 * b
-}
-
-/// Position `r` of body `body`'s centre of mass in `q` (world, m).
-pub fn body_position(q: &[f64], body: usize) -> Vector3<f64> {
-    Vector3::from_column_slice(&q[7 * body..7 * body + 3])
-}
-
-/// Euler parameters `p` of body `body` in `q` (not normalized).
-pub fn body_parameters(q: &[f64], body: usize) -> Vector4<f64> {
-    Vector4::from_column_slice(&q[7 * body + 3..7 * body + 7])
-}
+use crate::state::{b_matrix, body_parameters, body_position};
 
 /// One side (body i or j) of a joint or force element at a state: ground, or a body's coordinates
 /// and velocities.
@@ -464,14 +440,7 @@ impl Model for ReferenceModel {
             add_point_force(q, actuator.body_j, &actuator.point_j, &-on_i, out);
         }
         for load in &self.scene.loads {
-            match load {
-                Load::Force {
-                    body, point, force, ..
-                } => add_point_force(q, BodyRef::Body(*body), point, force, out),
-                Load::Torque { body, torque, .. } => {
-                    add_torque(q, BodyRef::Body(*body), torque, out)
-                }
-            }
+            apply_load(q, load, out);
         }
     }
 
@@ -520,7 +489,7 @@ mod tests {
     use crate::test_scenes::{body, chain_scene, joint, pendulum, random_state, scene, solve, Rng};
     use crate::test_scenes::{local_point, ALL_JOINTS};
     use model_spec::kinematics::e_matrix;
-    use model_spec::{Actuator, JointKind, Spring};
+    use model_spec::{Actuator, JointKind, Load, Spring};
 
     /// Largest entry of `a − b` relative to the largest of `a` (at least 1).
     fn relative_error(a: &[f64], b: &[f64]) -> f64 {
@@ -585,21 +554,6 @@ mod tests {
                 model.gamma(&q, &qd, 0.0, gamma.as_mut_slice());
                 let err = relative_error(gamma.as_slice(), expected.as_slice());
                 assert!(err < FD_TOLERANCE, "{what:?}: γ off by {err:e}");
-            }
-        }
-    }
-
-    #[test]
-    fn b_matrix_is_the_derivative_of_the_rotated_vector() {
-        let mut rng = Rng::new(3);
-        for _ in 0..10 {
-            let p = 1.3 * rng.unit_parameters();
-            let a = rng.vector3();
-            for c in 0..4 {
-                let mut e = Vector4::zeros();
-                e[c] = 1e-5;
-                let fd = (rotation(&(p + e)) * a - rotation(&(p - e)) * a) / 2e-5;
-                assert!((fd - b_matrix(&p, &a).column(c)).norm() < 1e-9);
             }
         }
     }

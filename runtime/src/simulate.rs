@@ -33,14 +33,14 @@
 
 use std::time::Instant;
 
-use model_spec::{BodyRef, Load, Scene};
-use nalgebra::Vector3;
+use model_spec::{BodyRef, Scene};
 
 use crate::constraint_handling::{
     jacobian_times, max_abs, ConstantInputs, ConstraintHandling, Inputs, MechanismOde,
 };
+use crate::forces::{scene_energy, scene_is_conservative};
 use crate::integrate::{Integrator, Method, Stats, StepError, StepSettings};
-use crate::reference::{b_matrix, body_parameters, body_position};
+use crate::state::{body_parameters, line_length_and_rate, world_point};
 use crate::Model;
 
 /// How to run a simulation.
@@ -286,108 +286,6 @@ pub struct SimulationFailure {
     pub error: SimulationError,
     /// The last good state and the diagnostics up to it.
     pub last_good: RunState,
-}
-
-/// The world position of the body-fixed point `s` (m).
-pub fn world_point(q: &[f64], body: BodyRef, s: &Vector3<f64>) -> Vector3<f64> {
-    match body {
-        BodyRef::Ground => *s,
-        BodyRef::Body(k) => {
-            body_position(q, k) + model_spec::kinematics::rotation(&body_parameters(q, k)) * s
-        }
-    }
-}
-
-/// The world velocity of the body-fixed point `s` (m/s): `ṙ + B(p, s) ṗ`.
-pub fn world_point_velocity(
-    q: &[f64],
-    qd: &[f64],
-    body: BodyRef,
-    s: &Vector3<f64>,
-) -> Vector3<f64> {
-    match body {
-        BodyRef::Ground => Vector3::zeros(),
-        BodyRef::Body(k) => {
-            body_position(qd, k) + b_matrix(&body_parameters(q, k), s) * body_parameters(qd, k)
-        }
-    }
-}
-
-/// Length (m) and rate (m/s) of the line between two body points.
-pub fn line_length_and_rate(
-    q: &[f64],
-    qd: &[f64],
-    (body_i, s_i): (BodyRef, &Vector3<f64>),
-    (body_j, s_j): (BodyRef, &Vector3<f64>),
-) -> (f64, f64) {
-    let d = world_point(q, body_j, s_j) - world_point(q, body_i, s_i);
-    let dd = world_point_velocity(q, qd, body_j, s_j) - world_point_velocity(q, qd, body_i, s_i);
-    let l = d.norm();
-    (l, if l > 0.0 { d.dot(&dd) / l } else { 0.0 })
-}
-
-/// Potential energy of constant actuator forces `u` (N): `−Σ u_i l_i` (a positive force lengthens).
-pub fn actuator_potential(scene: &Scene, q: &[f64], u: &[f64]) -> f64 {
-    scene
-        .actuators
-        .iter()
-        .zip(u)
-        .map(|(a, u)| {
-            let l = (world_point(q, a.body_j, &a.point_j) - world_point(q, a.body_i, &a.point_i))
-                .norm();
-            -u * l
-        })
-        .sum()
-}
-
-/// Whether the scene's own force elements are conservative: no damping and no constant torques.
-pub fn scene_is_conservative(scene: &Scene) -> bool {
-    scene.springs.iter().all(|s| s.damping == 0.0)
-        && scene.loads.iter().all(|l| matches!(l, Load::Force { .. }))
-}
-
-/// Total energy of the scene's force elements and the bodies: kinetic `½ q̇ᵀ M q̇`, gravity `−m gᵀ r`,
-/// springs `½ k (l − l0)²` (cables only when stretched) and constant point loads `−Fᵀ (r + A s)`, J.
-/// `mass_blocks` is a workspace of 16 entries per body.
-pub fn scene_energy<M: Model + ?Sized>(
-    model: &M,
-    scene: &Scene,
-    q: &[f64],
-    qd: &[f64],
-    mass_blocks: &mut [f64],
-) -> (f64, f64) {
-    model.mass_blocks(q, mass_blocks);
-    let mut kinetic = 0.0;
-    let mut potential = 0.0;
-    for (k, body) in scene.bodies.iter().enumerate() {
-        let v = body_position(qd, k);
-        let pd = body_parameters(qd, k);
-        let mut rot = 0.0;
-        for r in 0..4 {
-            for c in 0..4 {
-                rot += pd[r] * mass_blocks[16 * k + 4 * r + c] * pd[c];
-            }
-        }
-        kinetic += 0.5 * (body.mass * v.norm_squared() + rot);
-        potential -= body.mass * scene.gravity.dot(&body_position(q, k));
-    }
-    for s in &scene.springs {
-        let l =
-            (world_point(q, s.body_j, &s.point_j) - world_point(q, s.body_i, &s.point_i)).norm();
-        let stretch = l - s.rest_length;
-        if !s.tension_only || stretch > 0.0 {
-            potential += 0.5 * s.stiffness * stretch * stretch;
-        }
-    }
-    for load in &scene.loads {
-        if let Load::Force {
-            body, point, force, ..
-        } = load
-        {
-            potential -= force.dot(&world_point(q, BodyRef::Body(*body), point));
-        }
-    }
-    (kinetic, kinetic + potential)
 }
 
 /// Values of the tension-only springs' state functions `(l − l0) + (c/k) l̇` (m).
@@ -1082,7 +980,7 @@ mod tests {
     use crate::test_scenes::{body, pendulum, scene};
     use crate::ReferenceModel;
     use model_spec::Spring;
-    use nalgebra::Vector4;
+    use nalgebra::{Vector3, Vector4};
 
     fn tight(method: Method, t_end: f64) -> SimulationSettings {
         SimulationSettings {
@@ -1513,6 +1411,7 @@ mod tests {
 mod fast_cabin_tests {
     use super::*;
     use crate::ReferenceModel;
+    use nalgebra::Vector3;
 
     fn shipped(name: &str) -> Scene {
         let path = model_spec::find_scene(name).expect("shipped scene");

@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 use crate::forces::{add_point_force, add_torque};
 use crate::model::check_size;
 use crate::model::{Model, ModelError};
-use crate::reference::{body_parameters, body_position};
+use crate::state::{body_parameters, body_position};
 
 /// The result of [`static_actuator_forces`].
 #[derive(Clone, Debug, PartialEq)]

@@ -45,9 +45,9 @@
 //! ```
 //! use nalgebra::{Vector3, Vector4};
 //! use runtime::controller::{
-//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Pose, Reference,
-//!     Servo,
+//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Reference, Servo,
 //! };
+//! use runtime::state::Pose;
 //! # fn main() -> Result<(), runtime::controller::ControllerError> {
 //! # let ring = |r: f64, degrees: [f64; 6]| {
 //! #     let point = |d: f64| Vector3::new(r * d.to_radians().cos(), r * d.to_radians().sin(), 0.0);
@@ -117,7 +117,7 @@ use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::random::Rng;
-use crate::reference::{body_parameters, body_position};
+use crate::state::Pose;
 use estimate::{Differentiator, Quadratic};
 
 /// An error from a [`StaticForces`] implementation, passed through.
@@ -127,50 +127,6 @@ pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 /// [`Controller::force`] against the schedule: `1e-9 (1 + |t|)` s.
 fn tolerance(t: f64) -> f64 {
     1e-9 * (1.0 + t.abs())
-}
-
-/// A rigid body's pose: centre of mass in the world frame (m) and Euler parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pose {
-    /// Position of the centre of mass, world frame, m.
-    pub position: Vector3<f64>,
-    /// Euler parameters `(e0, e1, e2, e3)` (unit length; the controller normalizes what it
-    /// predicts).
-    pub orientation: Vector4<f64>,
-}
-
-impl Pose {
-    /// The world frame's pose: origin, identity orientation.
-    pub fn identity() -> Self {
-        Pose {
-            position: Vector3::zeros(),
-            orientation: Vector4::new(1.0, 0.0, 0.0, 0.0),
-        }
-    }
-
-    /// The pose of `body` in the coordinates `q` (the model's layout: 7 per moving body,
-    /// `x y z e0 e1 e2 e3`; the identity for the ground): what the base's tracker observes.
-    pub fn of_body(q: &[f64], body: BodyRef) -> Self {
-        match body {
-            BodyRef::Ground => Pose::identity(),
-            BodyRef::Body(k) => Pose {
-                position: body_position(q, k),
-                orientation: body_parameters(q, k),
-            },
-        }
-    }
-
-    /// The initial pose of `body` in `scene` (the identity for the ground); `None` for an index
-    /// outside the scene's bodies.
-    pub fn initial(scene: &Scene, body: BodyRef) -> Option<Self> {
-        match body {
-            BodyRef::Ground => Some(Pose::identity()),
-            BodyRef::Body(i) => scene.bodies.get(i).map(|b| Pose {
-                position: b.position,
-                orientation: b.orientation,
-            }),
-        }
-    }
 }
 
 /// The feedforward: static actuator forces that hold the platform at its ideal pose.

@@ -25,8 +25,8 @@ use nalgebra::Vector3;
 use crate::constraint_handling::Inputs;
 use crate::experiment::{prepare_experiment, Experiment, ExperimentError};
 use crate::model::Model;
-use crate::reference::{body_parameters, body_position};
 use crate::simulate::{Events, Observer, Sample};
+use crate::state::{body_parameters, body_position};
 
 /// Why an evidence command failed.
 #[derive(Debug, thiserror::Error)]

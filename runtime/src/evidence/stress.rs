@@ -25,7 +25,8 @@ use super::{
 };
 use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::simulate::{simulate, world_point};
+use crate::simulate::simulate;
+use crate::state::world_point;
 use crate::{GeneratedModel, Model, ReferenceModel};
 
 /// How long a case simulates.

@@ -21,7 +21,6 @@
 
 mod adams;
 mod dopri5;
-pub mod linalg;
 mod radau5;
 mod rk4;
 

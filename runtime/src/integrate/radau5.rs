@@ -11,11 +11,11 @@
 //! components; the step follows Gustafsson's predictive controller as in RADAU5. Dense output: the
 //! collocation polynomial.
 
-use super::linalg::DenseLu;
 use super::{
     check_finite, clip_step, error_norm, initial_step, Integrator, OdeSystem, Stats, StepError,
     StepSettings,
 };
+use crate::linalg::{DenseLu, SingularMatrix};
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C: [f64; 3] = [(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0];
@@ -162,7 +162,7 @@ impl Radau5 {
                 e[i * n + j] = -self.jac[i * n + j] + if i == j { gamma0 / h } else { 0.0 };
             }
         }
-        let singular = |c: super::linalg::SingularMatrix| StepError::SingularJacobian {
+        let singular = |c: SingularMatrix| StepError::SingularJacobian {
             t: self.t,
             column: c.column,
         };
