@@ -1,5 +1,5 @@
 //! The paper's experiment (SCENE.md, Runs): a scene's run with its wind and its controller wired
-//! into the simulation loop of [`crate::simulate`].
+//! into the simulation loop of [`crate::sim`].
 //!
 //! - The wind's generalized force ([`Wind::add_generalized_force`], tabulated over the run) is added
 //!   to the applied forces at every right-hand side.
@@ -19,10 +19,9 @@
 use model_spec::settings::Run;
 use model_spec::{BodyRef, Hexapod, Scene};
 
-use crate::constraint_handling::{ConstantInputs, Inputs};
 use crate::controller::{BoxError, Controller, ControllerError};
 use crate::model::{Model, ModelError};
-use crate::simulate::{prepare_run, Events, State};
+use crate::sim::{prepare_run, ConstantInputs, Events, Inputs, State};
 use crate::state::{leg_length_and_rate, Pose};
 use crate::statics::{assemble, static_actuator_forces_held};
 use crate::wind::{Wind, WindError};
@@ -274,7 +273,7 @@ impl Events for ExperimentInputs<'_> {
     }
 }
 
-/// A scene's run, ready for [`crate::simulate::simulate`].
+/// A scene's run, ready for [`crate::sim::simulate`].
 pub struct Experiment<'m> {
     /// The run's name.
     pub name: String,

@@ -8,7 +8,7 @@
 
 pub mod bench;
 pub mod cli;
-pub mod constraint_handling;
+pub mod constraints;
 pub mod controller;
 pub mod evidence;
 pub mod experiment;
@@ -23,7 +23,7 @@ pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod report;
-pub mod simulate;
+pub mod sim;
 pub mod state;
 pub mod statics;
 pub mod study;

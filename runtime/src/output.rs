@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use model_spec::{Hexapod, Scene};
 use serde::Serialize;
 
-use crate::simulate::{Diagnostics, Observer, Sample, SimulationSettings};
+use crate::sim::{Diagnostics, Observer, Sample, SimulationSettings};
 use crate::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
 use crate::wind::Wind;
 

@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::experiment::{prepare_experiment, ExperimentError};
 use crate::integrate::Method;
 use crate::model::Model;
-use crate::simulate::{simulate, Observer, Sample, SimulationSettings};
+use crate::sim::{simulate, Observer, Sample, SimulationSettings};
 
 /// The sampling periods studied, s.
 pub const PERIODS: [f64; 8] = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];

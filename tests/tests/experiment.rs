@@ -11,7 +11,7 @@ use runtime::experiment::prepare_experiment;
 use runtime::integrate::Method;
 use runtime::output::{output_files, write_summary, Summary, TrajectoryCsv};
 use runtime::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
-use runtime::simulate::{simulate, Observer, Sample, SimulationSettings};
+use runtime::sim::{simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
 
 fn scene(name: &str) -> Scene {

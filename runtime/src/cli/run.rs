@@ -15,12 +15,12 @@ use model_spec::settings::Run;
 use model_spec::Scene;
 
 use super::{choose_model, load_scene, CliError, ModelKind};
-use crate::constraint_handling::ConstraintHandling;
+use crate::constraints::ConstraintHandling;
 use crate::experiment::{analyse_divergence, prepare_experiment};
 use crate::integrate::Method;
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
 use crate::report::{self, ReportOptions, RunReport, Verdict, AXES};
-use crate::simulate::{simulate, Observer, Sample, SimulationSettings};
+use crate::sim::{simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]
@@ -223,7 +223,7 @@ fn run_one(
         t_start: experiment.start.t,
     };
     // a summary from the start, so that an interrupted run still says what it was
-    let nothing_yet = crate::simulate::Diagnostics::default();
+    let nothing_yet = crate::sim::Diagnostics::default();
     let running = Summary {
         scene: &scene_of_runs.name,
         run: &run.name,

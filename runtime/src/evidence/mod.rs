@@ -22,10 +22,9 @@ use std::time::{Duration, Instant};
 use model_spec::{BodyRef, Scene};
 use nalgebra::Vector3;
 
-use crate::constraint_handling::Inputs;
 use crate::experiment::{prepare_experiment, Experiment, ExperimentError};
 use crate::model::Model;
-use crate::simulate::{Events, Observer, Sample};
+use crate::sim::{Events, Inputs, Observer, Sample};
 use crate::state::{body_parameters, body_position};
 
 /// Why an evidence command failed.

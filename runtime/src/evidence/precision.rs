@@ -18,10 +18,10 @@ use super::{
     median, pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError,
     PoseRecorder,
 };
-use crate::constraint_handling::ConstraintHandling;
+use crate::constraints::ConstraintHandling;
 use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::simulate::{simulate, SimulationSettings};
+use crate::sim::{simulate, SimulationSettings};
 use crate::{GeneratedModel, Model, ReferenceModel};
 
 /// Largest step of the adaptive methods in the work–precision runs, s.

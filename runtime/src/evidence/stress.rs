@@ -25,7 +25,7 @@ use super::{
 };
 use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::simulate::simulate;
+use crate::sim::simulate;
 use crate::state::world_point;
 use crate::{GeneratedModel, Model, ReferenceModel};
 
@@ -576,7 +576,7 @@ impl StressReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::simulate::SimulationError;
+    use crate::sim::SimulationError;
 
     fn case(name: &str) -> StressCase {
         StressCase::suite()

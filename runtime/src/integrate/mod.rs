@@ -10,7 +10,7 @@
 //! - [`Radau5`]: the 3-stage Radau IIA collocation method (order 5, L-stable) for stiff problems, with a
 //!   simplified Newton iteration and Hairer's embedded error estimate.
 //!
-//! A constrained mechanism becomes such a system through [`crate::constraint_handling`]: either the
+//! A constrained mechanism becomes such a system through [`crate::constraints`] and [`crate::sim::MechanismOde`]: either the
 //! independent coordinates of a partitioning, or the full `(q, q̇)` with a projection that the integrator
 //! calls after every accepted step ([`OdeSystem::project`]).
 //!

@@ -1,0 +1,265 @@
+//! [`Partitioning`]: Haug's generalized coordinate partitioning (see the parent module's
+//! documentation): the split of `q` into dependent and independent coordinates, and the
+//! reconstruction of the dependent ones from the independent ones.
+
+// Index loops over several parallel arrays read closer to the formulas than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
+use super::{
+    dense_jacobian, jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF,
+    VELOCITY_TOLERANCE,
+};
+use crate::integrate::StepError;
+use crate::linalg::{DenseLu, SingularMatrix};
+use crate::Model;
+
+/// Re-partition when Φ_u's pivot ratio falls below this fraction of its value at partition time.
+const REPARTITION_RATIO: f64 = 0.1;
+
+/// A partition of the coordinates and the workspaces of its reconstruction. The ODE state of a
+/// partitioned mechanism is `(v, v̇)`, the independent coordinates and their velocities.
+#[derive(Clone, Debug)]
+pub struct Partitioning {
+    n: usize,
+    m: usize,
+    dependent: Vec<usize>,
+    independent: Vec<usize>,
+    /// Φ_u's pivot ratio at partition time.
+    reference_ratio: f64,
+    /// The full coordinates and velocities of the last reconstruction (the next Newton iteration
+    /// starts from them).
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    phi: Vec<f64>,
+    jac_values: Vec<f64>,
+    jac: Vec<f64>,
+    rows: Vec<f64>,
+    dep_lu: DenseLu,
+    dep_lu_valid: bool,
+    newton_iterations: usize,
+}
+
+impl Partitioning {
+    /// The partition of `model` at `q` (time `t`), chosen by [`Partitioning::repartition`].
+    pub fn new<M: Model + ?Sized>(model: &M, q: &[f64], t: f64) -> Result<Self, StepError> {
+        let layout = model.layout();
+        let (n, m) = (layout.coordinates(), layout.constraints());
+        let mut partitioning = Partitioning {
+            n,
+            m,
+            dependent: Vec::new(),
+            independent: (0..n).collect(),
+            reference_ratio: 1.0,
+            q: q.to_vec(),
+            qd: vec![0.0; n],
+            phi: vec![0.0; m],
+            jac_values: vec![0.0; model.jacobian_pattern().len()],
+            jac: vec![0.0; m * n],
+            rows: vec![0.0; m],
+            dep_lu: DenseLu::new(m),
+            dep_lu_valid: false,
+            newton_iterations: 0,
+        };
+        partitioning.repartition(model, q, t)?;
+        Ok(partitioning)
+    }
+
+    /// Independent coordinates (indices into `q`).
+    pub fn independent(&self) -> &[usize] {
+        &self.independent
+    }
+
+    /// Length of the ODE state, `2 (n − m)`.
+    pub fn state_len(&self) -> usize {
+        2 * self.independent.len()
+    }
+
+    /// The ODE state `(v, v̇)` of the full `(q, q̇)`.
+    pub fn state_of(&self, q: &[f64], qd: &[f64], y: &mut [f64]) {
+        let k = self.independent.len();
+        for (i, &c) in self.independent.iter().enumerate() {
+            y[i] = q[c];
+            y[k + i] = qd[c];
+        }
+    }
+
+    /// The full coordinates and velocities of the last [`Partitioning::reconstruct`].
+    pub fn coordinates(&self) -> (&[f64], &[f64]) {
+        (&self.q, &self.qd)
+    }
+
+    /// The ODE derivative `(v̇, v̈)` from the accelerations `q̈` at the last reconstruction.
+    pub fn derivative(&self, qdd: &[f64], dy: &mut [f64]) {
+        let k = self.independent.len();
+        for (i, &c) in self.independent.iter().enumerate() {
+            dy[i] = self.qd[c];
+            dy[k + i] = qdd[c];
+        }
+    }
+
+    /// Newton iterations on the dependent coordinates so far.
+    pub fn newton_iterations(&self) -> usize {
+        self.newton_iterations
+    }
+
+    /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u).
+    pub fn needs_repartition(&self) -> bool {
+        if !self.dep_lu_valid {
+            return false;
+        }
+        let (lo, hi) = self.dep_lu.pivot_range();
+        lo / hi < REPARTITION_RATIO * self.reference_ratio
+    }
+
+    /// Chooses the dependent coordinates as the pivot columns of a full-pivoting LU of Φ_q(q).
+    pub fn repartition<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        q: &[f64],
+        t: f64,
+    ) -> Result<(), StepError> {
+        let (n, m) = (self.n, self.m);
+        dense_jacobian(model, q, t, &mut self.jac_values, &mut self.jac);
+        let a = &mut self.jac;
+        let mut cols: Vec<usize> = (0..n).collect();
+        let mut biggest = 0.0f64;
+        for k in 0..m {
+            let (mut br, mut bc, mut bv) = (k, k, 0.0f64);
+            for r in k..m {
+                for c in k..n {
+                    let v = a[r * n + cols[c]].abs();
+                    if v > bv {
+                        (br, bc, bv) = (r, c, v);
+                    }
+                }
+            }
+            biggest = biggest.max(bv);
+            if bv <= 1e-12 * biggest || bv == 0.0 {
+                return Err(StepError::SingularJacobian { t, column: k });
+            }
+            if br != k {
+                for c in 0..n {
+                    a.swap(k * n + c, br * n + c);
+                }
+            }
+            cols.swap(k, bc);
+            let pivot = a[k * n + cols[k]];
+            for r in k + 1..m {
+                let f = a[r * n + cols[k]] / pivot;
+                if f != 0.0 {
+                    for c in k..n {
+                        let col = cols[c];
+                        a[r * n + col] -= f * a[k * n + col];
+                    }
+                }
+            }
+        }
+        let mut dependent = cols[..m].to_vec();
+        let mut independent = cols[m..].to_vec();
+        dependent.sort_unstable();
+        independent.sort_unstable();
+        self.dependent = dependent;
+        self.independent = independent;
+        self.reference_ratio = 1.0;
+        self.q.copy_from_slice(q);
+        self.factor_dependent(model, t)?;
+        let (lo, hi) = self.dep_lu.pivot_range();
+        self.reference_ratio = lo / hi;
+        Ok(())
+    }
+
+    /// Factors Φ_u at `self.q`.
+    fn factor_dependent<M: Model + ?Sized>(&mut self, model: &M, t: f64) -> Result<(), StepError> {
+        dense_jacobian(model, &self.q, t, &mut self.jac_values, &mut self.jac);
+        let m = self.m;
+        let mat = self.dep_lu.matrix_mut();
+        for r in 0..m {
+            for (j, &c) in self.dependent.iter().enumerate() {
+                mat[r * m + j] = self.jac[r * self.n + c];
+            }
+        }
+        self.dep_lu
+            .factor()
+            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })?;
+        self.dep_lu_valid = true;
+        Ok(())
+    }
+
+    /// Solves for the dependent coordinates and velocities given the independent ones in `y`
+    /// (chord iterations with the last Φ_u factorization, refreshed when they contract slowly);
+    /// the result is in [`Partitioning::coordinates`].
+    pub fn reconstruct<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        t: f64,
+        y: &[f64],
+    ) -> Result<(), StepError> {
+        let k = self.independent.len();
+        for (i, &c) in self.independent.iter().enumerate() {
+            self.q[c] = y[i];
+            self.qd[c] = y[k + i];
+        }
+        // positions
+        let mut previous = f64::INFINITY;
+        let mut refreshed = false;
+        for iteration in 0..=MAX_NEWTON {
+            model.constraints(&self.q, t, &mut self.phi);
+            let residual = self.phi.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if !residual.is_finite() {
+                return Err(StepError::NonFinite { t });
+            }
+            if residual <= POSITION_TOLERANCE {
+                break;
+            }
+            if iteration == MAX_NEWTON {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            if !self.dep_lu_valid || (residual > 0.1 * previous && !refreshed) {
+                self.factor_dependent(model, t)?;
+                refreshed = true;
+            }
+            previous = residual;
+            self.dep_lu.solve(&mut self.phi);
+            for (j, &c) in self.dependent.iter().enumerate() {
+                self.q[c] -= self.phi[j];
+            }
+            self.newton_iterations += 1;
+            if max_abs(&self.phi) <= ROUNDOFF * (1.0 + max_abs(&self.q)) {
+                break;
+            }
+        }
+        // velocities: Φ_u u̇ = −Φ_v v̇, refined against the exact Φ_q
+        model.jacobian_values(&self.q, t, &mut self.jac_values);
+        let scale = 1.0 + self.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut refreshed = false;
+        let mut previous = f64::INFINITY;
+        for iteration in 0..=MAX_NEWTON {
+            jacobian_times(model, &self.jac_values, &self.qd, &mut self.rows);
+            let residual = self.rows.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if residual <= VELOCITY_TOLERANCE * scale {
+                break;
+            }
+            if iteration == MAX_NEWTON || !residual.is_finite() {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            if residual > 0.1 * previous && !refreshed {
+                self.factor_dependent(model, t)?;
+                refreshed = true;
+            }
+            previous = residual;
+            self.dep_lu.solve(&mut self.rows);
+            for (j, &c) in self.dependent.iter().enumerate() {
+                self.qd[c] -= self.rows[j];
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,158 @@
+//! [`Projector`]: the projection of a state onto the constraint manifold, positions then velocities
+//! (see the parent module's documentation for where the simulation uses it).
+
+use super::{
+    jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, VELOCITY_TOLERANCE,
+};
+use crate::integrate::StepError;
+use crate::linalg::{DenseLu, SingularMatrix};
+use crate::Model;
+
+/// Gauss–Newton projection onto the constraint manifold: positions by minimum-norm corrections
+/// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
+/// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`, refined until
+/// `‖Φ_q q̇‖∞ ≤` [`VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)`. The `m × m` normal matrix is formed from the
+/// sparse entries of Φ_q; its dense LU (`m³/3` flops) is kept from one projection to the next and
+/// refreshed only when an iteration contracts by less than 10 (the corrections stay on the manifold;
+/// with a slightly old matrix they are minimum-norm only to first order).
+#[derive(Clone, Debug)]
+pub struct Projector {
+    phi: Vec<f64>,
+    jac_values: Vec<f64>,
+    /// `(index into Φ_q Φ_qᵀ, entry k, entry l)` for every pair of Φ_q entries in one column.
+    products: Vec<(usize, usize, usize)>,
+    rows: Vec<f64>,
+    correction: Vec<f64>,
+    normal_lu: DenseLu,
+    /// Whether `normal_lu` holds a factorization (of a nearby state: the iterations refresh it when
+    /// they contract slowly).
+    factored: bool,
+    newton_iterations: usize,
+}
+
+impl Projector {
+    /// Workspace for `model`.
+    pub fn new<M: Model + ?Sized>(model: &M) -> Self {
+        let layout = model.layout();
+        let (n, m) = (layout.coordinates(), layout.constraints());
+        // the products of Φ_q's entries that share a column, summed into (Φ_q Φ_qᵀ)[r][s]
+        let pattern = model.jacobian_pattern();
+        let mut by_column: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        for (k, &(r, c)) in pattern.iter().enumerate() {
+            by_column[c].push((r, k));
+        }
+        let mut products = Vec::new();
+        for entries in &by_column {
+            for &(r, k) in entries {
+                for &(s, l) in entries {
+                    products.push((r * m + s, k, l));
+                }
+            }
+        }
+        Projector {
+            phi: vec![0.0; m],
+            jac_values: vec![0.0; pattern.len()],
+            products,
+            rows: vec![0.0; m],
+            correction: vec![0.0; n],
+            normal_lu: DenseLu::new(m),
+            factored: false,
+            newton_iterations: 0,
+        }
+    }
+
+    /// Gauss–Newton iterations so far.
+    pub fn newton_iterations(&self) -> usize {
+        self.newton_iterations
+    }
+
+    /// Projects `q` onto `Φ(q, t) = 0` and `q̇` onto `Φ_q q̇ = 0`, in place.
+    pub fn project<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> Result<(), StepError> {
+        let mut previous = f64::INFINITY;
+        for iteration in 0..=MAX_NEWTON {
+            model.constraints(q, t, &mut self.phi);
+            let residual = max_abs(&self.phi);
+            if !residual.is_finite() {
+                return Err(StepError::NonFinite { t });
+            }
+            if residual <= POSITION_TOLERANCE {
+                break;
+            }
+            if iteration == MAX_NEWTON {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            model.jacobian_values(q, t, &mut self.jac_values);
+            if !self.factored || residual > 0.1 * previous {
+                self.factor_normal(t)?;
+            }
+            previous = residual;
+            self.normal_lu.solve(&mut self.phi);
+            self.correction.fill(0.0);
+            for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
+                self.correction[c] += v * self.phi[r];
+            }
+            for (q, dq) in q.iter_mut().zip(&self.correction) {
+                *q -= dq;
+            }
+            self.newton_iterations += 1;
+            if max_abs(&self.correction) <= ROUNDOFF * (1.0 + max_abs(q)) {
+                break;
+            }
+        }
+        // velocities against the exact Φ_q at the corrected positions
+        model.jacobian_values(q, t, &mut self.jac_values);
+        if !self.factored {
+            self.factor_normal(t)?;
+        }
+        let scale = 1.0 + max_abs(qd);
+        let mut previous = f64::INFINITY;
+        for iteration in 0..=MAX_NEWTON {
+            jacobian_times(model, &self.jac_values, qd, &mut self.rows);
+            let residual = max_abs(&self.rows);
+            if residual <= VELOCITY_TOLERANCE * scale {
+                break;
+            }
+            if iteration == MAX_NEWTON || !residual.is_finite() {
+                return Err(StepError::ConstraintNewton {
+                    t,
+                    iterations: iteration,
+                    residual,
+                });
+            }
+            if residual > 0.1 * previous {
+                self.factor_normal(t)?;
+            }
+            previous = residual;
+            self.normal_lu.solve(&mut self.rows);
+            for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
+                qd[c] -= v * self.rows[r];
+            }
+        }
+        Ok(())
+    }
+
+    /// Factors `Φ_q Φ_qᵀ`, formed from the sparse entries in `jac_values`.
+    fn factor_normal(&mut self, t: f64) -> Result<(), StepError> {
+        let a = self.normal_lu.matrix_mut();
+        a.fill(0.0);
+        for &(index, k, l) in &self.products {
+            a[index] += self.jac_values[k] * self.jac_values[l];
+        }
+        self.factored = false;
+        self.normal_lu
+            .factor()
+            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })?;
+        self.factored = true;
+        Ok(())
+    }
+}

@@ -1,0 +1,34 @@
+//! [`SimulationSettings`]: how a run is integrated.
+
+use crate::constraints::ConstraintHandling;
+use crate::integrate::{Method, StepSettings};
+
+/// How to run a simulation.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct SimulationSettings {
+    /// Integrator. Default [`Method::Dopri5`].
+    pub method: Method,
+    /// Tolerances and step limits. Default [`StepSettings::default`] (rtol 1e-8, atol 1e-10, max step 0.1 s).
+    pub step: StepSettings,
+    /// Constraint handling. Default [`ConstraintHandling::Partitioning`].
+    pub handling: ConstraintHandling,
+    /// End time, s. Default 1 s.
+    pub t_end: f64,
+    /// Interval of the output samples, s. Default 0.02 s.
+    pub output_interval: f64,
+    /// Width of the bracket a state event is located to, s. Default 1e-10 s.
+    pub event_tolerance: f64,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings {
+            method: Method::Dopri5,
+            step: StepSettings::default(),
+            handling: ConstraintHandling::Partitioning,
+            t_end: 1.0,
+            output_interval: 0.02,
+            event_tolerance: 1e-10,
+        }
+    }
+}

@@ -1,0 +1,522 @@
+//! The loop: [`simulate`] drives a `Simulation`, a small state machine with one method per concern
+//! (after Hairer's drivers): set-up, start, known-time events, restart, one step (with the location
+//! of state events on it and the samples of a step that stands), the last sample. Every error ends
+//! the run through the one conversion in [`simulate`], which pairs it with the last good state the
+//! loop keeps in its [`RunState`].
+
+use std::time::Instant;
+
+use model_spec::Scene;
+
+use crate::constraints::{ConstraintHandling, Projector};
+use crate::forces::scene_is_conservative;
+use crate::integrate::{Integrator, Stats, StepError};
+use crate::Model;
+
+use super::diagnostics::{Diagnostics, EnergyDrift, Monitor, StateEvent};
+use super::inputs::Events;
+use super::observer::{Observer, Sample};
+use super::ode::MechanismOde;
+use super::outcome::{RunState, SimulationError, SimulationFailure};
+use super::settings::SimulationSettings;
+use super::setup::State;
+use super::state_events::{evaluate_functions, locate_root, sign, Crossing, StateFunctions};
+
+/// Simulates `model` (built from `scene`) from `start` to `settings.t_end`, with the run's
+/// inputs and events `events`, handing output samples to `observer`. The initial state is first
+/// projected onto the constraints (positions and velocities). On failure the error names the time and
+/// the reason and carries the last good state; everything handed to the observer is finite.
+pub fn simulate<M: Model + ?Sized>(
+    model: &M,
+    scene: &Scene,
+    events: &mut dyn Events,
+    start: &State,
+    settings: &SimulationSettings,
+    observer: &mut dyn Observer,
+) -> Result<RunState, Box<SimulationFailure>> {
+    let wall = Instant::now();
+    let mut reached = RunState {
+        state: start.clone(),
+        diagnostics: Diagnostics::start(scene, start.t),
+    };
+    let result = Simulation::new(model, scene, events, settings, observer, &mut reached)
+        .and_then(Simulation::run);
+    reached.diagnostics.wall_time_s = wall.elapsed().as_secs_f64();
+    match result {
+        Ok(()) => Ok(reached),
+        Err(error) => Err(Box::new(SimulationFailure {
+            error,
+            last_good: reached,
+        })),
+    }
+}
+
+/// One run in progress: the ODE and its integrator, the last good state (in `reached`), the state
+/// functions, the output grid and the workspaces between them.
+struct Simulation<'s, M: Model + ?Sized, E: Events + ?Sized> {
+    model: &'s M,
+    scene: &'s Scene,
+    settings: SimulationSettings,
+    observer: &'s mut dyn Observer,
+    /// The last good state and the diagnostics up to it: what a failure reports.
+    reached: &'s mut RunState,
+    ode: MechanismOde<'s, M, E>,
+    integrator: Box<dyn Integrator>,
+    /// Projects the initial state, the state after events and the samples of a projected run.
+    projector: Projector,
+    monitor: Monitor,
+    functions: StateFunctions,
+    /// Whether the integrator restarts before the next step (an event was applied, the partition
+    /// degraded).
+    restart: bool,
+    /// Start time, s: the output grid is `t0 + k · interval`.
+    t0: f64,
+    /// Index `k` of the next output sample on the grid.
+    sample_index: u64,
+    /// ODE states: for (re)starts, before the step being judged, the dense output.
+    y: Vec<f64>,
+    y_before: Vec<f64>,
+    y_dense: Vec<f64>,
+    /// The full state at a trial point (a step end, a root iteration).
+    q_tmp: Vec<f64>,
+    qd_tmp: Vec<f64>,
+    /// The state of the output sample being written (kept apart from the last good state).
+    sample_q: Vec<f64>,
+    sample_qd: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
+    /// Checks the settings, projects the initial state in `reached` onto the constraints and
+    /// builds the ODE and its integrator.
+    fn new(
+        model: &'s M,
+        scene: &'s Scene,
+        events: &'s mut E,
+        settings: &SimulationSettings,
+        observer: &'s mut dyn Observer,
+        reached: &'s mut RunState,
+    ) -> Result<Self, SimulationError> {
+        let t0 = reached.state.t;
+        if !(settings.t_end > t0 && settings.output_interval > 0.0) {
+            return Err(SimulationError::Settings(format!(
+                "need t_end > t0 ({} > {t0}) and a positive output interval ({})",
+                settings.t_end, settings.output_interval
+            )));
+        }
+        let not_started = |source| step_error(t0, &Stats::default(), source);
+        let mut projector = Projector::new(model);
+        let State { q, qd, .. } = &mut reached.state;
+        projector.project(model, t0, q, qd).map_err(not_started)?;
+        let functions = StateFunctions::new(scene, &*events, (t0, q, qd));
+        let ode =
+            MechanismOde::new(model, events, settings.handling, q, t0).map_err(not_started)?;
+        let dim = ode.state_len();
+        let n = model.layout().coordinates();
+        Ok(Simulation {
+            model,
+            scene,
+            settings: *settings,
+            observer,
+            reached,
+            ode,
+            integrator: settings.method.build(dim, settings.step),
+            projector,
+            monitor: Monitor::new(model),
+            functions,
+            restart: false,
+            t0,
+            sample_index: 1,
+            y: vec![0.0; dim],
+            y_before: vec![0.0; dim],
+            y_dense: vec![0.0; dim],
+            q_tmp: vec![0.0; n],
+            qd_tmp: vec![0.0; n],
+            sample_q: vec![0.0; n],
+            sample_qd: vec![0.0; n],
+            u: vec![0.0; model.layout().actuators()],
+        })
+    }
+
+    /// Runs to the end time; whatever happens, the integrator's counters go into the diagnostics.
+    fn run(mut self) -> Result<(), SimulationError> {
+        let result = self.drive();
+        self.reached.diagnostics.integrator = *self.integrator.stats();
+        result
+    }
+
+    /// Start, then events, restarts and steps until `t_end`, then the last sample.
+    fn drive(&mut self) -> Result<(), SimulationError> {
+        self.start()?;
+        let t_end = self.settings.t_end;
+        loop {
+            self.apply_due_time_events()?;
+            if self.restart && self.t() < t_end {
+                self.restart()?;
+            }
+            self.restart = false;
+            if self.t() >= t_end {
+                break;
+            }
+            self.step()?;
+        }
+        self.final_sample()?;
+        self.reached.diagnostics.constraint_newton_iterations = self.newton_iterations();
+        Ok(())
+    }
+
+    /// Time of the last good state, s.
+    fn t(&self) -> f64 {
+        self.reached.state.t
+    }
+
+    fn newton_iterations(&self) -> usize {
+        self.ode.newton_iterations() + self.projector.newton_iterations()
+    }
+
+    /// A step error at `t` with the integrator's counters.
+    fn step_error(&self, t: f64, source: StepError) -> SimulationError {
+        step_error(t, self.integrator.stats(), source)
+    }
+
+    /// Starts the integrator, takes the initial diagnostics and energy, emits the first sample.
+    fn start(&mut self) -> Result<(), SimulationError> {
+        let t0 = self.t0;
+        let State { q, qd, .. } = &self.reached.state;
+        self.ode.state_of(q, qd, &mut self.y);
+        let started = self.integrator.start(&mut self.ode, t0, &self.y);
+        started.map_err(|e| self.step_error(t0, e))?;
+        let conservative = scene_is_conservative(self.scene)
+            && self
+                .ode
+                .inputs()
+                .potential(self.scene, &self.reached.state.q)
+                .is_some();
+        self.reached.diagnostics.conservative = conservative;
+        let (_, energy) = self.check(t0, false);
+        if conservative {
+            self.reached.diagnostics.energy = Some(EnergyDrift {
+                initial: energy,
+                max_drift: 0.0,
+                relative_drift: 0.0,
+            });
+        }
+        self.sample_q.copy_from_slice(&self.reached.state.q);
+        self.sample_qd.copy_from_slice(&self.reached.state.qd);
+        self.emit(t0)
+    }
+
+    /// Applies the known-time events due at the current time (the start included), each once.
+    fn apply_due_time_events(&mut self) -> Result<(), SimulationError> {
+        let t = self.t();
+        let mut due = 0;
+        while t < self.settings.t_end
+            && self
+                .ode
+                .inputs()
+                .next_time_event(t)
+                .is_some_and(|te| te <= t)
+        {
+            due += 1;
+            let applied = if due > 100 {
+                Err(
+                    "next_time_event keeps returning the same time: the event is never consumed"
+                        .to_string(),
+                )
+            } else {
+                let State { q, qd, .. } = &mut self.reached.state;
+                self.ode.inputs_mut().apply_time_event(t, q, qd)
+            };
+            applied.map_err(|message| SimulationError::Event { t, message })?;
+            self.reached.diagnostics.time_events += 1;
+            self.restart = true;
+        }
+        Ok(())
+    }
+
+    /// Restarts the integrator at the current state: projected onto the constraints first (an
+    /// event may have moved it off them), re-partitioned when the partition degraded (then a full
+    /// start, else a restart that may keep what describes the system).
+    fn restart(&mut self) -> Result<(), SimulationError> {
+        let t = self.t();
+        let State { q, qd, .. } = &mut self.reached.state;
+        let projected = self.projector.project(self.model, t, q, qd);
+        projected.map_err(|e| self.step_error(t, e))?;
+        let repartitioned = self.ode.needs_repartition();
+        if repartitioned {
+            let partitioned = self.ode.repartition(&self.reached.state.q, t);
+            partitioned.map_err(|e| self.step_error(t, e))?;
+            self.reached.diagnostics.repartitions += 1;
+        }
+        let State { q, qd, .. } = &self.reached.state;
+        self.ode.state_of(q, qd, &mut self.y);
+        let started = if repartitioned {
+            self.integrator.start(&mut self.ode, t, &self.y)
+        } else {
+            self.integrator.restart(&mut self.ode, t, &self.y)
+        };
+        started.map_err(|e| self.step_error(t, e))?;
+        self.reached.diagnostics.restarts += 1;
+        let State { q, qd, .. } = &self.reached.state;
+        self.functions
+            .restart(self.scene, self.ode.inputs(), (t, q, qd));
+        Ok(())
+    }
+
+    /// One step towards the next stop (the end, the next time event, a pending root). A step over
+    /// a state function's sign change is discarded and re-integrated up to the root; one that
+    /// stands emits its samples and becomes the last good state.
+    fn step(&mut self) -> Result<(), SimulationError> {
+        let t = self.t();
+        let mut t_stop = self.settings.t_end;
+        if let Some(te) = self.ode.inputs().next_time_event(t) {
+            if te > t && te < t_stop {
+                t_stop = te;
+            }
+        }
+        if let Some(pending) = self.functions.pending {
+            t_stop = t_stop.min(pending.t);
+        }
+        let t_before = self.integrator.t();
+        self.y_before.copy_from_slice(self.integrator.y());
+        let stepped = self.integrator.step(&mut self.ode, t_stop);
+        stepped.map_err(|e| self.step_error(t_before, e))?;
+        let t_new = self.integrator.t();
+        let full = self.ode.full_state(
+            t_new,
+            self.integrator.y(),
+            &mut self.q_tmp,
+            &mut self.qd_tmp,
+        );
+        full.map_err(|e| self.step_error(t_new, e))?;
+        if !self.q_tmp.iter().chain(&self.qd_tmp).all(|v| v.is_finite()) {
+            return Err(self.step_error(t_new, StepError::NonFinite { t: t_new }));
+        }
+        if let Some(crossing) = self.earliest_crossing(t_before, t_new)? {
+            if t_new - crossing.t > self.settings.event_tolerance {
+                // discard the step: re-integrate from its start up to the root
+                self.functions.pending = Some(crossing);
+                let restarted = self
+                    .integrator
+                    .restart(&mut self.ode, t_before, &self.y_before);
+                restarted.map_err(|e| self.step_error(t_before, e))?;
+                self.reached.diagnostics.restarts += 1;
+                return Ok(());
+            }
+            // the root is at the step end
+            self.functions.pending = Some(Crossing {
+                t: t_new,
+                ..crossing
+            });
+        }
+        self.emit_samples(t_new)?;
+        self.accept(t_new)
+    }
+
+    /// The earliest sign change of a state function over the step `[t_before, t_new]` (whose end
+    /// state is in `q_tmp`, `qd_tmp`), other than the one the step was aimed at, located on the
+    /// step's dense output.
+    fn earliest_crossing(
+        &mut self,
+        t_before: f64,
+        t_new: f64,
+    ) -> Result<Option<Crossing>, SimulationError> {
+        let functions = &mut self.functions;
+        let landed_on_root = matches!(functions.pending, Some(p) if p.t == t_new);
+        let cables = functions.cables();
+        evaluate_functions(
+            cables,
+            self.scene,
+            self.ode.inputs(),
+            (t_new, &self.q_tmp, &self.qd_tmp),
+            &mut functions.g_new,
+        );
+        let mut earliest: Option<Crossing> = None;
+        for i in 0..functions.g.len() {
+            let s_new = sign(functions.g_new[i]);
+            if functions.side[i] == 0 {
+                functions.side[i] = s_new;
+                continue;
+            }
+            let aimed = landed_on_root && functions.pending.map(|p| p.index) == Some(i);
+            if s_new == 0 || s_new == functions.side[i] || aimed {
+                continue;
+            }
+            let (scene, integrator) = (self.scene, &self.integrator);
+            let (ode, y_dense) = (&mut self.ode, &mut self.y_dense);
+            let (q, qd, g) = (&mut self.q_tmp, &mut self.qd_tmp, &mut functions.g_trial);
+            let root = locate_root(
+                self.settings.event_tolerance,
+                (t_before, functions.g[i]),
+                (t_new, functions.g_new[i]),
+                |c| {
+                    integrator.interpolate(c, y_dense);
+                    ode.full_state(c, y_dense, q, qd)?;
+                    evaluate_functions(cables, scene, ode.inputs(), (c, q, qd), g);
+                    Ok(g[i])
+                },
+            )
+            .map_err(|e| step_error(t_new, self.integrator.stats(), e))?;
+            if earliest.is_none_or(|e| root < e.t) {
+                earliest = Some(Crossing {
+                    index: i,
+                    t: root,
+                    side: s_new,
+                });
+            }
+        }
+        Ok(earliest)
+    }
+
+    /// Emits the output samples inside the step that ended at `t_new`, from its dense output.
+    fn emit_samples(&mut self, t_new: f64) -> Result<(), SimulationError> {
+        let interval = self.settings.output_interval;
+        while self.sample_time(self.sample_index) <= t_new + 1e-9 * interval {
+            let ts = self.sample_time(self.sample_index).min(t_new);
+            if ts > self.settings.t_end {
+                break;
+            }
+            self.integrator.interpolate(ts, &mut self.y_dense);
+            let mut sampled =
+                self.ode
+                    .full_state(ts, &self.y_dense, &mut self.sample_q, &mut self.sample_qd);
+            if self.settings.handling == ConstraintHandling::Projection && sampled.is_ok() {
+                // the interpolant between projected step ends is off the manifold by about the
+                // tolerance: samples are projected as the step ends are
+                sampled =
+                    self.projector
+                        .project(self.model, ts, &mut self.sample_q, &mut self.sample_qd);
+            }
+            sampled.map_err(|e| self.step_error(ts, e))?;
+            self.emit(ts)?;
+            self.sample_index += 1;
+        }
+        Ok(())
+    }
+
+    /// The step that ended at `t_new` stands: its end state, checked, becomes the last good one,
+    /// and a state event found at its end is applied.
+    fn accept(&mut self, t_new: f64) -> Result<(), SimulationError> {
+        let full = self.ode.full_state(
+            t_new,
+            self.integrator.y(),
+            &mut self.sample_q,
+            &mut self.sample_qd,
+        );
+        full.map_err(|e| self.step_error(t_new, e))?;
+        let (_, energy) = self.check(t_new, true);
+        if !energy.is_finite() {
+            return Err(self.step_error(t_new, StepError::NonFinite { t: t_new }));
+        }
+        self.reached.state.q.copy_from_slice(&self.sample_q);
+        self.reached.state.qd.copy_from_slice(&self.sample_qd);
+        self.reached.state.t = t_new;
+        self.reached.diagnostics.t_final = t_new;
+        self.reached.diagnostics.constraint_newton_iterations = self.newton_iterations();
+        self.apply_state_event(t_new)?;
+        self.restart |= self.ode.needs_repartition();
+        let functions = &mut self.functions;
+        functions.g.copy_from_slice(&functions.g_new);
+        Ok(())
+    }
+
+    /// Applies the pending state event when its root is the last good state's time `t`.
+    fn apply_state_event(&mut self, t: f64) -> Result<(), SimulationError> {
+        let Some(crossing) = self.functions.pending.filter(|p| p.t == t) else {
+            return Ok(());
+        };
+        self.functions.side[crossing.index] = crossing.side;
+        let cables = self.functions.cables();
+        let applied = if crossing.index >= cables {
+            let State { q, qd, .. } = &mut self.reached.state;
+            self.ode
+                .inputs_mut()
+                .apply_state_event(crossing.index - cables, t, q, qd)
+        } else {
+            Ok(())
+        };
+        self.reached.diagnostics.state_events.push(StateEvent {
+            t,
+            name: self.functions.name(self.scene, crossing.index),
+            rising: crossing.side > 0,
+        });
+        self.functions.pending = None;
+        self.restart = true;
+        applied.map_err(|message| SimulationError::Event { t, message })
+    }
+
+    /// A final sample at `t_end` when the grid missed it.
+    fn final_sample(&mut self) -> Result<(), SimulationError> {
+        let t_end = self.settings.t_end;
+        let last_sample = self.sample_time(self.sample_index - 1);
+        if t_end - last_sample > 1e-9 * self.settings.output_interval {
+            self.sample_q.copy_from_slice(&self.reached.state.q);
+            self.sample_qd.copy_from_slice(&self.reached.state.qd);
+            self.emit(t_end)?;
+        }
+        Ok(())
+    }
+
+    /// Time of output sample `k`, s.
+    fn sample_time(&self, k: u64) -> f64 {
+        self.t0 + k as f64 * self.settings.output_interval
+    }
+
+    /// Measures the last good state (or, with `sample`, the sample state) into the diagnostics;
+    /// returns (‖Φ‖∞, energy).
+    fn check(&mut self, t: f64, sample: bool) -> (f64, f64) {
+        let (q, qd) = if sample {
+            (&self.sample_q, &self.sample_qd)
+        } else {
+            (&self.reached.state.q, &self.reached.state.qd)
+        };
+        self.monitor.check(
+            self.model,
+            self.scene,
+            self.ode.inputs(),
+            &mut self.reached.diagnostics,
+            (t, q, qd),
+        )
+    }
+
+    /// Writes the sample state (`sample_q`, `sample_qd`) at `t` unless something in it is not
+    /// finite.
+    fn emit(&mut self, t: f64) -> Result<(), SimulationError> {
+        let (residual, energy) = self.check(t, true);
+        let forces =
+            self.ode
+                .inputs_mut()
+                .actuator_forces(t, &self.sample_q, &self.sample_qd, &mut self.u);
+        forces.map_err(|message| self.step_error(t, StepError::Inputs { t, message }))?;
+        let finite = [residual, energy]
+            .iter()
+            .chain(&self.sample_q)
+            .chain(&self.sample_qd)
+            .chain(&self.u)
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(self.step_error(t, StepError::NonFinite { t }));
+        }
+        let sample = Sample {
+            t,
+            q: &self.sample_q,
+            qd: &self.sample_qd,
+            u: &self.u,
+            constraint_residual: residual,
+            energy,
+        };
+        self.observer
+            .sample(&sample)
+            .map_err(|source| SimulationError::Output { t, source })
+    }
+}
+
+/// A [`SimulationError::Step`] at `t` after the counts of `stats`.
+fn step_error(t: f64, stats: &Stats, source: StepError) -> SimulationError {
+    SimulationError::Step {
+        t,
+        steps: stats.accepted,
+        rhs_evaluations: stats.rhs_evaluations,
+        source,
+    }
+}
