@@ -9,9 +9,8 @@
 pub mod bench;
 pub mod cli;
 pub mod constraints;
-pub mod controller;
+pub mod control;
 pub mod evidence;
-pub mod experiment;
 pub mod forces;
 pub mod generated_model;
 pub mod integrate;
@@ -19,7 +18,6 @@ pub mod linalg;
 pub mod model;
 pub mod output;
 pub mod plot_style;
-pub mod random;
 pub mod reactions;
 pub mod reference;
 pub mod report;
@@ -29,7 +27,6 @@ pub mod statics;
 pub mod study;
 #[cfg(test)]
 mod test_scenes;
-pub mod wind;
 
 pub use generated_model::GeneratedModel;
 pub use model::{Layout, Model, ModelError};

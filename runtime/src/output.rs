@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use model_spec::{Hexapod, Scene};
 use serde::Serialize;
 
+use crate::control::wind::Wind;
 use crate::sim::{Diagnostics, Observer, Sample, SimulationSettings};
 use crate::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
-use crate::wind::Wind;
 
 /// Writes the trajectory CSV (an [`Observer`]).
 pub struct TrajectoryCsv<W: Write> {

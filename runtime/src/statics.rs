@@ -8,17 +8,20 @@
 //! acceleration `ω̇′ = 2 G p̈` (rad/s², exact at rest and for unit `p`) with equal weights, i.e. an
 //! angular acceleration counts as the linear acceleration of a point 1 m from the centre of mass.
 //! Euler-parameter rows are never compared directly (their `p`-component is the normalization's).
+//!
+//! [`HeldStatics`] is the feedforward of the controller: the static forces of a hexapod's legs for
+//! a platform at its ideal pose and a base held at a given pose.
 
 use model_spec::kinematics::g_matrix;
 use nalgebra::{DMatrix, DVector};
 
-use model_spec::BodyRef;
+use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::Vector3;
 
 use crate::forces::{add_point_force, add_torque};
 use crate::model::check_size;
 use crate::model::{Model, ModelError};
-use crate::state::{body_parameters, body_position};
+use crate::state::{body_parameters, body_position, Pose};
 
 /// The result of [`static_actuator_forces`].
 #[derive(Clone, Debug, PartialEq)]
@@ -211,6 +214,70 @@ pub fn static_actuator_forces_held<M: Model + ?Sized>(
         accelerations,
         multipliers,
     })
+}
+
+/// The static actuator forces of a hexapod's platform at a fixed ideal pose, with the base held at a
+/// given pose and the leg parts assembled between the two: for base and platform at their poses,
+/// [`assemble`] moves the leg parts onto the joints, then [`static_actuator_forces_held`] solves for
+/// the leg forces with the base held. The controller's feedforward (`crate::sim::experiment`).
+pub struct HeldStatics<'m> {
+    model: &'m dyn Model,
+    /// Coordinates of the last solve (the next assembly starts from them).
+    q: Vec<f64>,
+    fixed: Vec<bool>,
+    held: Vec<usize>,
+    base: BodyRef,
+    platform: usize,
+    ideal_platform: Pose,
+    actuators: Vec<usize>,
+}
+
+impl<'m> HeldStatics<'m> {
+    /// For `scene`'s hexapod on `model`, the platform's ideal pose `ideal_platform`.
+    pub fn new(
+        model: &'m dyn Model,
+        scene: &Scene,
+        hexapod: &Hexapod,
+        ideal_platform: Pose,
+    ) -> Self {
+        let mut fixed = vec![false; scene.bodies.len()];
+        fixed[hexapod.platform] = true;
+        let held = match hexapod.base {
+            BodyRef::Body(k) => {
+                fixed[k] = true;
+                vec![k]
+            }
+            BodyRef::Ground => Vec::new(),
+        };
+        // bodies that are neither the base, the platform nor a leg part stay where they are
+        for (k, f) in fixed.iter_mut().enumerate() {
+            *f |= !hexapod.legs.iter().any(|&(u, l)| u == k || l == k);
+        }
+        HeldStatics {
+            model,
+            q: scene.initial_coordinates(),
+            fixed,
+            held,
+            base: hexapod.base,
+            platform: hexapod.platform,
+            ideal_platform,
+            actuators: hexapod.actuators.clone(),
+        }
+    }
+
+    /// The forces (N, one per leg in leg order) for the base at `base`.
+    pub fn forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), ModelError> {
+        if let BodyRef::Body(k) = self.base {
+            base.write_into(&mut self.q, k);
+        }
+        self.ideal_platform.write_into(&mut self.q, self.platform);
+        assemble(self.model, &mut self.q, 0.0, &self.fixed)?;
+        let solution = static_actuator_forces_held(self.model, &self.q, 0.0, &self.held)?;
+        for (o, &a) in out.iter_mut().zip(&self.actuators) {
+            *o = solution.forces[a];
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

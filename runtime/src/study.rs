@@ -17,9 +17,9 @@ use plotters::prelude::*;
 use crate::plot_style::{legend_background, line_color, LEGEND_BORDER};
 use serde::Serialize;
 
-use crate::experiment::{prepare_experiment, ExperimentError};
 use crate::integrate::Method;
 use crate::model::Model;
+use crate::sim::{prepare_experiment, ExperimentError};
 use crate::sim::{simulate, Observer, Sample, SimulationSettings};
 
 /// The sampling periods studied, s.

@@ -10,11 +10,11 @@ use nalgebra::{Matrix3, Vector3, Vector4};
 
 /// The crate's deterministic generator with the helpers the tests need, so that the random states
 /// are the same in every run.
-pub struct Rng(crate::random::Rng);
+pub struct Rng(crate::control::noise::Rng);
 
 impl Rng {
     pub fn new(seed: u64) -> Self {
-        Rng(crate::random::Rng::new(seed))
+        Rng(crate::control::noise::Rng::new(seed))
     }
 
     /// Uniform in [−1, 1).

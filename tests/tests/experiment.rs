@@ -7,11 +7,10 @@ use std::path::PathBuf;
 
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
-use runtime::experiment::prepare_experiment;
 use runtime::integrate::Method;
 use runtime::output::{output_files, write_summary, Summary, TrajectoryCsv};
 use runtime::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
-use runtime::sim::{simulate, Observer, Sample, SimulationSettings};
+use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
 
 fn scene(name: &str) -> Scene {

@@ -8,7 +8,7 @@
 
 use generated::Kernels;
 use model_spec::{find_scene, Scene};
-use runtime::random::Rng;
+use runtime::control::noise::Rng;
 use runtime::reference::ReferenceModel;
 use runtime::{GeneratedModel, Model};
 

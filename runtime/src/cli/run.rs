@@ -16,11 +16,10 @@ use model_spec::Scene;
 
 use super::{choose_model, load_scene, CliError, ModelKind};
 use crate::constraints::ConstraintHandling;
-use crate::experiment::{analyse_divergence, prepare_experiment};
 use crate::integrate::Method;
 use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
-use crate::report::{self, ReportOptions, RunReport, Verdict, AXES};
-use crate::sim::{simulate, Observer, Sample, SimulationSettings};
+use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
+use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]

@@ -22,9 +22,10 @@ use std::time::{Duration, Instant};
 use model_spec::{BodyRef, Scene};
 use nalgebra::Vector3;
 
-use crate::experiment::{prepare_experiment, Experiment, ExperimentError};
 use crate::model::Model;
-use crate::sim::{Events, Inputs, Observer, Sample};
+use crate::sim::{
+    prepare_experiment, Events, Experiment, ExperimentError, Inputs, Observer, Sample,
+};
 use crate::state::{body_parameters, body_position};
 
 /// Why an evidence command failed.

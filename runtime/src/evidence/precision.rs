@@ -19,9 +19,8 @@ use super::{
     PoseRecorder,
 };
 use crate::constraints::ConstraintHandling;
-use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
-use crate::sim::{simulate, SimulationSettings};
+use crate::sim::{simulate, Experiment, SimulationSettings};
 use crate::{GeneratedModel, Model, ReferenceModel};
 
 /// Largest step of the adaptive methods in the work–precision runs, s.

@@ -5,7 +5,7 @@
 //! (time and reason) and finite output instead of hanging.
 //!
 //! The cases with the wind and the controller (`stiff-servo`, `long`, `storm`) are runs of
-//! fast-cabin itself, simulated with [`crate::experiment`] as `stewart run` does, except that a leg
+//! fast-cabin itself, simulated with [`crate::sim::prepare_experiment`] as `stewart run` does, except that a leg
 //! leaving its stroke is reported, not a stop.
 //!
 //! Each result reports: completed or the error, the time reached, wall time, steps, the smallest
@@ -23,9 +23,9 @@ use super::precision::{ModelKind, Setting};
 use super::{
     pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder,
 };
-use crate::experiment::Experiment;
 use crate::integrate::{Method, StepSettings};
 use crate::sim::simulate;
+use crate::sim::Experiment;
 use crate::state::world_point;
 use crate::{GeneratedModel, Model, ReferenceModel};
 

@@ -7,6 +7,7 @@
 //! Independent of how the trajectory was produced: [`write_run_report`] works on any output
 //! directory, [`RunReport::compute`] on a [`Trajectory`] in memory.
 
+mod divergence;
 mod markdown;
 mod plots;
 mod stats;
@@ -18,6 +19,7 @@ use model_spec::{BodyRef, Scene};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+pub use divergence::{analyse_divergence, Growth};
 pub use markdown::{console_table, report_markdown};
 pub use stats::{
     deviations, extremes, rms, wind_stats, Extreme, Extremes, LegExtremes, LegLimits, Pose,

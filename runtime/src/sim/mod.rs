@@ -38,6 +38,7 @@
 //! (setup.rs), [`RunState`] and [`SimulationFailure`] (outcome.rs), and the loop (simulation.rs).
 
 mod diagnostics;
+mod experiment;
 mod inputs;
 mod observer;
 mod ode;
@@ -50,6 +51,7 @@ mod state_events;
 mod tests;
 
 pub use diagnostics::{Diagnostics, EnergyDrift, StateEvent, StrokeReport};
+pub use experiment::{prepare_experiment, Experiment, ExperimentError, ExperimentInputs};
 pub use inputs::{ConstantInputs, Events, Inputs};
 pub use observer::{NoOutput, Observer, Sample};
 pub use ode::MechanismOde;

@@ -31,8 +31,8 @@ use model_spec::settings::Wind as WindSettings;
 use model_spec::BodyRef;
 use nalgebra::Vector3;
 
+use super::noise::Rng;
 use crate::forces::add_point_force;
-use crate::random::Rng;
 
 /// Why a wind could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

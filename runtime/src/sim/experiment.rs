@@ -19,12 +19,13 @@
 use model_spec::settings::Run;
 use model_spec::{BodyRef, Hexapod, Scene};
 
-use crate::controller::{BoxError, Controller, ControllerError};
+use super::inputs::{ConstantInputs, Events, Inputs};
+use super::setup::{prepare_run, State};
+use crate::control::controller::{BoxError, Controller, ControllerError, EventKind};
+use crate::control::wind::{Wind, WindError};
 use crate::model::{Model, ModelError};
-use crate::sim::{prepare_run, ConstantInputs, Events, Inputs, State};
 use crate::state::{leg_length_and_rate, Pose};
-use crate::statics::{assemble, static_actuator_forces_held};
-use crate::wind::{Wind, WindError};
+use crate::statics::HeldStatics;
 
 /// Node spacing of the wind table, s (interpolation error about 1e-4 N, see [`Wind::tabulated`]).
 const WIND_TABLE_STEP: f64 = 0.01;
@@ -53,68 +54,6 @@ pub enum ExperimentError {
 
 /// The feedforward the controller calls: static forces for a base pose.
 pub type Feedforward<'m> = Box<dyn FnMut(&Pose, &mut [f64]) -> Result<(), BoxError> + 'm>;
-
-/// The static actuator forces of a hexapod's platform at a fixed ideal pose, with the base held at a
-/// given pose and the leg parts assembled between the two (see the module documentation).
-pub struct HeldStatics<'m> {
-    model: &'m dyn Model,
-    /// Coordinates of the last solve (the next assembly starts from them).
-    q: Vec<f64>,
-    fixed: Vec<bool>,
-    held: Vec<usize>,
-    base: BodyRef,
-    platform: usize,
-    ideal_platform: Pose,
-    actuators: Vec<usize>,
-}
-
-impl<'m> HeldStatics<'m> {
-    /// For `scene`'s hexapod on `model`, the platform's ideal pose `ideal_platform`.
-    pub fn new(
-        model: &'m dyn Model,
-        scene: &Scene,
-        hexapod: &Hexapod,
-        ideal_platform: Pose,
-    ) -> Self {
-        let mut fixed = vec![false; scene.bodies.len()];
-        fixed[hexapod.platform] = true;
-        let held = match hexapod.base {
-            BodyRef::Body(k) => {
-                fixed[k] = true;
-                vec![k]
-            }
-            BodyRef::Ground => Vec::new(),
-        };
-        // bodies that are neither the base, the platform nor a leg part stay where they are
-        for (k, f) in fixed.iter_mut().enumerate() {
-            *f |= !hexapod.legs.iter().any(|&(u, l)| u == k || l == k);
-        }
-        HeldStatics {
-            model,
-            q: scene.initial_coordinates(),
-            fixed,
-            held,
-            base: hexapod.base,
-            platform: hexapod.platform,
-            ideal_platform,
-            actuators: hexapod.actuators.clone(),
-        }
-    }
-
-    /// The forces (N, one per leg in leg order) for the base at `base`.
-    pub fn forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), ModelError> {
-        if let BodyRef::Body(k) = self.base {
-            base.write_into(&mut self.q, k);
-        }
-        self.ideal_platform.write_into(&mut self.q, self.platform);
-        assemble(self.model, &mut self.q, 0.0, &self.fixed)?;
-        let solution = static_actuator_forces_held(self.model, &self.q, 0.0, &self.held)?;
-        for (o, &a) in out.iter_mut().zip(&self.actuators) {
-            *o = solution.forces[a];
-        }
-        Ok(())
-    }
-}
 
 /// The controller of a run and the legs it reads.
 struct Control<'m> {
@@ -224,14 +163,14 @@ impl Events for ExperimentInputs<'_> {
         };
         let event = control.controller.next_event();
         let result = match event.kind {
-            crate::controller::EventKind::Sample => {
+            EventKind::Sample => {
                 control.measure(q, qd);
                 let base = Pose::of_body(q, control.hexapod.base);
                 control
                     .controller
                     .on_sample(t, &base, &control.lengths, &control.rates)
             }
-            crate::controller::EventKind::Lag => control.controller.on_lag(t),
+            EventKind::Lag => control.controller.on_lag(t),
         };
         self.last_event = t;
         result.map_err(|e| e.to_string())
@@ -369,165 +308,4 @@ pub fn prepare_experiment<'m>(
         t_end: run.t_end,
         step: (run.step != nalgebra::Vector3::zeros()).then(|| run.step.into()),
     })
-}
-
-/// How a diverging run grew: from its trajectory's last seconds before it stopped.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Growth {
-    /// When the run diverged (stopped or left the stroke), s.
-    pub t: f64,
-    /// The window analysed, s.
-    pub window: [f64; 2],
-    /// Dominant frequency of the growing oscillation, Hz, from the zero crossings of the
-    /// fastest-growing leg's length about its linear trend in the window (`None`: no crossings).
-    pub frequency_hz: Option<f64>,
-    /// That leg.
-    pub leg: Option<String>,
-    /// Platform deviation components (X, Y, Z in m; θx, θy, θz in deg) whose largest value in the
-    /// window exceeds twice their RMS before it, with that ratio, largest first.
-    pub growing: Vec<(String, f64)>,
-    /// The controller's period, s, when the run had a controller.
-    pub period: Option<f64>,
-}
-
-impl Growth {
-    /// One paragraph: when, the mode (frequency, legs, axes) and the likely cause.
-    pub fn describe(&self) -> String {
-        let mut text = format!(
-            "Diverged at t = {:.2} s. In the {:.1} s before ({:.1}–{:.1} s)",
-            self.t,
-            self.window[1] - self.window[0],
-            self.window[0],
-            self.window[1]
-        );
-        match (self.frequency_hz, &self.leg) {
-            (Some(f), Some(leg)) => {
-                text += &format!(" the leg lengths oscillate at {f:.2} Hz (fastest growth: {leg})")
-            }
-            _ => text += " the leg lengths do not oscillate about their trend",
-        }
-        if self.growing.is_empty() {
-            text += "; no platform component grew beyond twice its earlier RMS.";
-        } else {
-            let parts: Vec<String> = self
-                .growing
-                .iter()
-                .map(|(axis, ratio)| format!("{axis} ×{ratio:.1}"))
-                .collect();
-            text += &format!(
-                "; growing platform components (peak over earlier RMS): {}.",
-                parts.join(", ")
-            );
-        }
-        if let (Some(f), Some(period)) = (self.frequency_hz, self.period) {
-            let nyquist = 0.5 / period;
-            if f > 0.2 * nyquist {
-                text += &format!(
-                    " The oscillation is fast against the controller's sampling ({:.2} cycles per \
-                     period T = {period} s; the Nyquist frequency is {nyquist:.1} Hz) and far above \
-                     the cabin's 0.2 Hz modes: a sampled-data instability of the PD loop at this \
-                     period (the gains Kp, Kv are too high for T; a shorter T or the continuous \
-                     servo with the extrapolated reference holds).",
-                    f * period
-                );
-            } else {
-                text += &format!(
-                    " The oscillation is slow against the sampling ({:.2} cycles per period T = \
-                     {period} s) but above the cabin's modes (0.18–0.53 Hz): a mode of the coupled \
-                     cabin–platform loop made unstable by the delay of the sampled prediction (the \
-                     difference formulas of Eqs. (21)–(22) and the extrapolation of Eq. (16) over \
-                     T + lag lag the base by about a period), which the leg forces feed back into \
-                     the base; a shorter period removes it.",
-                    f * period
-                );
-            }
-        }
-        text
-    }
-}
-
-/// Analyses the growth of a run that diverged at `t_stop` (s): the last 5 s before it (at most half
-/// the run) against what came before. `None` when the trajectory has too few samples.
-pub fn analyse_divergence(
-    trajectory: &crate::report::Trajectory,
-    options: &crate::report::ReportOptions,
-    t_stop: f64,
-    period: Option<f64>,
-) -> Option<Growth> {
-    let t = trajectory.time();
-    let end = t.iter().rposition(|&s| s <= t_stop + 1e-9)?;
-    let duration = 5.0_f64.min(0.5 * t[end]);
-    let start = t.iter().position(|&s| s >= t[end] - duration)?;
-    if end < start + 8 {
-        return None;
-    }
-    let window = start..end + 1;
-    // the leg whose length about its trend grows most; its zero crossings give the frequency
-    let mut best: Option<(String, f64, f64)> = None;
-    for leg in trajectory.legs() {
-        let Some(length) = trajectory.column(&format!("{leg}.length")) else {
-            continue;
-        };
-        let residual = detrended(&t[window.clone()], &length[window.clone()]);
-        let half = residual.len() / 2;
-        let amplitude = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let growth = amplitude(&residual[half..]) / amplitude(&residual[..half]).max(1e-12);
-        let crossings = residual
-            .windows(2)
-            .filter(|w| (w[0] < 0.0) != (w[1] < 0.0))
-            .count();
-        let frequency = crossings as f64 / (2.0 * (t[end] - t[start]));
-        if best.as_ref().is_none_or(|b| growth > b.1) {
-            best = Some((leg, growth, frequency));
-        }
-    }
-    let mut growing = Vec::new();
-    if let Ok(poses) = trajectory.poses(&options.platform) {
-        let mut ideal = crate::report::Pose::of(&poses[0]);
-        if let Some(step) = options.platform_step {
-            for (p, s) in ideal.position.iter_mut().zip(step) {
-                *p += s;
-            }
-        }
-        let deviations = crate::report::deviations(&poses, &ideal);
-        for (axis, dev) in crate::report::AXES.iter().zip(&deviations) {
-            let before = crate::report::rms(dev[..start].iter().copied());
-            let peak = dev[window.clone()]
-                .iter()
-                .fold(0.0_f64, |m, x| m.max(x.abs()));
-            let ratio = peak / before.max(1e-12);
-            if start > 0 && ratio > 2.0 {
-                growing.push((axis.to_string(), ratio));
-            }
-        }
-        growing.sort_by(|a, b| b.1.total_cmp(&a.1));
-    }
-    Some(Growth {
-        t: t_stop,
-        window: [t[start], t[end]],
-        frequency_hz: best.as_ref().map(|b| b.2).filter(|&f| f > 0.0),
-        leg: best.map(|b| b.0),
-        growing,
-        period,
-    })
-}
-
-/// `values` minus their least-squares line over `times`.
-fn detrended(times: &[f64], values: &[f64]) -> Vec<f64> {
-    let n = times.len() as f64;
-    let (mt, mv) = (
-        times.iter().sum::<f64>() / n,
-        values.iter().sum::<f64>() / n,
-    );
-    let (mut stv, mut stt) = (0.0, 0.0);
-    for (t, v) in times.iter().zip(values) {
-        stv += (t - mt) * (v - mv);
-        stt += (t - mt) * (t - mt);
-    }
-    let slope = if stt > 0.0 { stv / stt } else { 0.0 };
-    times
-        .iter()
-        .zip(values)
-        .map(|(t, v)| v - mv - slope * (t - mt))
-        .collect()
 }

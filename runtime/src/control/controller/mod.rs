@@ -5,7 +5,7 @@
 //! time in between ([`Controller::force`]).
 //!
 //! - Every period `T` (s) the base pose is sampled (`kT`, k = 0, 1, …), optionally with Gaussian
-//!   noise of standard deviation σ (m) on each position component (seeded, see [`crate::random`]).
+//!   noise of standard deviation σ (m) on each position component (seeded, see [`crate::control::noise`]).
 //! - Velocity and acceleration of the position and of the Euler parameters by Eqs. (21), (22); the
 //!   missing history at start-up counts as at rest (see [`estimate::Differentiator`]).
 //! - The base pose is predicted by Eq. (16), `r̂ + v̂ τ + ½ â τ²` with τ the time since the sample;
@@ -44,11 +44,11 @@
 //!
 //! ```
 //! use nalgebra::{Vector3, Vector4};
-//! use runtime::controller::{
+//! use runtime::control::controller::{
 //!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Reference, Servo,
 //! };
 //! use runtime::state::Pose;
-//! # fn main() -> Result<(), runtime::controller::ControllerError> {
+//! # fn main() -> Result<(), runtime::control::controller::ControllerError> {
 //! # let ring = |r: f64, degrees: [f64; 6]| {
 //! #     let point = |d: f64| Vector3::new(r * d.to_radians().cos(), r * d.to_radians().sin(), 0.0);
 //! #     degrees.map(point).to_vec()
@@ -116,7 +116,7 @@ use model_spec::kinematics::{e_matrix, rotation};
 use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::random::Rng;
+use crate::control::noise::Rng;
 use crate::state::Pose;
 use estimate::{Differentiator, Quadratic};
 
