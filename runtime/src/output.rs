@@ -1,5 +1,7 @@
 //! What a run writes: `trajectory.csv` (one row per output sample, flushed as it goes) and
 //! `summary.json` (settings, diagnostics, outcome and crate version), in one output directory.
+//! The outcome is typed ([`Outcome`]): `{"status": "running"}` while the run goes,
+//! `{"status": "completed"}`, or `{"status": "failed", "t": …, "failure": {"kind": …}, "message": …}`.
 //!
 //! CSV columns: `t` (s); per body `NAME.x NAME.y NAME.z` (centre of mass, m) and
 //! `NAME.rx NAME.ry NAME.rz` (rotation vector of `A(t)`, rad, from the Euler parameters); for a scene
@@ -12,10 +14,12 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use model_spec::{Hexapod, Scene};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::control::wind::Wind;
-use crate::sim::{Diagnostics, Observer, Sample, SimulationSettings};
+use crate::sim::{
+    Diagnostics, FailureKind, Observer, Sample, SimulationFailure, SimulationSettings,
+};
 use crate::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
 
 /// Writes the trajectory CSV (an [`Observer`]).
@@ -133,10 +137,50 @@ pub struct Summary<'a> {
     pub crate_version: &'static str,
     /// The settings of the run.
     pub settings: &'a SimulationSettings,
-    /// `ok`, or the error that stopped the run.
-    pub outcome: String,
+    /// How the run ended (or that it is running).
+    pub outcome: Outcome,
     /// Diagnostics (up to the failure, if any).
     pub diagnostics: &'a Diagnostics,
+}
+
+/// How a run ended, as `summary.json` records it under `outcome` (tag `status`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Outcome {
+    /// The run has started and not ended (what `stewart run` writes first, so that an interrupted
+    /// run still says what it was).
+    Running,
+    /// The run reached its end time.
+    Completed,
+    /// The run stopped early.
+    Failed {
+        /// Time of the last good state, s.
+        t: f64,
+        /// Why, as data.
+        failure: FailureKind,
+        /// Why, in words (the error's message).
+        message: String,
+    },
+}
+
+impl Outcome {
+    /// The outcome of a failed run.
+    pub fn failed(failure: &SimulationFailure) -> Self {
+        Outcome::Failed {
+            t: failure.last_good.state.t,
+            failure: failure.error.kind(),
+            message: failure.to_string(),
+        }
+    }
+
+    /// One phrase for a report: `ok`, `running`, or the failure's message.
+    pub fn describe(&self) -> &str {
+        match self {
+            Outcome::Running => "running",
+            Outcome::Completed => "ok",
+            Outcome::Failed { message, .. } => message,
+        }
+    }
 }
 
 /// Writes `summary` as pretty JSON to `path`.

@@ -71,7 +71,7 @@ fn run_writes_the_trajectory_and_the_summary() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("JSON");
-    assert_eq!(summary["outcome"], "ok");
+    assert_eq!(summary["outcome"]["status"], "completed");
     assert_eq!(summary["run"], "held");
     assert_eq!(summary["settings"]["method"], "dopri5");
     assert_eq!(summary["model"], "generated");
@@ -115,10 +115,14 @@ fn a_diverging_run_is_reported_with_the_time_and_keeps_finite_output() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("JSON");
-    assert!(summary["outcome"]
+    let outcome = &summary["outcome"];
+    assert_eq!(outcome["status"], "failed");
+    assert!(outcome["message"]
         .as_str()
         .unwrap()
         .starts_with("simulation stopped"));
+    assert!(outcome["failure"]["kind"].is_string(), "{outcome}");
+    assert_eq!(outcome["t"], summary["diagnostics"]["t_final"]);
 }
 
 #[test]

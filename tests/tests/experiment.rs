@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
 use runtime::integrate::Method;
-use runtime::output::{output_files, write_summary, Summary, TrajectoryCsv};
+use runtime::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use runtime::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
 use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
@@ -74,8 +74,8 @@ fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
     );
     drop(csv);
     let (outcome, diagnostics) = match &result {
-        Ok(done) => ("ok".to_string(), &done.diagnostics),
-        Err(f) => (f.to_string(), &f.last_good.diagnostics),
+        Ok(done) => (Outcome::Completed, &done.diagnostics),
+        Err(f) => (Outcome::failed(f), &f.last_good.diagnostics),
     };
     write_summary(
         &summary_path,

@@ -17,7 +17,7 @@ use model_spec::Scene;
 use super::{choose_model, load_scene, CliError, ModelKind};
 use crate::constraints::ConstraintHandling;
 use crate::integrate::Method;
-use crate::output::{output_files, write_summary, Summary, TrajectoryCsv};
+use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
 use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 
@@ -229,7 +229,7 @@ fn run_one(
         model: model_name,
         crate_version: env!("CARGO_PKG_VERSION"),
         settings: &settings,
-        outcome: "running".to_string(),
+        outcome: Outcome::Running,
         diagnostics: &nothing_yet,
     };
     write_summary(&summary_path, &running).map_err(io(&summary_path))?;
@@ -247,8 +247,8 @@ fn run_one(
     }
     drop(csv);
     let (outcome, diagnostics) = match &result {
-        Ok(done) => ("ok".to_string(), &done.diagnostics),
-        Err(failure) => (failure.to_string(), &failure.last_good.diagnostics),
+        Ok(done) => (Outcome::Completed, &done.diagnostics),
+        Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
     };
     let summary = Summary {
         outcome: outcome.clone(),
@@ -294,7 +294,7 @@ fn run_one(
         Ok(report) => report,
         Err(e) => {
             // a run that stopped at once has too little to report on: say so and go on
-            let verdict = format!("no report: {e}; outcome {outcome}");
+            let verdict = format!("no report: {e}; outcome {}", outcome.describe());
             eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
             return Ok(RunOutcome {
                 name: run.name.clone(),

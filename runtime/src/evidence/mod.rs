@@ -8,7 +8,7 @@
 //! - [`scaling`]: stacked hexapods of 1, 2, 4, 8 stages: sizes, op counts and time per evaluation
 //!   against the stage count with fitted growth exponents (`stewart scaling`).
 //!
-//! Shared here: the run budget ([`Budget`]), the pose samples a run is compared by
+//! Shared here: the pose samples a run is compared by
 //! ([`PoseRecorder`], [`pose_errors`]), the log–log plot ([`plot::log_log`]) and the fit of a
 //! growth exponent ([`fit_exponent`]).
 
@@ -17,15 +17,11 @@ pub mod precision;
 pub mod scaling;
 pub mod stress;
 
-use std::time::{Duration, Instant};
-
 use model_spec::{BodyRef, Scene};
 use nalgebra::Vector3;
 
 use crate::model::Model;
-use crate::sim::{
-    prepare_experiment, Events, Experiment, ExperimentError, Inputs, Observer, Sample,
-};
+use crate::sim::{prepare_experiment, Experiment, ExperimentError, Observer, Sample};
 use crate::state::{body_parameters, body_position};
 
 /// Why an evidence command failed.
@@ -61,100 +57,6 @@ pub enum EvidenceError {
         /// What plotters reported.
         message: String,
     },
-}
-
-/// Limits on one run, so that a method that cannot cope stops cleanly instead of running for
-/// hours: a budget of right-hand-side evaluations and of wall time. Wraps the run's events and
-/// inputs; when a limit is passed the next evaluation fails with [`crate::integrate::StepError::Inputs`]
-/// whose message starts with [`Budget::EXCEEDED`], so the run ends with a located error (time,
-/// steps) and its last good, finite state.
-pub struct Budget<'a> {
-    inner: &'a mut dyn Events,
-    max_evaluations: usize,
-    max_wall: Duration,
-    evaluations: usize,
-    started: Instant,
-}
-
-impl<'a> Budget<'a> {
-    /// How the message of an exceeded budget starts.
-    pub const EXCEEDED: &'static str = "budget exceeded";
-
-    /// At most `max_evaluations` evaluations of the right-hand side and `max_wall` of wall time,
-    /// counted from now.
-    pub fn new(inner: &'a mut dyn Events, max_evaluations: usize, max_wall: Duration) -> Self {
-        Budget {
-            inner,
-            max_evaluations,
-            max_wall,
-            evaluations: 0,
-            started: Instant::now(),
-        }
-    }
-}
-
-impl Inputs for Budget<'_> {
-    fn actuator_forces(
-        &mut self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        u: &mut [f64],
-    ) -> Result<(), String> {
-        self.evaluations += 1;
-        if self.evaluations > self.max_evaluations {
-            return Err(format!(
-                "{}: more than {} evaluations",
-                Self::EXCEEDED,
-                self.max_evaluations
-            ));
-        }
-        // the clock is read every 64 evaluations (a few ns per evaluation otherwise)
-        if self.evaluations.is_multiple_of(64) && self.started.elapsed() > self.max_wall {
-            return Err(format!(
-                "{}: more than {:.1} s of wall time",
-                Self::EXCEEDED,
-                self.max_wall.as_secs_f64()
-            ));
-        }
-        self.inner.actuator_forces(t, q, qd, u)
-    }
-
-    fn add_forces(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.inner.add_forces(t, q, qd, out);
-    }
-
-    fn potential(&self, scene: &Scene, q: &[f64]) -> Option<f64> {
-        self.inner.potential(scene, q)
-    }
-}
-
-impl Events for Budget<'_> {
-    fn next_time_event(&self, t: f64) -> Option<f64> {
-        self.inner.next_time_event(t)
-    }
-
-    fn apply_time_event(&mut self, t: f64, q: &mut [f64], qd: &mut [f64]) -> Result<(), String> {
-        self.inner.apply_time_event(t, q, qd)
-    }
-
-    fn state_function_count(&self) -> usize {
-        self.inner.state_function_count()
-    }
-
-    fn state_functions(&self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.inner.state_functions(t, q, qd, out);
-    }
-
-    fn apply_state_event(
-        &mut self,
-        index: usize,
-        t: f64,
-        q: &mut [f64],
-        qd: &mut [f64],
-    ) -> Result<(), String> {
-        self.inner.apply_state_event(index, t, q, qd)
-    }
 }
 
 /// The bodies whose poses a run is judged by: the hexapod's base (when it is a body) and platform,

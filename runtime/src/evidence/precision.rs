@@ -9,18 +9,15 @@
 //! the output times (after t0) and the tracked bodies ([`super::tracked_bodies`]), of the position
 //! error (m) and of the rotation angle between the run's and the reference's attitude (rad).
 
-use std::time::Duration;
-
 use model_spec::Scene;
 use serde::Serialize;
 
 use super::{
-    median, pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError,
-    PoseRecorder,
+    median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder,
 };
 use crate::constraints::ConstraintHandling;
 use crate::integrate::{Method, StepSettings};
-use crate::sim::{simulate, Experiment, SimulationSettings};
+use crate::sim::{simulate, Budget, Experiment, SimulationSettings};
 use crate::{GeneratedModel, Model, ReferenceModel};
 
 /// Largest step of the adaptive methods in the work–precision runs, s.
@@ -253,21 +250,28 @@ struct Outcome {
     failure: Option<String>,
 }
 
+/// Runs `experiment` with `settings` and at most `max_wall_s` of wall time.
 fn run_once(
     model: &dyn Model,
     scene: &Scene,
     mut experiment: Experiment<'_>,
     settings: &SimulationSettings,
-    max_wall: Duration,
+    max_wall_s: f64,
 ) -> Outcome {
-    let mut budget = Budget::new(&mut experiment.inputs, usize::MAX, max_wall);
+    let settings = SimulationSettings {
+        budget: Budget {
+            max_evaluations: None,
+            max_wall_s: Some(max_wall_s),
+        },
+        ..*settings
+    };
     let mut samples = PoseRecorder::default();
     let result = simulate(
         model,
         scene,
-        &mut budget,
+        &mut experiment.inputs,
         &experiment.start,
-        settings,
+        &settings,
         &mut samples,
     );
     let (diagnostics, failure) = match &result {
@@ -302,7 +306,6 @@ pub fn measure(
     }
     let reference_model = ReferenceModel::new(scene);
     let generated = GeneratedModel::find(&scene.name);
-    let max_wall = Duration::from_secs_f64(options.max_wall_s);
     let t_ref = options.t_end.max(options.reference_model_t_end);
     let (best, best_kind) = ModelKind::fastest(&generated, &reference_model);
     let solve = |setting: &Setting| -> Result<Outcome, EvidenceError> {
@@ -311,7 +314,7 @@ pub fn measure(
             scene,
             prepare_case(best, scene, &options.run, Some(t_ref), options.kick)?,
             &setting.simulation(t_ref, options.interval),
-            Duration::from_secs(3600),
+            3600.0,
         );
         match out.failure {
             Some(message) => Err(EvidenceError::Reference {
@@ -357,7 +360,7 @@ pub fn measure(
             for _ in 0..repeats {
                 let experiment =
                     prepare_case(model, scene, &options.run, Some(t_end), options.kick)?;
-                let out = run_once(model, scene, experiment, &settings, max_wall);
+                let out = run_once(model, scene, experiment, &settings, options.max_wall_s);
                 walls.push(out.wall_s);
                 let failed = out.failure.is_some();
                 last = Some(out);

@@ -13,19 +13,15 @@
 //! cables' slack/taut events, whether a leg left its stroke, and the pose error against a
 //! reference solution (Radau IIA at a tight tolerance) where that completed.
 
-use std::time::Duration;
-
 use model_spec::{BodyRef, Scene};
 use nalgebra::{Matrix6, Vector3};
 use serde::Serialize;
 
 use super::precision::{ModelKind, Setting};
-use super::{
-    pose_errors, prepare_case, tracked_bodies, Budget, EvidenceError, PoseError, PoseRecorder,
-};
+use super::{pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder};
 use crate::integrate::{Method, StepSettings};
-use crate::sim::simulate;
 use crate::sim::Experiment;
+use crate::sim::{simulate, Budget};
 use crate::state::world_point;
 use crate::{GeneratedModel, Model, ReferenceModel};
 
@@ -373,16 +369,15 @@ pub fn run_case(
     let mut settings = setting.simulation(experiment.t_end, 0.02);
     settings.step.max_step = StepSettings::default().max_step;
     let (max_evaluations, max_wall_s) = case.budget(options, experiment.t_end);
-    let mut budget = Budget::new(
-        &mut experiment.inputs,
-        max_evaluations,
-        Duration::from_secs_f64(max_wall_s),
-    );
+    settings.budget = Budget {
+        max_evaluations: Some(max_evaluations),
+        max_wall_s: Some(max_wall_s),
+    };
     let mut samples = PoseRecorder::default();
     let result = simulate(
         model,
         scene,
-        &mut budget,
+        &mut experiment.inputs,
         &experiment.start,
         &settings,
         &mut samples,
@@ -670,7 +665,10 @@ mod tests {
             &options,
         );
         let failure = result.failure.expect("stopped");
-        assert!(failure.contains(Budget::EXCEEDED), "{failure}");
+        assert!(
+            failure.contains("budget exceeded: more than 50 evaluations"),
+            "{failure}"
+        );
         assert!(result.t_reached < options.t_end && result.finite_output);
     }
 

@@ -96,13 +96,12 @@ pub enum StepError {
         /// Consecutive failures.
         failures: usize,
     },
-    /// The run's inputs (actuator forces) could not be evaluated.
-    #[error("inputs failed at t = {t} s: {message}")]
+    /// The system's inputs (a run's actuator forces) could not be evaluated; the system keeps why
+    /// (`crate::sim::MechanismOde::take_input_error`).
+    #[error("the inputs failed at t = {t} s")]
     Inputs {
         /// Time, s.
         t: f64,
-        /// What the inputs reported.
-        message: String,
     },
     /// The state or its derivative became NaN or infinite.
     #[error("non-finite state or derivative at t = {t} s")]

@@ -3,7 +3,10 @@
 
 use std::fmt::Write as _;
 
+use serde::Deserialize;
 use serde_json::Value;
+
+use crate::output::Outcome;
 
 use super::stats::{Extremes, RmsTable, Verdict, AXES, AXIS_UNITS};
 use super::{RunReport, PAPER_REDUCTION, PAPER_TABLE_1};
@@ -218,7 +221,11 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
         report.run,
         field("model"),
         field("crate_version"),
-        field("outcome"),
+        summary
+            .and_then(|s| s.get("outcome"))
+            .and_then(|o| Outcome::deserialize(o).ok())
+            .as_ref()
+            .map_or("–", Outcome::describe),
         report.samples,
         seconds(t0),
         seconds(t1),

@@ -19,6 +19,8 @@ use model_spec::{BodyRef, Scene};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use crate::output::Outcome;
+
 pub use divergence::{analyse_divergence, Growth};
 pub use markdown::{console_table, report_markdown};
 pub use stats::{
@@ -207,8 +209,10 @@ pub struct RunReport {
 
 impl RunReport {
     /// Computes the report of `trajectory`; `summary` is the run's `summary.json` (its `run`,
-    /// `scene`, `outcome` and `diagnostics.t_final` are used when present: an outcome other than
-    /// `ok` makes the verdict `diverged` at `t_final`), `run` the name to use when it gives none.
+    /// `scene`, `outcome` and `diagnostics.t_final` are used when present: a failed outcome makes
+    /// the verdict `diverged` at its time, a run still `running` at `t_final`), `run` the name to
+    /// use when it gives none. An outcome that is not a typed [`Outcome`] (a string, from a
+    /// `stewart` before typed outcomes) is an error naming it.
     pub fn compute(
         trajectory: &Trajectory,
         summary: Option<&Value>,
@@ -238,19 +242,20 @@ impl RunReport {
             .then(|| RmsTable::over(&base_dev, &platform_dev, &late));
         let extremes = extremes(trajectory, &options.limits)?;
         let text = |key: &str| summary?.get(key)?.as_str().map(str::to_string);
-        let failure = text("outcome").filter(|o| o != "ok").map(|outcome| {
-            let t_final = summary
-                .and_then(|s| s.pointer("/diagnostics/t_final"))
-                .and_then(Value::as_f64)
-                .unwrap_or(t[t.len() - 1]);
-            let reason = if outcome == "running" {
+        let failure = match outcome_of(summary, Path::new("summary.json"))? {
+            None | Some(Outcome::Completed) => None,
+            Some(Outcome::Failed { t, message, .. }) => Some((t, message)),
+            Some(Outcome::Running) => {
                 // `stewart run` writes this at the start and replaces it at the end
-                "the run did not finish (summary.json's outcome is still \"running\")".to_string()
-            } else {
-                outcome
-            };
-            (t_final, reason)
-        });
+                let t_final = summary
+                    .and_then(|s| s.pointer("/diagnostics/t_final"))
+                    .and_then(Value::as_f64)
+                    .unwrap_or(t[t.len() - 1]);
+                let reason = "the run did not finish (summary.json's outcome is still \
+                              \"running\")";
+                Some((t_final, reason.to_string()))
+            }
+        };
         Ok(RunReport {
             run: text("run").unwrap_or_else(|| run.to_string()),
             scene: text("scene"),
@@ -269,6 +274,26 @@ impl RunReport {
             plots: Vec::new(),
         })
     }
+}
+
+/// The typed outcome of the `summary.json` at `path` (`None` when it has none).
+fn outcome_of(summary: Option<&Value>, path: &Path) -> Result<Option<Outcome>, ReportError> {
+    let Some(outcome) = summary.and_then(|s| s.get("outcome")) else {
+        return Ok(None);
+    };
+    let summary_error = |message: String| ReportError::Summary {
+        path: path.to_path_buf(),
+        message,
+    };
+    if let Some(text) = outcome.as_str() {
+        return Err(summary_error(format!(
+            "`outcome` is the string {text:?}, not an object with a `status`: summary.json was \
+             written by an older stewart; run the run again"
+        )));
+    }
+    Outcome::deserialize(outcome)
+        .map(Some)
+        .map_err(|e| summary_error(format!("`outcome`: {e}")))
 }
 
 /// The report file written beside the trajectory.
@@ -331,6 +356,7 @@ fn read_summary(path: &Path) -> Result<Option<Value>, ReportError> {
             message: "not a JSON object".to_string(),
         });
     }
+    outcome_of(Some(&value), path)?;
     Ok(Some(value))
 }
 

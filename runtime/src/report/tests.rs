@@ -180,7 +180,7 @@ fn write_run_report_writes_every_file_it_names_and_keeps_the_summary() {
         "scene": "fast-cabin",
         "run": "wind",
         "model": "reference",
-        "outcome": "ok",
+        "outcome": {"status": "completed"},
         "settings": {"method": "adams", "t_end": T_END, "step": {"rtol": 1e-8}},
         "diagnostics": {"t_final": T_END, "state_events": [{"t": 1.0}]}
     });
@@ -227,7 +227,7 @@ fn write_run_report_writes_every_file_it_names_and_keeps_the_summary() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("json");
     assert_eq!(merged["settings"], summary["settings"]);
-    assert_eq!(merged["outcome"], "ok");
+    assert_eq!(merged["outcome"], json!({"status": "completed"}));
     let stored: RunReport = serde_json::from_value(merged["report"].clone()).expect("report key");
     let reloaded = Trajectory::load(&dir.join("trajectory.csv")).expect("csv");
     let recomputed = RunReport::compute(&reloaded, Some(&summary), "x", &ReportOptions::default())
@@ -292,7 +292,15 @@ fn divergence_comes_from_the_summary_or_the_stroke() {
 
     // an earlier failure of the run wins, with its own message
     let message = "at t = 12.5 s after 900 steps and 5400 evaluations: step size too small";
-    let summary = json!({"outcome": message, "diagnostics": {"t_final": 12.5}});
+    let summary = json!({
+        "outcome": {
+            "status": "failed",
+            "t": 12.5,
+            "failure": {"kind": "step_size_underflow", "h": 1e-12, "rejected": 12},
+            "message": message
+        },
+        "diagnostics": {"t_final": 12.5}
+    });
     std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
     let report = write_run_report(&dir, &ReportOptions::default()).expect("report");
     assert_eq!(
@@ -304,7 +312,7 @@ fn divergence_comes_from_the_summary_or_the_stroke() {
     );
 
     // an interrupted run (`stewart run` writes "running" first)
-    let summary = json!({"outcome": "running", "diagnostics": {"t_final": 0.0}});
+    let summary = json!({"outcome": {"status": "running"}, "diagnostics": {"t_final": 0.0}});
     std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
     let report = write_run_report(&dir, &ReportOptions::default()).expect("report");
     match &report.verdict {
@@ -389,4 +397,21 @@ fn options_for_a_scene_take_its_hexapod_and_a_ground_base_does_not_move() {
     let report = RunReport::compute(&synthetic(7.9), None, "synthetic", &ground).expect("report");
     assert_eq!(report.rms.base, [0.0; 6]);
     assert_eq!(report.reduction[0], Some(0.0));
+}
+
+#[test]
+fn a_summary_with_an_untyped_outcome_is_refused_naming_the_file() {
+    let dir = temp_dir("untyped-outcome");
+    std::fs::write(dir.join("trajectory.csv"), synthetic(7.9).to_csv()).expect("csv");
+    // what `stewart` wrote before outcomes were typed
+    let summary = json!({"outcome": "ok", "diagnostics": {"t_final": T_END}});
+    std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
+    let err = write_run_report(&dir, &ReportOptions::default())
+        .expect_err("a string outcome")
+        .to_string();
+    assert!(
+        err.contains("summary.json") && err.contains("older stewart"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

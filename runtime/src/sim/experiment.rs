@@ -19,9 +19,11 @@
 use model_spec::settings::Run;
 use model_spec::{BodyRef, Hexapod, Scene};
 
-use super::inputs::{ConstantInputs, Events, Inputs};
+use super::inputs::{ConstantInputs, Events, InputError, Inputs, StrokeSide};
 use super::setup::{prepare_run, State};
-use crate::control::controller::{BoxError, Controller, ControllerError, EventKind};
+use crate::control::controller::{
+    ConstantForces, Controller, ControllerError, EventKind, FeedforwardError, StaticForces,
+};
 use crate::control::wind::{Wind, WindError};
 use crate::model::{Model, ModelError};
 use crate::state::{leg_length_and_rate, Pose};
@@ -52,12 +54,27 @@ pub enum ExperimentError {
     },
 }
 
-/// The feedforward the controller calls: static forces for a base pose.
-pub type Feedforward<'m> = Box<dyn FnMut(&Pose, &mut [f64]) -> Result<(), BoxError> + 'm>;
+/// The feedforward a run's controller calls: the paper's constant forces `u0` (`static`), or the
+/// statics solved anew for each base pose (`model`).
+enum FeedforwardForces<'m> {
+    /// `feedforward = "static"`.
+    Constant(ConstantForces),
+    /// `feedforward = "model"`.
+    Model(HeldStatics<'m>),
+}
+
+impl StaticForces for FeedforwardForces<'_> {
+    fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), FeedforwardError> {
+        match self {
+            FeedforwardForces::Constant(forces) => forces.static_forces(base, out),
+            FeedforwardForces::Model(statics) => Ok(statics.forces(base, out)?),
+        }
+    }
+}
 
 /// The controller of a run and the legs it reads.
 struct Control<'m> {
-    controller: Controller<Feedforward<'m>>,
+    controller: Controller<FeedforwardForces<'m>>,
     hexapod: Hexapod,
     lengths: Vec<f64>,
     rates: Vec<f64>,
@@ -109,15 +126,14 @@ impl Inputs for ExperimentInputs<'_> {
         q: &[f64],
         qd: &[f64],
         u: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), InputError> {
         let Some(control) = &mut self.control else {
             return self.constant.actuator_forces(t, q, qd, u);
         };
         control.measure(q, qd);
         control
             .controller
-            .force(t, &control.lengths, &control.rates, &mut control.forces)
-            .map_err(|e| e.to_string())?;
+            .force(t, &control.lengths, &control.rates, &mut control.forces)?;
         u.fill(0.0);
         for (&a, &f) in control.hexapod.actuators.iter().zip(&control.forces) {
             u[a] = f;
@@ -157,7 +173,12 @@ impl Events for ExperimentInputs<'_> {
         })
     }
 
-    fn apply_time_event(&mut self, t: f64, q: &mut [f64], qd: &mut [f64]) -> Result<(), String> {
+    fn apply_time_event(
+        &mut self,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+    ) -> Result<(), InputError> {
         let Some(control) = &mut self.control else {
             return Ok(());
         };
@@ -173,7 +194,7 @@ impl Events for ExperimentInputs<'_> {
             EventKind::Lag => control.controller.on_lag(t),
         };
         self.last_event = t;
-        result.map_err(|e| e.to_string())
+        Ok(result?)
     }
 
     fn state_function_count(&self) -> usize {
@@ -197,18 +218,23 @@ impl Events for ExperimentInputs<'_> {
         t: f64,
         q: &mut [f64],
         qd: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), InputError> {
         let Some(h) = &self.stroke_watch else {
             return Ok(());
         };
         let (leg, side) = (index / 2, index % 2);
-        let (l, _) = leg_length_and_rate(h, leg, q, qd);
-        Err(format!(
-            "leg{} left the stroke at t = {t:.3} s: length {l:.4} m {} the limit {} m",
-            leg + 1,
-            if side == 0 { "below" } else { "above" },
-            h.stroke[side]
-        ))
+        let (length, _) = leg_length_and_rate(h, leg, q, qd);
+        Err(InputError::LeftStroke {
+            leg: leg + 1,
+            t,
+            length,
+            limit: h.stroke[side],
+            side: if side == 0 {
+                StrokeSide::Below
+            } else {
+                StrokeSide::Above
+            },
+        })
     }
 }
 
@@ -264,22 +290,15 @@ pub fn prepare_experiment<'m>(
                 .ok_or_else(|| misfit("the hexapod's platform is not a body".to_string()))?;
             ideal.position += run.step;
             let mut statics = HeldStatics::new(model, scene, &hexapod, ideal);
-            let feedforward: Feedforward<'m> = match settings.feedforward {
+            let feedforward = match settings.feedforward {
                 model_spec::settings::Feedforward::Static => {
                     let base = Pose::initial(scene, hexapod.base)
                         .ok_or_else(|| misfit("the hexapod's base is not a body".to_string()))?;
                     let mut u0 = vec![0.0; hexapod.base_points.len()];
                     statics.forces(&base, &mut u0)?;
-                    Box::new(move |_: &Pose, out: &mut [f64]| {
-                        out.copy_from_slice(&u0);
-                        Ok(())
-                    })
+                    FeedforwardForces::Constant(ConstantForces(u0))
                 }
-                model_spec::settings::Feedforward::Model => {
-                    Box::new(move |base: &Pose, out: &mut [f64]| {
-                        statics.forces(base, out).map_err(BoxError::from)
-                    })
-                }
+                model_spec::settings::Feedforward::Model => FeedforwardForces::Model(statics),
             };
             let noise_seed = run.wind.as_ref().map_or(0, |w| w.seed) ^ 0x006e_6f69_7365; // "noise": a stream apart from the wind
             let controller =

@@ -1,10 +1,55 @@
 //! What a run adds to the model: [`Inputs`] (actuator forces and further forces at every
 //! right-hand side) and [`Events`] (known-time events and state functions); [`ConstantInputs`] are
-//! the inputs of a run without a controller.
+//! the inputs of a run without a controller; [`InputError`] is why inputs or events stop a run.
 
 use model_spec::{Load, Scene};
 
+use crate::control::controller::ControllerError;
 use crate::forces::{actuator_potential, apply_load, load_potential};
+
+/// Why a run's inputs or events stop it.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InputError {
+    /// The controller failed: an event off its schedule, forces asked past an event, or its
+    /// feedforward's static solve.
+    #[error(transparent)]
+    Controller(#[from] ControllerError),
+    /// A watched leg left its stroke: the run stops there.
+    #[error(
+        "leg{leg} left the stroke at t = {t:.3} s: length {length:.4} m {side} the limit {limit} m"
+    )]
+    LeftStroke {
+        /// The leg's number, from 1 (in the hexapod's leg order: `leg3` is 3).
+        leg: usize,
+        /// When, s.
+        t: f64,
+        /// Its length then, m.
+        length: f64,
+        /// The limit it passed, m.
+        limit: f64,
+        /// Which limit.
+        side: StrokeSide,
+    },
+}
+
+/// Which end of its stroke a leg left by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StrokeSide {
+    /// Shorter than the lower limit.
+    Below,
+    /// Longer than the upper limit.
+    Above,
+}
+
+impl std::fmt::Display for StrokeSide {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StrokeSide::Below => "below",
+            StrokeSide::Above => "above",
+        })
+    }
+}
 
 /// What a run adds to the model's own forces, evaluated at every right-hand side.
 pub trait Inputs {
@@ -16,7 +61,7 @@ pub trait Inputs {
         q: &[f64],
         qd: &[f64],
         u: &mut [f64],
-    ) -> Result<(), String>;
+    ) -> Result<(), InputError>;
 
     /// Adds further generalized forces (wind, …) to `out` (n entries). Default: none.
     fn add_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
@@ -41,7 +86,12 @@ pub trait Events: Inputs {
 
     /// Applies the event at `t` (the integrator has stopped there); may change `q` and `q̇` (the loop
     /// re-projects them onto the constraints before restarting). An error stops the run.
-    fn apply_time_event(&mut self, _t: f64, _q: &mut [f64], _qd: &mut [f64]) -> Result<(), String> {
+    fn apply_time_event(
+        &mut self,
+        _t: f64,
+        _q: &mut [f64],
+        _qd: &mut [f64],
+    ) -> Result<(), InputError> {
         Ok(())
     }
 
@@ -60,7 +110,7 @@ pub trait Events: Inputs {
         _t: f64,
         _q: &mut [f64],
         _qd: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), InputError> {
         Ok(())
     }
 }
@@ -91,7 +141,7 @@ impl Inputs for ConstantInputs {
         _q: &[f64],
         _qd: &[f64],
         u: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), InputError> {
         u.copy_from_slice(&self.u);
         Ok(())
     }

@@ -52,10 +52,10 @@ mod tests;
 
 pub use diagnostics::{Diagnostics, EnergyDrift, StateEvent, StrokeReport};
 pub use experiment::{prepare_experiment, Experiment, ExperimentError, ExperimentInputs};
-pub use inputs::{ConstantInputs, Events, Inputs};
+pub use inputs::{ConstantInputs, Events, InputError, Inputs, StrokeSide};
 pub use observer::{NoOutput, Observer, Sample};
 pub use ode::MechanismOde;
-pub use outcome::{RunState, SimulationError, SimulationFailure};
-pub use settings::SimulationSettings;
+pub use outcome::{BudgetExceeded, FailureKind, RunState, SimulationError, SimulationFailure};
+pub use settings::{Budget, SimulationSettings};
 pub use setup::{prepare_run, PreparedRun, State};
 pub use simulation::simulate;

@@ -6,14 +6,16 @@ use crate::constraints::{Baumgarte, ConstraintHandling, Partitioning, Projector}
 use crate::integrate::{OdeSystem, StepError};
 use crate::Model;
 
-use super::inputs::Inputs;
+use super::inputs::{InputError, Inputs};
 
-/// The right-hand side's workspaces: actuator forces, applied forces, accelerations, multipliers.
+/// The right-hand side's workspaces: actuator forces, applied forces, accelerations, multipliers;
+/// and why the inputs failed, when they did (the integrator only hears of [`StepError::Inputs`]).
 struct Evaluation {
     u: Vec<f64>,
     forces: Vec<f64>,
     qdd: Vec<f64>,
     lambda: Vec<f64>,
+    input_error: Option<InputError>,
 }
 
 impl Evaluation {
@@ -26,9 +28,10 @@ impl Evaluation {
         baumgarte: Option<&mut Baumgarte>,
         (t, q, qd): (f64, &[f64], &[f64]),
     ) -> Result<(), StepError> {
-        inputs
-            .actuator_forces(t, q, qd, &mut self.u)
-            .map_err(|message| StepError::Inputs { t, message })?;
+        if let Err(error) = inputs.actuator_forces(t, q, qd, &mut self.u) {
+            self.input_error = Some(error);
+            return Err(StepError::Inputs { t });
+        }
         model.applied_forces(q, qd, t, &self.u, &mut self.forces);
         inputs.add_forces(t, q, qd, &mut self.forces);
         model.accelerations(q, qd, t, &self.forces, &mut self.qdd, &mut self.lambda)?;
@@ -89,6 +92,7 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
                 forces: vec![0.0; n],
                 qdd: vec![0.0; n],
                 lambda: vec![0.0; m],
+                input_error: None,
             },
         })
     }
@@ -101,6 +105,11 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
     /// The run's inputs (for events that change them).
     pub fn inputs_mut(&mut self) -> &mut I {
         self.inputs
+    }
+
+    /// Why the inputs failed, after a [`StepError::Inputs`] (taken: the next failure has its own).
+    pub fn take_input_error(&mut self) -> Option<InputError> {
+        self.evaluation.input_error.take()
     }
 
     /// Newton iterations on the constraints so far (dependent coordinates or projections).

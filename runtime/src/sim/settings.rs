@@ -1,4 +1,4 @@
-//! [`SimulationSettings`]: how a run is integrated.
+//! [`SimulationSettings`]: how a run is integrated, and its [`Budget`].
 
 use crate::constraints::ConstraintHandling;
 use crate::integrate::{Method, StepSettings};
@@ -18,6 +18,20 @@ pub struct SimulationSettings {
     pub output_interval: f64,
     /// Width of the bracket a state event is located to, s. Default 1e-10 s.
     pub event_tolerance: f64,
+    /// Limits on the run's cost. Default none.
+    pub budget: Budget,
+}
+
+/// Limits on a run's cost, so that a method that cannot cope stops cleanly (a
+/// [`crate::sim::SimulationError::Budget`] with the last good state) instead of running for hours.
+/// The loop checks them before every step, so a run may pass a limit by one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Budget {
+    /// Most right-hand-side evaluations (the integrator's count, over all restarts); `None`: no
+    /// limit.
+    pub max_evaluations: Option<usize>,
+    /// Most wall time from the start of the run, s; `None`: no limit.
+    pub max_wall_s: Option<f64>,
 }
 
 impl Default for SimulationSettings {
@@ -29,6 +43,7 @@ impl Default for SimulationSettings {
             t_end: 1.0,
             output_interval: 0.02,
             event_tolerance: 1e-10,
+            budget: Budget::default(),
         }
     }
 }

@@ -17,7 +17,7 @@ use super::diagnostics::{Diagnostics, EnergyDrift, Monitor, StateEvent};
 use super::inputs::Events;
 use super::observer::{Observer, Sample};
 use super::ode::MechanismOde;
-use super::outcome::{RunState, SimulationError, SimulationFailure};
+use super::outcome::{BudgetExceeded, RunState, SimulationError, SimulationFailure};
 use super::settings::SimulationSettings;
 use super::setup::State;
 use super::state_events::{evaluate_functions, locate_root, sign, Crossing, StateFunctions};
@@ -40,7 +40,7 @@ pub fn simulate<M: Model + ?Sized>(
         diagnostics: Diagnostics::start(scene, start.t),
     };
     let result = Simulation::new(model, scene, events, settings, observer, &mut reached)
-        .and_then(Simulation::run);
+        .and_then(|simulation| simulation.run(wall));
     reached.diagnostics.wall_time_s = wall.elapsed().as_secs_f64();
     match result {
         Ok(()) => Ok(reached),
@@ -99,10 +99,11 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
     ) -> Result<Self, SimulationError> {
         let t0 = reached.state.t;
         if !(settings.t_end > t0 && settings.output_interval > 0.0) {
-            return Err(SimulationError::Settings(format!(
-                "need t_end > t0 ({} > {t0}) and a positive output interval ({})",
-                settings.t_end, settings.output_interval
-            )));
+            return Err(SimulationError::Settings {
+                t0,
+                t_end: settings.t_end,
+                output_interval: settings.output_interval,
+            });
         }
         let not_started = |source| step_error(t0, &Stats::default(), source);
         let mut projector = Projector::new(model);
@@ -138,15 +139,16 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         })
     }
 
-    /// Runs to the end time; whatever happens, the integrator's counters go into the diagnostics.
-    fn run(mut self) -> Result<(), SimulationError> {
-        let result = self.drive();
+    /// Runs to the end time (the budget's wall time counted from `wall`); whatever happens, the
+    /// integrator's counters go into the diagnostics.
+    fn run(mut self, wall: Instant) -> Result<(), SimulationError> {
+        let result = self.drive(wall);
         self.reached.diagnostics.integrator = *self.integrator.stats();
         result
     }
 
     /// Start, then events, restarts and steps until `t_end`, then the last sample.
-    fn drive(&mut self) -> Result<(), SimulationError> {
+    fn drive(&mut self, wall: Instant) -> Result<(), SimulationError> {
         self.start()?;
         let t_end = self.settings.t_end;
         loop {
@@ -158,6 +160,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             if self.t() >= t_end {
                 break;
             }
+            self.check_budget(wall)?;
             self.step()?;
         }
         self.final_sample()?;
@@ -174,9 +177,44 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         self.ode.newton_iterations() + self.projector.newton_iterations()
     }
 
-    /// A step error at `t` with the integrator's counters.
-    fn step_error(&self, t: f64, source: StepError) -> SimulationError {
-        step_error(t, self.integrator.stats(), source)
+    /// A step error at `t` with the integrator's counters; for a failure of the inputs, the
+    /// inputs' own error.
+    fn step_error(&mut self, t: f64, source: StepError) -> SimulationError {
+        let cause = match source {
+            StepError::Inputs { t } => self.ode.take_input_error().map(|error| (t, error)),
+            _ => None,
+        };
+        let stats = self.integrator.stats();
+        match cause {
+            Some((t, error)) => SimulationError::Inputs {
+                t,
+                steps: stats.accepted,
+                rhs_evaluations: stats.rhs_evaluations,
+                source: error,
+            },
+            None => step_error(t, stats, source),
+        }
+    }
+
+    /// Stops the run when it has used up its budget.
+    fn check_budget(&self, wall: Instant) -> Result<(), SimulationError> {
+        let budget = self.settings.budget;
+        let stats = self.integrator.stats();
+        let exceeded = match (budget.max_evaluations, budget.max_wall_s) {
+            (Some(limit), _) if stats.rhs_evaluations > limit => {
+                BudgetExceeded::Evaluations { limit }
+            }
+            (_, Some(limit_s)) if wall.elapsed().as_secs_f64() > limit_s => {
+                BudgetExceeded::WallTime { limit_s }
+            }
+            _ => return Ok(()),
+        };
+        Err(SimulationError::Budget {
+            t: self.t(),
+            steps: stats.accepted,
+            rhs_evaluations: stats.rhs_evaluations,
+            exceeded,
+        })
     }
 
     /// Starts the integrator, takes the initial diagnostics and energy, emits the first sample.
@@ -218,16 +256,12 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
                 .is_some_and(|te| te <= t)
         {
             due += 1;
-            let applied = if due > 100 {
-                Err(
-                    "next_time_event keeps returning the same time: the event is never consumed"
-                        .to_string(),
-                )
-            } else {
-                let State { q, qd, .. } = &mut self.reached.state;
-                self.ode.inputs_mut().apply_time_event(t, q, qd)
-            };
-            applied.map_err(|message| SimulationError::Event { t, message })?;
+            if due > 100 {
+                return Err(SimulationError::EventNotConsumed { t });
+            }
+            let State { q, qd, .. } = &mut self.reached.state;
+            let applied = self.ode.inputs_mut().apply_time_event(t, q, qd);
+            applied.map_err(|source| SimulationError::Event { t, source })?;
             self.reached.diagnostics.time_events += 1;
             self.restart = true;
         }
@@ -345,7 +379,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             let (scene, integrator) = (self.scene, &self.integrator);
             let (ode, y_dense) = (&mut self.ode, &mut self.y_dense);
             let (q, qd, g) = (&mut self.q_tmp, &mut self.qd_tmp, &mut functions.g_trial);
-            let root = locate_root(
+            let located = locate_root(
                 self.settings.event_tolerance,
                 (t_before, functions.g[i]),
                 (t_new, functions.g_new[i]),
@@ -355,8 +389,11 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
                     evaluate_functions(cables, scene, ode.inputs(), (c, q, qd), g);
                     Ok(g[i])
                 },
-            )
-            .map_err(|e| step_error(t_new, self.integrator.stats(), e))?;
+            );
+            let root = match located {
+                Ok(root) => root,
+                Err(e) => return Err(self.step_error(t_new, e)),
+            };
             if earliest.is_none_or(|e| root < e.t) {
                 earliest = Some(Crossing {
                     index: i,
@@ -442,7 +479,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         });
         self.functions.pending = None;
         self.restart = true;
-        applied.map_err(|message| SimulationError::Event { t, message })
+        applied.map_err(|source| SimulationError::Event { t, source })
     }
 
     /// A final sample at `t_end` when the grid missed it.
@@ -487,7 +524,15 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             self.ode
                 .inputs_mut()
                 .actuator_forces(t, &self.sample_q, &self.sample_qd, &mut self.u);
-        forces.map_err(|message| self.step_error(t, StepError::Inputs { t, message }))?;
+        if let Err(source) = forces {
+            let stats = self.integrator.stats();
+            return Err(SimulationError::Inputs {
+                t,
+                steps: stats.accepted,
+                rhs_evaluations: stats.rhs_evaluations,
+                source,
+            });
+        }
         let finite = [residual, energy]
             .iter()
             .chain(&self.sample_q)

@@ -185,7 +185,7 @@ mod loop_tests {
             _q: &[f64],
             _qd: &[f64],
             _u: &mut [f64],
-        ) -> Result<(), String> {
+        ) -> Result<(), InputError> {
             Ok(())
         }
     }
@@ -202,7 +202,7 @@ mod loop_tests {
             _t: f64,
             _q: &mut [f64],
             qd: &mut [f64],
-        ) -> Result<(), String> {
+        ) -> Result<(), InputError> {
             qd[1] += self.kick;
             self.applied += 1;
             Ok(())

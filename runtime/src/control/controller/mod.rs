@@ -117,11 +117,25 @@ use model_spec::{BodyRef, Hexapod, Scene};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::control::noise::Rng;
+use crate::model::ModelError;
 use crate::state::Pose;
 use estimate::{Differentiator, Quadratic};
 
-/// An error from a [`StaticForces`] implementation, passed through.
-pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
+/// Why a [`StaticForces`] has no forces for a base pose.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum FeedforwardError {
+    /// The static solve failed (the assembly of the legs, a singular configuration).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Constant forces for another number of legs.
+    #[error("{got} static forces for {expected} legs")]
+    LegCount {
+        /// Forces given.
+        got: usize,
+        /// Legs.
+        expected: usize,
+    },
+}
 
 /// Slack when matching a time given to [`Controller::on_sample`], [`Controller::on_lag`] or
 /// [`Controller::force`] against the schedule: `1e-9 (1 + |t|)` s.
@@ -133,7 +147,7 @@ fn tolerance(t: f64) -> f64 {
 pub trait StaticForces {
     /// Writes into `out` (one entry per leg, N, positive lengthens the leg) the static actuator
     /// forces for the base at `base` and the platform at its ideal pose.
-    fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), BoxError>;
+    fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), FeedforwardError>;
 }
 
 /// The paper's feedforward (`feedforward = "static"`): the constant forces `u0` (N, one per leg),
@@ -142,9 +156,12 @@ pub trait StaticForces {
 pub struct ConstantForces(pub Vec<f64>);
 
 impl StaticForces for ConstantForces {
-    fn static_forces(&mut self, _base: &Pose, out: &mut [f64]) -> Result<(), BoxError> {
+    fn static_forces(&mut self, _base: &Pose, out: &mut [f64]) -> Result<(), FeedforwardError> {
         if self.0.len() != out.len() {
-            return Err(format!("{} static forces for {} legs", self.0.len(), out.len()).into());
+            return Err(FeedforwardError::LegCount {
+                got: self.0.len(),
+                expected: out.len(),
+            });
         }
         out.copy_from_slice(&self.0);
         Ok(())
@@ -154,9 +171,9 @@ impl StaticForces for ConstantForces {
 /// A closure `(base pose, out) -> Result` is a model feedforward (`feedforward = "model"`).
 impl<F> StaticForces for F
 where
-    F: FnMut(&Pose, &mut [f64]) -> Result<(), BoxError>,
+    F: FnMut(&Pose, &mut [f64]) -> Result<(), FeedforwardError>,
 {
-    fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), BoxError> {
+    fn static_forces(&mut self, base: &Pose, out: &mut [f64]) -> Result<(), FeedforwardError> {
         self(base, out)
     }
 }
@@ -182,7 +199,7 @@ pub struct Event {
 }
 
 /// What went wrong in the controller.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ControllerError {
     /// A setting is out of its range.
     #[error("controller: {what} = {value} is out of range ({expected})")]
@@ -232,7 +249,7 @@ pub enum ControllerError {
         /// Time of the sample, s.
         t: f64,
         /// The feedforward's error.
-        source: BoxError,
+        source: FeedforwardError,
     },
 }
 

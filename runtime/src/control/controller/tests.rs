@@ -384,7 +384,7 @@ fn sampled_servo_holds_the_law_evaluated_with_the_sampled_legs() {
 #[test]
 fn model_feedforward_is_asked_for_the_pose_one_period_ahead_and_acts_after_the_lag() {
     let calls = std::cell::RefCell::new(Vec::new());
-    let model = |base: &Pose, out: &mut [f64]| -> Result<(), BoxError> {
+    let model = |base: &Pose, out: &mut [f64]| -> Result<(), FeedforwardError> {
         calls.borrow_mut().push(*base);
         out.fill(U0 + 1_000.0 * base.position[2]);
         Ok(())
@@ -428,10 +428,13 @@ fn model_feedforward_is_asked_for_the_pose_one_period_ahead_and_acts_after_the_l
 #[test]
 fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
     let fail_after_start = std::cell::Cell::new(0);
-    let model = |_: &Pose, out: &mut [f64]| -> Result<(), BoxError> {
+    let model = |_: &Pose, out: &mut [f64]| -> Result<(), FeedforwardError> {
         fail_after_start.set(fail_after_start.get() + 1);
         if fail_after_start.get() > 1 {
-            return Err("no static equilibrium".into());
+            return Err(FeedforwardError::Model(ModelError::Singular {
+                t: 0.0,
+                detail: "no static equilibrium".to_string(),
+            }));
         }
         out.fill(U0);
         Ok(())
