@@ -1,30 +1,32 @@
-//! `runtime` simulates a scene described by `model-spec`: the [`Model`] trait gives the kernels of the
-//! Newton–Euler equations with Lagrange multipliers (the seed paper's Eq. 3, Haug's formulation), the
-//! [`reference`](mod@reference) assembler implements it generically at run time, and the generated kernels (crate
-//! `generated`) implement it for each compiled scene. Above the trait sit forces, statics and the
-//! `stewart` command-line tool.
+//! `runtime` is the library that simulates a scene described by `model-spec`, for a program to
+//! embed: it writes no files, draws no plots and has no command line (the `stewart` crate does
+//! that). The [`Model`] trait gives the kernels of the Newton–Euler equations with Lagrange
+//! multipliers (the seed paper's Eq. 3, Haug's formulation); the [`reference`](mod@reference)
+//! assembler implements it at run time from Haug's closed forms, and the generated kernels (crate
+//! `generated`, through [`GeneratedModel`]) implement it for each compiled scene.
+//!
+//! The modules, in dependency order: [`model`] (the trait, sizes and names), [`state`] (reading a
+//! state: positions, Euler parameters, world points, line lengths, poses), [`forces`] (point
+//! forces, torques, loads and potentials, energy), [`reference`](mod@reference) and
+//! [`generated_model`] (the two models), [`linalg`], [`statics`] (static actuator forces, assembly,
+//! the controller's feedforward), [`reactions`], [`integrate`] (the integrators), [`constraints`]
+//! (projection, partitioning, Baumgarte), [`control`] (controller, wind, noise) and [`sim`] (the
+//! hybrid loop: inputs and events, state events, set-up, the paper's experiment).
 
 #![forbid(unsafe_code)]
 
-pub mod bench;
-pub mod cli;
 pub mod constraints;
 pub mod control;
-pub mod evidence;
 pub mod forces;
 pub mod generated_model;
 pub mod integrate;
 pub mod linalg;
 pub mod model;
-pub mod output;
-pub mod plot_style;
 pub mod reactions;
 pub mod reference;
-pub mod report;
 pub mod sim;
 pub mod state;
 pub mod statics;
-pub mod study;
 #[cfg(test)]
 mod test_scenes;
 

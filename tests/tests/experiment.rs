@@ -8,10 +8,10 @@ use std::path::PathBuf;
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
 use runtime::integrate::Method;
-use runtime::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
-use runtime::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
 use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
+use stewart::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
+use stewart::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
 
 fn scene(name: &str) -> Scene {
     Scene::load(&find_scene(name).expect("shipped")).expect("valid")

@@ -405,7 +405,7 @@ mod loop_tests {
         settings.step.fixed_step = Some(0.8);
         settings.step.max_step = 10.0;
         let mut inputs = ConstantInputs::new(vec![]);
-        let mut csv = crate::output::TrajectoryCsv::new(Vec::new(), &scene).unwrap();
+        let mut samples = Recorder::default();
         let failure = simulate(
             &model,
             &scene,
@@ -416,7 +416,7 @@ mod loop_tests {
                 qd: qd0.clone(),
             },
             &settings,
-            &mut csv,
+            &mut samples,
         )
         .expect_err("diverges");
         eprintln!("{failure}");
@@ -425,14 +425,30 @@ mod loop_tests {
         };
         assert!(t > 0.0 && t < 1000.0 && t >= failure.last_good.state.t);
         assert!(failure.last_good.state.q.iter().all(|v| v.is_finite()));
-        let text = String::from_utf8(csv.into_inner()).unwrap();
-        let rows: Vec<&str> = text.lines().skip(1).collect();
-        assert!(!rows.is_empty(), "the samples before the failure are kept");
-        for row in rows {
-            for field in row.split(',') {
-                let v: f64 = field.parse().expect("a number");
-                assert!(v.is_finite(), "{row}");
+        assert!(
+            !samples.rows.is_empty(),
+            "the samples before the failure are kept"
+        );
+        for row in &samples.rows {
+            for v in row {
+                assert!(v.is_finite(), "{row:?}");
             }
+        }
+    }
+
+    /// Every number of every sample, one row per sample: t, q, q̇, u, residual, energy.
+    #[derive(Default)]
+    struct Recorder {
+        rows: Vec<Vec<f64>>,
+    }
+
+    impl Observer for Recorder {
+        fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+            let mut row = vec![s.t];
+            row.extend(s.q.iter().chain(s.qd).chain(s.u));
+            row.extend([s.constraint_residual, s.energy]);
+            self.rows.push(row);
+            Ok(())
         }
     }
 }

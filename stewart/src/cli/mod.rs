@@ -17,9 +17,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use model_spec::{Scene, SpecErrors};
 
-use crate::generated_model::GeneratedModel;
-use crate::model::{Model, ModelError};
-use crate::reference::ReferenceModel;
+use runtime::generated_model::GeneratedModel;
+use runtime::model::{Model, ModelError};
+use runtime::reference::ReferenceModel;
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
 #[derive(Debug, Parser)]

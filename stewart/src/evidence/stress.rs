@@ -5,7 +5,7 @@
 //! (time and reason) and finite output instead of hanging.
 //!
 //! The cases with the wind and the controller (`stiff-servo`, `long`, `storm`) are runs of
-//! fast-cabin itself, simulated with [`crate::sim::prepare_experiment`] as `stewart run` does, except that a leg
+//! fast-cabin itself, simulated with [`runtime::sim::prepare_experiment`] as `stewart run` does, except that a leg
 //! leaving its stroke is reported, not a stop.
 //!
 //! Each result reports: completed or the error, the time reached, wall time, steps, the smallest
@@ -19,11 +19,11 @@ use serde::Serialize;
 
 use super::precision::{ModelKind, Setting};
 use super::{pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder};
-use crate::integrate::{Method, StepSettings};
-use crate::sim::Experiment;
-use crate::sim::{simulate, Budget};
-use crate::state::world_point;
-use crate::{GeneratedModel, Model, ReferenceModel};
+use runtime::integrate::{Method, StepSettings};
+use runtime::sim::Experiment;
+use runtime::sim::{simulate, Budget};
+use runtime::state::world_point;
+use runtime::{GeneratedModel, Model, ReferenceModel};
 
 /// How long a case simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -571,7 +571,7 @@ impl StressReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::SimulationError;
+    use runtime::sim::SimulationError;
 
     fn case(name: &str) -> StressCase {
         StressCase::suite()

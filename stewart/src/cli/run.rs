@@ -15,11 +15,11 @@ use model_spec::settings::Run;
 use model_spec::Scene;
 
 use super::{choose_model, load_scene, CliError, ModelKind};
-use crate::constraints::ConstraintHandling;
-use crate::integrate::Method;
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
-use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
+use runtime::constraints::ConstraintHandling;
+use runtime::integrate::Method;
+use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]
@@ -222,7 +222,7 @@ fn run_one(
         t_start: experiment.start.t,
     };
     // a summary from the start, so that an interrupted run still says what it was
-    let nothing_yet = crate::sim::Diagnostics::default();
+    let nothing_yet = runtime::sim::Diagnostics::default();
     let running = Summary {
         scene: &scene_of_runs.name,
         run: &run.name,

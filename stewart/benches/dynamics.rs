@@ -1,6 +1,6 @@
 //! Generated kernels against the reference assembler on fast-cabin: each kernel, and the full
 //! evaluation "state → q̈, λ" (applied forces, then the solve of Eq. (3)). A `flop_rate` group times
-//! the mul-add chains of `runtime::bench` so that each kernel's time can be set against its op-count
+//! the mul-add chains of `stewart::bench` so that each kernel's time can be set against its op-count
 //! limit (flops ÷ rate); the limits are printed before the groups run.
 //!
 //! `cargo bench -p runtime --bench dynamics`
@@ -10,9 +10,9 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use model_spec::{find_scene, Scene};
-use runtime::bench::{flop_rate, mul_add_chains, FLOPS_PER_ITERATION};
 use runtime::reference::ReferenceModel;
 use runtime::{GeneratedModel, Model};
+use stewart::bench::{flop_rate, mul_add_chains, FLOPS_PER_ITERATION};
 
 const SCENE: &str = "fast-cabin";
 

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use serde::{Deserialize, Serialize};
 
 use super::{choose_model, load_scene, print_json, CliError, ModelKind};
-use crate::reactions::{joint_reactions, JointReaction};
+use runtime::reactions::{joint_reactions, JointReaction};
 
 /// Arguments of `stewart eval`.
 #[derive(Debug, clap::Args)]

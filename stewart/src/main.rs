@@ -1,5 +1,5 @@
 //! `stewart`: check, evaluate and simulate scenes (see `stewart --help`).
 
 fn main() -> std::process::ExitCode {
-    runtime::cli::main()
+    stewart::cli::main()
 }

@@ -6,8 +6,8 @@ use std::time::Duration;
 
 use super::{load_scene, print_json, CliError};
 use crate::bench::compare;
-use crate::generated_model::GeneratedModel;
-use crate::reference::ReferenceModel;
+use runtime::generated_model::GeneratedModel;
+use runtime::reference::ReferenceModel;
 
 /// Arguments of `stewart bench`.
 #[derive(Debug, clap::Args)]

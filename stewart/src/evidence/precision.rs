@@ -15,10 +15,10 @@ use serde::Serialize;
 use super::{
     median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder,
 };
-use crate::constraints::ConstraintHandling;
-use crate::integrate::{Method, StepSettings};
-use crate::sim::{simulate, Budget, Experiment, SimulationSettings};
-use crate::{GeneratedModel, Model, ReferenceModel};
+use runtime::constraints::ConstraintHandling;
+use runtime::integrate::{Method, StepSettings};
+use runtime::sim::{simulate, Budget, Experiment, SimulationSettings};
+use runtime::{GeneratedModel, Model, ReferenceModel};
 
 /// Largest step of the adaptive methods in the work–precision runs, s.
 pub const MAX_STEP: f64 = 1.0;

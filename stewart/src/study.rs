@@ -17,10 +17,10 @@ use plotters::prelude::*;
 use crate::plot_style::{legend_background, line_color, LEGEND_BORDER};
 use serde::Serialize;
 
-use crate::integrate::Method;
-use crate::model::Model;
-use crate::sim::{prepare_experiment, ExperimentError};
-use crate::sim::{simulate, Observer, Sample, SimulationSettings};
+use runtime::integrate::Method;
+use runtime::model::Model;
+use runtime::sim::{prepare_experiment, ExperimentError};
+use runtime::sim::{simulate, Observer, Sample, SimulationSettings};
 
 /// The sampling periods studied, s.
 pub const PERIODS: [f64; 8] = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use generated::OpCount;
 use serde::Serialize;
 
-use crate::model::Model;
+use runtime::model::Model;
 
 /// One kernel's timing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -258,8 +258,8 @@ impl std::fmt::Display for BenchReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generated_model::GeneratedModel;
-    use crate::reference::ReferenceModel;
+    use runtime::generated_model::GeneratedModel;
+    use runtime::reference::ReferenceModel;
 
     #[test]
     fn report_covers_every_kernel_with_its_op_count() {

@@ -7,9 +7,9 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::{load_scene, print_json, print_text, CliError};
-use crate::model::Model;
-use crate::reference::ReferenceModel;
-use crate::statics::static_actuator_forces;
+use runtime::model::Model;
+use runtime::reference::ReferenceModel;
+use runtime::statics::static_actuator_forces;
 
 /// Arguments of `stewart check`.
 #[derive(Debug, clap::Args)]

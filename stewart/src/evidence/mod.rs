@@ -20,9 +20,9 @@ pub mod stress;
 use model_spec::{BodyRef, Scene};
 use nalgebra::Vector3;
 
-use crate::model::Model;
-use crate::sim::{prepare_experiment, Experiment, ExperimentError, Observer, Sample};
-use crate::state::{body_parameters, body_position};
+use runtime::model::Model;
+use runtime::sim::{prepare_experiment, Experiment, ExperimentError, Observer, Sample};
+use runtime::state::{body_parameters, body_position};
 
 /// Why an evidence command failed.
 #[derive(Debug, thiserror::Error)]
@@ -45,7 +45,7 @@ pub enum EvidenceError {
     },
     /// The model could not evaluate (e.g. the static forces of a held run).
     #[error(transparent)]
-    Model(#[from] crate::ModelError),
+    Model(#[from] runtime::ModelError),
     /// The run could not be set up (its wind, its controller's feedforward).
     #[error(transparent)]
     Experiment(#[from] ExperimentError),

@@ -377,7 +377,8 @@ fn bad_inputs_give_located_errors() {
 
 #[test]
 fn options_for_a_scene_take_its_hexapod_and_a_ground_base_does_not_move() {
-    let scene = crate::test_scenes::fast_cabin();
+    let scene = model_spec::Scene::load(&model_spec::find_scene("fast-cabin").expect("shipped"))
+        .expect("valid");
     let options = ReportOptions::for_scene(&scene);
     assert_eq!(options.base.as_deref(), Some("base"));
     assert_eq!(options.platform, "platform");

@@ -23,7 +23,7 @@ use serde::Serialize;
 
 use super::{fit_exponent, EvidenceError};
 use crate::bench::time_per_call;
-use crate::{GeneratedModel, Layout, Model, ReferenceModel};
+use runtime::{GeneratedModel, Layout, Model, ReferenceModel};
 
 /// The stage counts of the report.
 pub const STAGES: [usize; 4] = [1, 2, 4, 8];
@@ -458,8 +458,9 @@ mod tests {
             assert_eq!(layout.actuators(), 6 * n);
             assert_eq!(scene.springs.len(), 12);
             let model = ReferenceModel::new(&scene);
-            let statics = crate::static_actuator_forces(&model, &scene.initial_coordinates(), 0.0)
-                .expect("held");
+            let statics =
+                runtime::static_actuator_forces(&model, &scene.initial_coordinates(), 0.0)
+                    .expect("held");
             assert_eq!(statics.forces.len(), 6 * n);
         }
     }

@@ -16,11 +16,11 @@ use std::path::{Path, PathBuf};
 use model_spec::{Hexapod, Scene};
 use serde::{Deserialize, Serialize};
 
-use crate::control::wind::Wind;
-use crate::sim::{
+use runtime::control::wind::Wind;
+use runtime::sim::{
     Diagnostics, FailureKind, Observer, Sample, SimulationFailure, SimulationSettings,
 };
-use crate::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
+use runtime::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
 
 /// Writes the trajectory CSV (an [`Observer`]).
 pub struct TrajectoryCsv<W: Write> {
