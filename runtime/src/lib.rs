@@ -8,7 +8,8 @@
 //! The modules, in dependency order: [`model`] (the trait, sizes and names), [`state`] (reading a
 //! state: positions, Euler parameters, world points, line lengths, poses), [`forces`] (point
 //! forces, torques, loads and potentials, energy), [`reference`](mod@reference) and
-//! [`generated_model`] (the two models), [`linalg`], [`statics`] (static actuator forces, assembly,
+//! [`generated_model`] (the two models), [`model_choice`] (which of the two a scene runs on),
+//! [`linalg`], [`statics`] (static actuator forces, assembly,
 //! the controller's feedforward), [`reactions`], [`integrate`] (the integrators), [`constraints`]
 //! (projection, partitioning, Baumgarte), [`control`] (controller, wind, noise) and [`sim`] (the
 //! hybrid loop: inputs and events, state events, set-up, the paper's experiment).
@@ -22,6 +23,7 @@ pub mod generated_model;
 pub mod integrate;
 pub mod linalg;
 pub mod model;
+pub mod model_choice;
 pub mod reactions;
 pub mod reference;
 pub mod sim;

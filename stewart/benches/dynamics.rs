@@ -3,29 +3,27 @@
 //! the mul-add chains of `stewart::bench` so that each kernel's time can be set against its op-count
 //! limit (flops ÷ rate); the limits are printed before the groups run.
 //!
-//! `cargo bench -p runtime --bench dynamics`
+//! `cargo bench -p stewart --bench dynamics`
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use model_spec::{find_scene, Scene};
-use runtime::reference::ReferenceModel;
-use runtime::{GeneratedModel, Model};
+use runtime::model_choice::SceneModels;
+use runtime::Model;
 use stewart::bench::{flop_rate, mul_add_chains, FLOPS_PER_ITERATION};
 
 const SCENE: &str = "fast-cabin";
 
-fn models() -> (GeneratedModel, ReferenceModel, Scene) {
+fn kernels(c: &mut Criterion) {
     let path = find_scene(SCENE).expect("fast-cabin is shipped");
     let scene = Scene::load(&path).expect("fast-cabin is valid");
-    let generated = GeneratedModel::find(SCENE).expect("fast-cabin is compiled in");
-    let reference = ReferenceModel::new(&scene);
-    (generated, reference, scene)
-}
-
-fn kernels(c: &mut Criterion) {
-    let (generated, reference, scene) = models();
+    let models = SceneModels::of(&scene);
+    let generated = models
+        .generated()
+        .expect("fast-cabin is compiled in and current");
+    let reference = models.reference();
     let rate = flop_rate(Duration::from_millis(500));
     println!("scalar rate: {rate:.2} flops/ns; op-count limits:");
     for op in generated.kernels().op_counts {
@@ -43,8 +41,8 @@ fn kernels(c: &mut Criterion) {
     let u = vec![-8_900.0; layout.actuators()];
     let t = 0.0;
     for (label, model) in [
-        ("generated", &generated as &dyn Model),
-        ("reference", &reference),
+        ("generated", generated as &dyn Model),
+        ("reference", reference),
     ] {
         let mut group = c.benchmark_group(label);
         let mut out = vec![0.0; m];

@@ -2,7 +2,8 @@
 //! `stewart bench` prints): per kernel the generator's operation count, the time per call of each
 //! model, their ratio, and the op-count limit, the time the kernel's flops take at this machine's
 //! measured scalar floating-point rate. The full evaluation "state → q̈, λ" (applied forces, then
-//! the solve of Eq. (3)) is reported as `accelerations`.
+//! the solve of Eq. (3)) is reported as `accelerations`. A scene without current generated
+//! kernels ([`SceneModels::note`]) has its reference model timed alone.
 //!
 //! Times are medians of several batches, each long enough to make the clock's resolution
 //! negligible; they vary with the machine's load, so they are a report, never a test.
@@ -14,24 +15,26 @@ use generated::OpCount;
 use serde::Serialize;
 
 use runtime::model::Model;
+use runtime::model_choice::SceneModels;
 
 /// One kernel's timing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct KernelTiming {
     /// Kernel name; `accelerations` is the full evaluation (applied forces + solve).
     pub kernel: String,
-    /// Floating-point operations of the generated kernel (adds, muls, divs, sqrts).
-    pub flops: usize,
+    /// Floating-point operations of the generated kernel (adds, muls, divs, sqrts); this and the
+    /// fields below are `None` without generated kernels.
+    pub flops: Option<usize>,
     /// Generated model, ns per call.
-    pub generated_ns: f64,
+    pub generated_ns: Option<f64>,
     /// Reference model, ns per call.
     pub reference_ns: f64,
     /// `reference_ns / generated_ns`.
-    pub speedup: f64,
+    pub speedup: Option<f64>,
     /// The op-count limit `flops / flop_rate`, ns.
-    pub limit_ns: f64,
+    pub limit_ns: Option<f64>,
     /// `generated_ns / limit_ns` (1 would be the machine's peak scalar rate).
-    pub over_limit: f64,
+    pub over_limit: Option<f64>,
 }
 
 /// What [`compare`] measured.
@@ -180,47 +183,58 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
     ]
 }
 
-/// Times `generated` against `reference` (the same scene) at the coordinates `q`, in about
-/// `budget` in all, with the generator's operation counts `ops`. The full evaluation's count is
-/// that of `applied_forces` plus `accelerations`.
-pub fn compare(
-    generated: &dyn Model,
-    reference: &dyn Model,
-    q: &[f64],
-    ops: &[OpCount],
-    budget: Duration,
-) -> BenchReport {
-    let state = BenchState::new(generated, q);
+/// Times a scene's generated kernels against its reference model at the coordinates `q`, in
+/// about `budget` in all, with the generator's operation counts; the reference alone when the
+/// generated kernels cannot be used. The full evaluation's count is that of `applied_forces` plus
+/// `accelerations`.
+pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport {
+    let reference = models.reference();
+    let generated = models.generated().ok();
+    let state = BenchState::new(reference, q);
     let flop_rate = flop_rate(budget / 10);
-    let gen = time_model(generated, &state, budget * 2 / 10);
-    let reference_times = time_model(reference, &state, budget * 7 / 10);
-    let count = |kernel: &str| {
-        ops.iter()
-            .find(|c| c.kernel == kernel)
-            .map_or(0, OpCount::flops)
-    };
-    let kernels = gen
+    let generated_times = generated.map(|g| (g, time_model(g, &state, budget * 2 / 10)));
+    let reference_budget = if generated.is_some() { 7 } else { 9 };
+    let reference_times = time_model(reference, &state, budget * reference_budget / 10);
+    let kernels = reference_times
         .iter()
-        .zip(&reference_times)
-        .map(|(&(kernel, generated_ns), &(_, reference_ns))| {
+        .enumerate()
+        .map(|(k, &(kernel, reference_ns))| {
+            let Some((g, times)) = &generated_times else {
+                return KernelTiming {
+                    kernel: kernel.to_string(),
+                    flops: None,
+                    generated_ns: None,
+                    reference_ns,
+                    speedup: None,
+                    limit_ns: None,
+                    over_limit: None,
+                };
+            };
+            let ops = g.kernels().op_counts;
+            let count = |kernel: &str| {
+                ops.iter()
+                    .find(|c| c.kernel == kernel)
+                    .map_or(0, OpCount::flops)
+            };
             let flops = match kernel {
                 "accelerations" => count("applied_forces") + count("accelerations"),
                 _ => count(kernel),
             };
+            let generated_ns = times[k].1;
             let limit_ns = flops as f64 / flop_rate;
             KernelTiming {
                 kernel: kernel.to_string(),
-                flops,
-                generated_ns,
+                flops: Some(flops),
+                generated_ns: Some(generated_ns),
                 reference_ns,
-                speedup: reference_ns / generated_ns,
-                limit_ns,
-                over_limit: generated_ns / limit_ns,
+                speedup: Some(reference_ns / generated_ns),
+                limit_ns: Some(limit_ns),
+                over_limit: Some(generated_ns / limit_ns),
             }
         })
         .collect();
     BenchReport {
-        scene: generated.layout().scene.clone(),
+        scene: reference.layout().scene.clone(),
         flop_rate,
         kernels,
     }
@@ -238,17 +252,18 @@ impl std::fmt::Display for BenchReport {
             "{:<15} {:>7} {:>12} {:>12} {:>9} {:>10} {:>9}",
             "kernel", "flops", "generated ns", "reference ns", "speedup", "limit ns", "× limit"
         )?;
+        let cell = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
         for k in &self.kernels {
             writeln!(
                 f,
-                "{:<15} {:>7} {:>12.0} {:>12.0} {:>9.1} {:>10.0} {:>9.2}",
+                "{:<15} {:>7} {:>12} {:>12.0} {:>9} {:>10} {:>9}",
                 k.kernel,
-                k.flops,
-                k.generated_ns,
+                cell(k.flops.map(|v| v.to_string())),
+                cell(k.generated_ns.map(|v| format!("{v:.0}"))),
                 k.reference_ns,
-                k.speedup,
-                k.limit_ns,
-                k.over_limit
+                cell(k.speedup.map(|v| format!("{v:.1}"))),
+                cell(k.limit_ns.map(|v| format!("{v:.0}"))),
+                cell(k.over_limit.map(|v| format!("{v:.2}")))
             )?;
         }
         Ok(())
@@ -258,21 +273,16 @@ impl std::fmt::Display for BenchReport {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use runtime::generated_model::GeneratedModel;
-    use runtime::reference::ReferenceModel;
 
     #[test]
     fn report_covers_every_kernel_with_its_op_count() {
-        let model = GeneratedModel::find("pendulum").expect("compiled in");
         let path = model_spec::find_scene("pendulum").expect("shipped");
         let scene = model_spec::Scene::load(&path).expect("valid");
-        let reference = ReferenceModel::new(&scene);
-        let ops = model.kernels().op_counts;
+        let models = SceneModels::of(&scene);
+        let ops = models.generated().expect("compiled in").kernels().op_counts;
         let report = compare(
-            &model,
-            &reference,
+            &models,
             &scene.initial_coordinates(),
-            ops,
             Duration::from_millis(20),
         );
         let names: Vec<&str> = report.kernels.iter().map(|k| k.kernel.as_str()).collect();
@@ -291,12 +301,37 @@ mod tests {
         let flops = |k: &str| ops.iter().find(|c| c.kernel == k).map_or(0, OpCount::flops);
         assert_eq!(
             report.kernels[6].flops,
-            flops("applied_forces") + flops("accelerations")
+            Some(flops("applied_forces") + flops("accelerations"))
         );
         assert!(report
             .kernels
             .iter()
-            .all(|k| k.generated_ns > 0.0 && k.reference_ns > 0.0));
+            .all(|k| k.generated_ns.is_some_and(|ns| ns > 0.0) && k.reference_ns > 0.0));
         assert!(report.flop_rate > 0.0);
+    }
+
+    /// A scene whose kernels are stale (a moved joint point) is timed on the reference alone.
+    #[test]
+    fn without_current_kernels_only_the_reference_is_timed() {
+        let path = model_spec::find_scene("pendulum").expect("shipped");
+        let mut scene = model_spec::Scene::load(&path).expect("valid");
+        let model_spec::Primitive::Spherical { s_j, .. } = &mut scene.joints[0].primitives[0]
+        else {
+            panic!("the pendulum hangs from a spherical joint");
+        };
+        s_j.z += 0.01;
+        let models = SceneModels::of(&scene);
+        assert!(models.note().is_some());
+        let report = compare(
+            &models,
+            &scene.initial_coordinates(),
+            Duration::from_millis(20),
+        );
+        assert_eq!(report.kernels.len(), 7);
+        assert!(report
+            .kernels
+            .iter()
+            .all(|k| k.generated_ns.is_none() && k.flops.is_none() && k.reference_ns > 0.0));
+        assert!(report.to_string().contains("–"));
     }
 }

@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{load_scene, print_json, print_text, CliError};
 use runtime::model::Model;
-use runtime::reference::ReferenceModel;
+use runtime::model_choice::SceneModels;
 use runtime::statics::static_actuator_forces;
 
 /// Arguments of `stewart check`.
@@ -47,7 +47,9 @@ struct CheckReport {
 /// Runs `stewart check`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let model = ReferenceModel::new(&scene);
+    // the reference assembler, independent of the generated kernels it checks the scene for
+    let models = SceneModels::of(&scene);
+    let model = models.reference();
     let layout = model.layout();
     let q = scene.initial_coordinates();
 
@@ -56,7 +58,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let constraint_residual = phi.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
 
     let (rank, rank_tolerance, smallest_singular_value) = rank_of(&model.jacobian_dense(&q, 0.0));
-    let statics = static_actuator_forces(&model, &q, 0.0)?;
+    let statics = static_actuator_forces(model, &q, 0.0)?;
 
     let report = CheckReport {
         scene: scene.name.clone(),

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 
 use serde::{Deserialize, Serialize};
 
-use super::{choose_model, load_scene, print_json, CliError, ModelKind};
+use super::{choose_model, load_scene, model_arg, print_json, CliError};
+use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::reactions::{joint_reactions, JointReaction};
 
 /// Arguments of `stewart eval`.
@@ -23,7 +24,7 @@ pub struct Args {
     print_state: bool,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
     /// reference).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = model_arg())]
     model: Option<ModelKind>,
     /// Output is always JSON; accepted for symmetry with the other commands.
     #[arg(long)]
@@ -69,7 +70,8 @@ struct EvalReport {
 /// Runs `stewart eval`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let (model_name, model) = choose_model(args.model, &scene)?;
+    let models = SceneModels::of(&scene);
+    let (model, kind) = choose_model(&models, args.model)?;
     let layout = model.layout();
     let (n, m, k) = (
         layout.coordinates(),
@@ -112,7 +114,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
 
     let report = EvalReport {
         scene: scene.name.clone(),
-        model: model_name,
+        model: kind.name(),
         t,
         body_accelerations: layout
             .body_names
@@ -123,7 +125,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 linear: [qdd[7 * b], qdd[7 * b + 1], qdd[7 * b + 2]],
             })
             .collect(),
-        reactions: joint_reactions(model.as_ref(), &scene, &q, t, &lambda)?,
+        reactions: joint_reactions(model, &scene, &q, t, &lambda)?,
         constraint_residual: phi.iter().fold(0.0_f64, |a, v| a.max(v.abs())),
         qdd,
         lambda,

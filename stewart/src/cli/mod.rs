@@ -17,9 +17,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use model_spec::{Scene, SpecErrors};
 
-use runtime::generated_model::GeneratedModel;
 use runtime::model::{Model, ModelError};
-use runtime::reference::ReferenceModel;
+use runtime::model_choice::{ModelKind, SceneModels};
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
 #[derive(Debug, Parser)]
@@ -81,52 +80,35 @@ pub enum CliError {
     Input(String),
 }
 
-/// Which implementation of Eq. (3) a command evaluates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub(crate) enum ModelKind {
-    /// The kernels `codegen` generated for the scene at build time (about 100 times faster).
-    Generated,
-    /// The run-time reference assembler (Haug's closed forms, dense LU).
-    Reference,
+/// The parser of `--model`: `generated` or `reference`, as [`ModelKind`].
+pub(crate) fn model_arg() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name))
+        .try_map(|name| name.parse::<ModelKind>())
 }
 
-/// The model `--model` asks for, with its name. Without `--model`, the generated kernels when the
-/// scene is compiled in, else the reference with a note on standard error saying how to compile it
-/// in. Generated kernels whose fingerprint ([`model_spec::fingerprint`]) differs from the scene
-/// file's (an edited file, a stale build) are an error when asked for and skipped with a note
-/// otherwise.
+/// The model `asked` names from `models`, or the fastest without `--model`: the generated kernels
+/// when they are compiled in and current, else the reference with a note on standard error saying
+/// why and how to compile them in. Asking for generated kernels that cannot be used is an error.
 pub(crate) fn choose_model(
+    models: &SceneModels,
     asked: Option<ModelKind>,
-    scene: &Scene,
-) -> Result<(&'static str, Box<dyn Model>), CliError> {
-    let reference = || -> (&'static str, Box<dyn Model>) {
-        ("reference", Box::new(ReferenceModel::new(scene)))
-    };
-    if asked == Some(ModelKind::Reference) {
-        return Ok(reference());
+) -> Result<(&dyn Model, ModelKind), CliError> {
+    let chosen = models
+        .choose(asked)
+        .map_err(|why| CliError::Input(why.to_string()))?;
+    if asked.is_none() {
+        note_reference(models, "using the reference model");
     }
-    let problem = match GeneratedModel::find(&scene.name) {
-        Some(generated) if generated.kernels().fingerprint == model_spec::fingerprint(scene) => {
-            return Ok(("generated", Box::new(generated)));
-        }
-        Some(_) => format!(
-            "the generated kernels of `{}` were generated from another version of the scene (the \
-             file was edited since the build); rebuild (`cargo build --release`) to regenerate them",
-            scene.name
-        ),
-        None => format!(
-            "scene `{}` is not compiled in (compiled: {}); to compile it in, rebuild with its file \
-             listed: `STEWART_SCENES=path/to/{}.toml cargo build --release`",
-            scene.name,
-            GeneratedModel::scene_names().collect::<Vec<_>>().join(", "),
-            scene.name
-        ),
-    };
-    if asked == Some(ModelKind::Generated) {
-        return Err(CliError::Input(problem));
+    Ok(chosen)
+}
+
+/// Prints the note of `models` on standard error, ending with `consequence`, when their
+/// generated kernels cannot be used.
+pub(crate) fn note_reference(models: &SceneModels, consequence: &str) {
+    if let Some(why) = models.note() {
+        eprintln!("note: {why}; {consequence}");
     }
-    eprintln!("note: {problem}; using the reference model");
-    Ok(reference())
 }
 
 /// Loads a scene given by file path or by its name in `model-spec/scenes/`.

@@ -5,9 +5,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{load_scene, print_json, CliError};
+use super::{load_scene, note_reference, print_json, CliError};
 use crate::evidence::plot::{log_log, LogPanel};
 use crate::evidence::precision::{measure, PrecisionOptions};
+use runtime::model_choice::SceneModels;
 
 /// Arguments of `stewart precision`.
 #[derive(Debug, clap::Args)]
@@ -58,8 +59,13 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         repeats: args.repeats,
         ..PrecisionOptions::standard()
     };
+    let models = SceneModels::of(&scene);
+    note_reference(
+        &models,
+        "the reference model computes the tight solution and the generated ladder is left out",
+    );
     let quiet = args.json;
-    let report = measure(&scene, &options, &mut |p| {
+    let report = measure(&scene, &models, &options, &mut |p| {
         if !quiet {
             let error = p.error.map_or_else(
                 || format!("failed: {}", p.failure.as_deref().unwrap_or("")),

@@ -14,11 +14,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use model_spec::settings::Run;
 use model_spec::Scene;
 
-use super::{choose_model, load_scene, CliError, ModelKind};
+use super::{choose_model, load_scene, model_arg, CliError};
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
+use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 
 /// Arguments of `stewart run`.
@@ -51,7 +52,7 @@ pub struct Args {
     step: Option<f64>,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
     /// reference).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = model_arg())]
     model: Option<ModelKind>,
     /// End time, s (default: the run's).
     #[arg(long)]
@@ -176,8 +177,10 @@ fn run_one(
         }
         None => scene_of_runs,
     };
-    let (model_name, model) = choose_model(args.model, scene)?;
-    let mut experiment = prepare_experiment(model.as_ref(), scene, run)
+    let models = SceneModels::of(scene);
+    let (model, kind) = choose_model(&models, args.model)?;
+    let model_name = kind.name();
+    let mut experiment = prepare_experiment(model, scene, run)
         .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
     if run.controller.is_some() {
         experiment.inputs.stop_outside_stroke(scene);
@@ -235,7 +238,7 @@ fn run_one(
     write_summary(&summary_path, &running).map_err(io(&summary_path))?;
     let start = experiment.start.clone();
     let result = simulate(
-        model.as_ref(),
+        model,
         scene,
         &mut experiment.inputs,
         &start,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::{print_json, CliError};
-use crate::evidence::stress::{run_suite, StressOptions};
+use crate::evidence::stress::{run_suite, StressOptions, SuiteProgress};
 
 /// Arguments of `stewart stress`.
 #[derive(Debug, clap::Args)]
@@ -41,16 +41,23 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         ..StressOptions::default()
     };
     let quiet = args.json;
-    let report = run_suite(&options, &mut |r| {
-        if !quiet {
-            eprintln!(
-                "{:<14} {:<7} {:>8.3} s wall, t = {:.3} s: {}",
-                r.case,
-                r.method,
-                r.wall_s,
-                r.t_reached,
-                r.failure.as_deref().unwrap_or("completed")
-            );
+    let report = run_suite(&options, &mut |progress| match progress {
+        SuiteProgress::Case { case, note, .. } => {
+            if let Some(why) = note {
+                eprintln!("note: {}: {why}; using the reference model", case.name);
+            }
+        }
+        SuiteProgress::Result(r) => {
+            if !quiet {
+                eprintln!(
+                    "{:<14} {:<7} {:>8.3} s wall, t = {:.3} s: {}",
+                    r.case,
+                    r.method,
+                    r.wall_s,
+                    r.t_reached,
+                    r.failure.as_deref().unwrap_or("completed")
+                );
+            }
         }
     })
     .map_err(|e| CliError::Input(e.to_string()))?;

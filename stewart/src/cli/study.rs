@@ -5,8 +5,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{choose_model, load_scene, print_json, CliError, ModelKind};
+use super::{choose_model, load_scene, model_arg, print_json, CliError};
 use crate::study::run_study;
+use runtime::model_choice::{ModelKind, SceneModels};
 
 /// Arguments of `stewart study`.
 #[derive(Debug, clap::Args)]
@@ -17,7 +18,7 @@ pub struct Args {
     #[arg(long, default_value = "wind")]
     run: String,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = model_arg())]
     model: Option<ModelKind>,
     /// Output directory (default out/<scene>/study/).
     #[arg(long)]
@@ -39,9 +40,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             run.name
         )));
     }
-    let (_, model) = choose_model(args.model, &scene)?;
+    let models = SceneModels::of(&scene);
+    let (model, _) = choose_model(&models, args.model)?;
     let quiet = args.json;
-    let study = run_study(model.as_ref(), &scene, run, |case| {
+    let study = run_study(model, &scene, run, |case| {
         if !quiet {
             eprintln!(
                 "  {}/{} T = {} s noise {} mm: {} (t = {:.1} s, wall {:.2} s)",

@@ -17,8 +17,9 @@ use super::{
 };
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::{Method, StepSettings};
+use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::sim::{simulate, Budget, Experiment, SimulationSettings};
-use runtime::{GeneratedModel, Model, ReferenceModel};
+use runtime::Model;
 
 /// Largest step of the adaptive methods in the work–precision runs, s.
 pub const MAX_STEP: f64 = 1.0;
@@ -85,38 +86,6 @@ impl Setting {
             t_end,
             output_interval: interval,
             ..SimulationSettings::default()
-        }
-    }
-}
-
-/// Which implementation of Eq. (3) a run used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ModelKind {
-    /// The generated kernels of a compiled scene.
-    Generated,
-    /// The run-time reference assembler.
-    Reference,
-}
-
-impl ModelKind {
-    /// The faster of a scene's two models: its generated kernels when the scene is compiled in,
-    /// else the reference assembler.
-    pub fn fastest<'a>(
-        generated: &'a Option<GeneratedModel>,
-        reference: &'a ReferenceModel,
-    ) -> (&'a dyn Model, ModelKind) {
-        match generated {
-            Some(g) => (g, ModelKind::Generated),
-            None => (reference, ModelKind::Reference),
-        }
-    }
-
-    /// `generated` or `reference`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ModelKind::Generated => "generated",
-            ModelKind::Reference => "reference",
         }
     }
 }
@@ -287,9 +256,11 @@ fn run_once(
     }
 }
 
-/// Measures the work–precision data of `scene` with `options`; `progress` hears of every point.
+/// Measures the work–precision data of `scene` on its `models` with `options` (the generated
+/// model's ladder only when its kernels can be used); `progress` hears of every point.
 pub fn measure(
     scene: &Scene,
+    models: &SceneModels,
     options: &PrecisionOptions,
     progress: &mut dyn FnMut(&PrecisionPoint),
 ) -> Result<PrecisionReport, EvidenceError> {
@@ -304,10 +275,8 @@ pub fn measure(
             "need t_end > 0, interval > 0, repeats ≥ 1, and adaptive reference methods".into(),
         ));
     }
-    let reference_model = ReferenceModel::new(scene);
-    let generated = GeneratedModel::find(&scene.name);
     let t_ref = options.t_end.max(options.reference_model_t_end);
-    let (best, best_kind) = ModelKind::fastest(&generated, &reference_model);
+    let (best, best_kind) = models.fastest();
     let solve = |setting: &Setting| -> Result<Outcome, EvidenceError> {
         let out = run_once(
             best,
@@ -335,14 +304,14 @@ pub fn measure(
     let ladders: [Ladder<'_>; 2] = [
         (
             ModelKind::Generated,
-            generated.as_ref().map(|g| g as &dyn Model),
+            models.generated().ok().map(|g| g as &dyn Model),
             &options.generated,
             options.t_end,
             options.repeats,
         ),
         (
             ModelKind::Reference,
-            Some(&reference_model),
+            Some(models.reference()),
             &options.reference_model,
             options.reference_model_t_end,
             options.reference_model_repeats,
@@ -531,7 +500,8 @@ mod tests {
             confirmation: Setting::tol(Method::Adams, 1e-11),
             ..PrecisionOptions::standard()
         };
-        let report = measure(&scene, &options, &mut |_| {}).expect("measured");
+        let report =
+            measure(&scene, &SceneModels::of(&scene), &options, &mut |_| {}).expect("measured");
         let errors: Vec<f64> = report
             .points
             .iter()

@@ -23,7 +23,8 @@ use serde::Serialize;
 
 use super::{fit_exponent, EvidenceError};
 use crate::bench::time_per_call;
-use runtime::{GeneratedModel, Layout, Model, ReferenceModel};
+use runtime::model_choice::SceneModels;
+use runtime::{Layout, Model};
 
 /// The stage counts of the report.
 pub const STAGES: [usize; 4] = [1, 2, 4, 8];
@@ -315,8 +316,8 @@ pub fn measure(budget: Duration) -> Result<ScalingReport, EvidenceError> {
         let scene = stack_scene(stages)?;
         let layout = Layout::of_scene(&scene);
         let q = scene.initial_coordinates();
-        let reference = ReferenceModel::new(&scene);
-        let generated = GeneratedModel::find(&scene.name);
+        let models = SceneModels::of(&scene);
+        let (reference, generated) = (models.reference(), models.generated().ok());
         let flops = |kernels: &[OpCount], names: &[&str]| {
             kernels
                 .iter()
@@ -338,8 +339,8 @@ pub fn measure(budget: Duration) -> Result<ScalingReport, EvidenceError> {
             total_flops: generated
                 .as_ref()
                 .map(|g| flops(g.kernels().op_counts, &[])),
-            generated_ns: generated.as_ref().map(|g| evaluation_ns(g, &q, budget)),
-            reference_ns: evaluation_ns(&reference, &q, budget),
+            generated_ns: generated.map(|g| evaluation_ns(g, &q, budget)),
+            reference_ns: evaluation_ns(reference, &q, budget),
         });
     }
     let fit = |y: &dyn Fn(&ScalingRow) -> Option<f64>| {
@@ -411,6 +412,7 @@ impl ScalingReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use runtime::ReferenceModel;
 
     fn fast_cabin() -> Scene {
         Scene::load(&model_spec::find_scene("fast-cabin").expect("shipped")).expect("valid")

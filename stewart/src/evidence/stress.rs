@@ -17,13 +17,14 @@ use model_spec::{BodyRef, Scene};
 use nalgebra::{Matrix6, Vector3};
 use serde::Serialize;
 
-use super::precision::{ModelKind, Setting};
+use super::precision::Setting;
 use super::{pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder};
 use runtime::integrate::{Method, StepSettings};
+use runtime::model_choice::{GeneratedUnavailable, ModelKind, SceneModels};
 use runtime::sim::Experiment;
 use runtime::sim::{simulate, Budget};
 use runtime::state::world_point;
-use runtime::{GeneratedModel, Model, ReferenceModel};
+use runtime::Model;
 
 /// How long a case simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -43,7 +44,7 @@ pub struct StressCase {
     /// Case name.
     pub name: &'static str,
     /// Scene name or path (`stress/stiff-cables`, `conservative`).
-    pub scene: &'static str,
+    pub scene: String,
     /// The scene's run (its wind and controller included).
     pub run: &'static str,
     /// Give the base the kick of [`super::kick_base`] at the start.
@@ -114,9 +115,9 @@ pub fn expectation(case: &str, method: Method) -> &'static str {
 impl StressCase {
     /// The suite: stiff-cables, stiff-servo, light-legs, near-singular, long, storm, conservative.
     pub fn suite() -> Vec<StressCase> {
-        let case = |name, scene, run, kick, purpose| StressCase {
+        let case = |name, scene: &str, run, kick, purpose| StressCase {
             name,
-            scene,
+            scene: scene.to_string(),
             run,
             kick,
             time: CaseTime::Window,
@@ -194,7 +195,7 @@ impl StressCase {
 
     /// The case's scene.
     pub fn load(&self) -> Result<Scene, EvidenceError> {
-        let path = model_spec::find_scene(self.scene)
+        let path = model_spec::find_scene(&self.scene)
             .map_err(|e| EvidenceError::Options(e.to_string()))?;
         Scene::load(&path).map_err(|e| EvidenceError::Options(e.to_string()))
     }
@@ -312,6 +313,9 @@ pub struct CaseReport {
     pub case: StressCase,
     /// Model used.
     pub model: ModelKind,
+    /// Why it is not the generated one, when it is not.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_note: Option<String>,
     /// Simulated time of each run, s.
     pub t_end: f64,
     /// Condition number of the 6×6 leg Jacobian at the initial pose (scenes with a hexapod).
@@ -427,10 +431,25 @@ pub fn settings(options: &StressOptions) -> Vec<Setting> {
         .collect()
 }
 
-/// Runs the suite; `progress` hears of every result.
+/// What [`run_suite`] reports as it goes.
+pub enum SuiteProgress<'a> {
+    /// A case starts, on `model`; `note` says why that is not the generated one.
+    Case {
+        /// The case.
+        case: &'a StressCase,
+        /// The model it runs on.
+        model: ModelKind,
+        /// Why the generated kernels cannot be used, when they cannot.
+        note: Option<&'a GeneratedUnavailable>,
+    },
+    /// An integrator finished the case.
+    Result(&'a StressResult),
+}
+
+/// Runs the suite; `progress` hears of every case and result.
 pub fn run_suite(
     options: &StressOptions,
-    progress: &mut dyn FnMut(&StressResult),
+    progress: &mut dyn FnMut(SuiteProgress<'_>),
 ) -> Result<StressReport, EvidenceError> {
     let suite = StressCase::suite();
     if let Some(unknown) = options
@@ -449,43 +468,57 @@ pub fn run_suite(
         if !options.cases.is_empty() && !options.cases.iter().any(|c| c == case.name) {
             continue;
         }
-        let scene = case.load()?;
-        let reference_model = ReferenceModel::new(&scene);
-        let generated = GeneratedModel::find(&scene.name);
-        let (model, kind) = ModelKind::fastest(&generated, &reference_model);
-        let reference = if case.reference {
-            let setting = Setting::tol(Method::Radau5, options.reference_tol);
-            let experiment = case.prepare(model, &scene, options)?;
-            Some(run_case(model, &scene, &case, experiment, setting, options))
-        } else {
-            None
-        };
-        let bodies = tracked_bodies(&scene);
-        let mut results = Vec::new();
-        for setting in settings(options) {
-            let experiment = case.prepare(model, &scene, options)?;
-            let (mut result, samples) =
-                run_case(model, &scene, &case, experiment, setting, options);
-            if let Some((r, reference_samples)) = &reference {
-                if r.completed {
-                    result.error = Some(pose_errors(&samples, reference_samples, &bodies));
-                }
-            }
-            progress(&result);
-            results.push(result);
-        }
-        cases.push(CaseReport {
-            t_end: case.t_end(&scene, options)?,
-            leg_jacobian_condition: leg_jacobian_condition(&scene, &scene.initial_coordinates()),
-            case,
-            model: kind,
-            reference_failure: reference.and_then(|(r, _)| r.failure),
-            results,
-        });
+        cases.push(run_stress_case(case, options, progress)?);
     }
     Ok(StressReport {
         options: options.clone(),
         cases,
+    })
+}
+
+/// Runs one case with every integrator, on its scene's fastest model ([`SceneModels::fastest`]:
+/// the reference when the generated kernels are not compiled in or stale).
+pub fn run_stress_case(
+    case: StressCase,
+    options: &StressOptions,
+    progress: &mut dyn FnMut(SuiteProgress<'_>),
+) -> Result<CaseReport, EvidenceError> {
+    let scene = case.load()?;
+    let models = SceneModels::of(&scene);
+    let (model, kind) = models.fastest();
+    progress(SuiteProgress::Case {
+        case: &case,
+        model: kind,
+        note: models.note(),
+    });
+    let reference = if case.reference {
+        let setting = Setting::tol(Method::Radau5, options.reference_tol);
+        let experiment = case.prepare(model, &scene, options)?;
+        Some(run_case(model, &scene, &case, experiment, setting, options))
+    } else {
+        None
+    };
+    let bodies = tracked_bodies(&scene);
+    let mut results = Vec::new();
+    for setting in settings(options) {
+        let experiment = case.prepare(model, &scene, options)?;
+        let (mut result, samples) = run_case(model, &scene, &case, experiment, setting, options);
+        if let Some((r, reference_samples)) = &reference {
+            if r.completed {
+                result.error = Some(pose_errors(&samples, reference_samples, &bodies));
+            }
+        }
+        progress(SuiteProgress::Result(&result));
+        results.push(result);
+    }
+    Ok(CaseReport {
+        t_end: case.t_end(&scene, options)?,
+        leg_jacobian_condition: leg_jacobian_condition(&scene, &scene.initial_coordinates()),
+        case,
+        model: kind,
+        model_note: models.note().map(ToString::to_string),
+        reference_failure: reference.and_then(|(r, _)| r.failure),
+        results,
     })
 }
 
@@ -539,6 +572,9 @@ impl StressReport {
         out.push('\n');
         for c in &self.cases {
             let (evaluations, wall) = c.case.budget(o, c.t_end);
+            if let Some(note) = &c.model_note {
+                out.push_str(&format!("- {}: {note}\n", c.case.name));
+            }
             out.push_str(&format!(
                 "- {} ({}, run `{}`, {} model, to t = {} s, budget {} evaluations and {} s): {}",
                 c.case.name,
@@ -586,15 +622,16 @@ mod tests {
     fn rk4_with_a_large_step_fails_cleanly_on_stiff_cables() {
         let case = case("stiff-cables");
         let scene = case.load().expect("scene");
-        let model = ReferenceModel::new(&scene);
+        let models = SceneModels::of(&scene);
+        let model = models.reference();
         let mut prepared = case
-            .prepare(&model, &scene, &StressOptions::default())
+            .prepare(model, &scene, &StressOptions::default())
             .expect("run");
         let mut settings = Setting::rk4(0.01).simulation(0.5, 0.01);
         settings.step.max_step = 0.1;
         let mut csv = crate::output::TrajectoryCsv::new(Vec::new(), &scene).expect("csv");
         let failure = simulate(
-            &model,
+            model,
             &scene,
             &mut prepared.inputs,
             &prepared.start,
@@ -623,15 +660,16 @@ mod tests {
     fn radau_completes_stiff_cables_on_a_short_window() {
         let case = case("stiff-cables");
         let scene = case.load().expect("scene");
-        let model = ReferenceModel::new(&scene);
+        let models = SceneModels::of(&scene);
+        let model = models.reference();
         let options = StressOptions {
             t_end: 0.2,
             tol: 1e-6,
             ..StressOptions::default()
         };
-        let prepared = case.prepare(&model, &scene, &options).expect("run");
+        let prepared = case.prepare(model, &scene, &options).expect("run");
         let (result, samples) = run_case(
-            &model,
+            model,
             &scene,
             &case,
             prepared,
@@ -650,14 +688,15 @@ mod tests {
     fn an_exceeded_budget_is_a_clean_error() {
         let case = case("conservative");
         let scene = case.load().expect("scene");
-        let model = ReferenceModel::new(&scene);
+        let models = SceneModels::of(&scene);
+        let model = models.reference();
         let options = StressOptions {
             max_evaluations: 50,
             ..StressOptions::default()
         };
-        let prepared = case.prepare(&model, &scene, &options).expect("run");
+        let prepared = case.prepare(model, &scene, &options).expect("run");
         let (result, _) = run_case(
-            &model,
+            model,
             &scene,
             &case,
             prepared,
@@ -679,9 +718,8 @@ mod tests {
             ..case(name)
         };
         let scene = case.load().expect("scene");
-        let reference = ReferenceModel::new(&scene);
-        let generated = GeneratedModel::find(&scene.name);
-        let (model, _) = ModelKind::fastest(&generated, &reference);
+        let models = SceneModels::of(&scene);
+        let (model, _) = models.fastest();
         let options = StressOptions::default();
         let prepared = case.prepare(model, &scene, &options).expect("run");
         let (result, _) = run_case(model, &scene, &case, prepared, setting, &options);
@@ -756,6 +794,55 @@ mod tests {
             message.contains("\"stiff-cable\"") && message.contains("stiff-cables, stiff-servo"),
             "{message}"
         );
+    }
+
+    /// A case whose scene file was edited without a rebuild (fast-cabin with its first platform
+    /// point turned by 1°, its name kept) runs on the reference model, says why as it starts,
+    /// and its report and table keep the note.
+    #[test]
+    fn a_case_on_a_scene_with_stale_kernels_runs_on_the_reference_with_the_note() {
+        let shipped = model_spec::find_scene("fast-cabin").expect("shipped");
+        let text = std::fs::read_to_string(shipped).expect("read fast-cabin.toml");
+        let edited = text.replace(
+            "platform_angles_deg = [-45, 45, 75, 165, 195, 285]",
+            "platform_angles_deg = [-44, 45, 75, 165, 195, 285]",
+        );
+        assert_ne!(edited, text);
+        let dir = std::env::temp_dir().join(format!("stewart-stale-stress-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("folder");
+        let path = dir.join("fast-cabin.toml");
+        std::fs::write(&path, edited).expect("write the edited scene");
+        let case = StressCase {
+            scene: path.to_string_lossy().into_owned(),
+            run: "held",
+            kick: true,
+            time: CaseTime::Seconds(0.02),
+            reference: false,
+            ..case("light-legs")
+        };
+        let options = StressOptions::default();
+        let mut started = Vec::new();
+        let report = run_stress_case(case, &options, &mut |progress| {
+            if let SuiteProgress::Case { model, note, .. } = progress {
+                started.push((model, note.map(ToString::to_string)));
+            }
+        })
+        .expect("the case runs");
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(report.model, ModelKind::Reference);
+        let note = report.model_note.clone().expect("a note");
+        assert!(
+            note.contains("another version") && note.contains("cargo build --release"),
+            "{note}"
+        );
+        assert_eq!(started, [(ModelKind::Reference, Some(note.clone()))]);
+        assert!(report.results.iter().all(|r| r.completed), "{report:?}");
+        let table = StressReport {
+            options,
+            cases: vec![report],
+        }
+        .markdown();
+        assert!(table.contains(&note), "{table}");
     }
 
     #[test]
