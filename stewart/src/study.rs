@@ -17,6 +17,7 @@ use plotters::prelude::*;
 use crate::plot_style::{legend_background, line_color, LEGEND_BORDER};
 use serde::Serialize;
 
+use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::model::Model;
 use runtime::sim::{prepare_experiment, ExperimentError};
@@ -30,7 +31,7 @@ pub const NOISE_LEVELS: [f64; 2] = [0.001, 0.003];
 pub const NOISE_PERIODS: [f64; 2] = [0.1, 0.02];
 /// Largest deviation of the platform's centre of mass from its ideal position for a bounded run, m.
 pub const DEVIATION_BOUND: f64 = 0.25;
-/// Tolerance of the study's runs (Dopri5).
+/// Tolerance of the study's runs (DOPRI5 with partitioning, the settings it was measured with).
 const TOLERANCE: f64 = 1e-6;
 
 /// One run of the study.
@@ -176,6 +177,7 @@ pub fn run_case(
     };
     let mut settings = SimulationSettings {
         method: Method::Dopri5,
+        handling: ConstraintHandling::Partitioning,
         t_end: run.t_end,
         ..SimulationSettings::default()
     };

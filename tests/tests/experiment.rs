@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
+use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
@@ -32,6 +33,7 @@ fn fast_cabin_run(name: &str) -> (Scene, Run) {
 fn settings(t_end: f64) -> SimulationSettings {
     let mut s = SimulationSettings {
         method: Method::Dopri5,
+        handling: ConstraintHandling::Partitioning,
         t_end,
         ..SimulationSettings::default()
     };

@@ -114,9 +114,9 @@ pub enum StepError {
 /// Tolerances and step limits shared by all integrators.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StepSettings {
-    /// Relative tolerance of the local error test (adaptive methods). Default `1e-8`.
+    /// Relative tolerance of the local error test (adaptive methods). Default `1e-6`.
     pub rtol: f64,
-    /// Absolute tolerance (same units as `y`). Default `1e-10`.
+    /// Absolute tolerance (same units as `y`). Default `1e-6`.
     pub atol: f64,
     /// Fixed step size, s. RK4 always steps with it (default `1e-2` s when `None`); for the adaptive
     /// methods it switches the error control off (convergence studies). Default `None`.
@@ -132,8 +132,8 @@ pub struct StepSettings {
 impl Default for StepSettings {
     fn default() -> Self {
         StepSettings {
-            rtol: 1e-8,
-            atol: 1e-10,
+            rtol: 1e-6,
+            atol: 1e-6,
             fixed_step: None,
             initial_step: None,
             max_step: 0.1,

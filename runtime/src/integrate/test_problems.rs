@@ -323,6 +323,8 @@ mod tests {
     fn no_method_evaluates_past_its_stop() {
         for method in Method::ALL {
             let settings = StepSettings {
+                rtol: 1e-8,
+                atol: 1e-10,
                 max_step: 10.0,
                 ..StepSettings::default()
             };

@@ -1,4 +1,8 @@
-//! [`SimulationSettings`]: how a run is integrated, and its [`Budget`].
+//! [`SimulationSettings`]: how a run is integrated, and its [`Budget`]. Its [`Default`] is the one
+//! default run configuration: what `stewart run` uses unless told otherwise (DOPRI5, projection
+//! after every step, rtol = atol = 1e-6, a sample every 0.02 s), chosen for the paper's runs: the
+//! controller's events restart the integrator twice a period, which a one-step method does
+//! cheaply, and projection keeps ‖Φ‖ at round-off for less than partitioning costs.
 
 use crate::constraints::ConstraintHandling;
 use crate::integrate::{Method, StepSettings};
@@ -8,9 +12,10 @@ use crate::integrate::{Method, StepSettings};
 pub struct SimulationSettings {
     /// Integrator. Default [`Method::Dopri5`].
     pub method: Method,
-    /// Tolerances and step limits. Default [`StepSettings::default`] (rtol 1e-8, atol 1e-10, max step 0.1 s).
+    /// Tolerances and step limits. Default [`StepSettings::default`] (rtol = atol = 1e-6, max step
+    /// 0.1 s).
     pub step: StepSettings,
-    /// Constraint handling. Default [`ConstraintHandling::Partitioning`].
+    /// Constraint handling. Default [`ConstraintHandling::Projection`].
     pub handling: ConstraintHandling,
     /// End time, s. Default 1 s.
     pub t_end: f64,
@@ -39,7 +44,7 @@ impl Default for SimulationSettings {
         SimulationSettings {
             method: Method::Dopri5,
             step: StepSettings::default(),
-            handling: ConstraintHandling::Partitioning,
+            handling: ConstraintHandling::Projection,
             t_end: 1.0,
             output_interval: 0.02,
             event_tolerance: 1e-10,

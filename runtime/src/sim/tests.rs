@@ -12,6 +12,7 @@ mod loop_tests {
     use nalgebra::Vector3;
     use nalgebra::Vector4;
 
+    /// `method` at rtol = atol = 1e-10 with partitioning, to `t_end`.
     fn tight(method: Method, t_end: f64) -> SimulationSettings {
         SimulationSettings {
             method,
@@ -20,6 +21,7 @@ mod loop_tests {
                 atol: 1e-10,
                 ..StepSettings::default()
             },
+            handling: ConstraintHandling::Partitioning,
             t_end,
             ..SimulationSettings::default()
         }
@@ -496,6 +498,11 @@ mod fast_cabin_tests {
         let mut prepared = kicked_held(model, scene);
         let settings = SimulationSettings {
             method: Method::Adams,
+            step: StepSettings {
+                rtol: 1e-8,
+                atol: 1e-10,
+                ..StepSettings::default()
+            },
             handling,
             t_end,
             ..SimulationSettings::default()
@@ -582,6 +589,12 @@ mod fast_cabin_tests {
                 let mut prepared = kicked_held(model, &scene);
                 let settings = SimulationSettings {
                     method: Method::Dopri5,
+                    step: StepSettings {
+                        rtol: 1e-8,
+                        atol: 1e-10,
+                        ..StepSettings::default()
+                    },
+                    handling: ConstraintHandling::Partitioning,
                     t_end: 2.0,
                     ..SimulationSettings::default()
                 };
@@ -622,6 +635,7 @@ mod fast_cabin_tests {
                     atol: 1e-10,
                     ..StepSettings::default()
                 },
+                handling: ConstraintHandling::Partitioning,
                 t_end: 600.0,
                 ..SimulationSettings::default()
             };

@@ -23,15 +23,17 @@ pub struct Args {
     /// nothing moves (e.g. `held`).
     #[arg(long)]
     kick: bool,
-    /// End time of the generated model's runs, s.
-    #[arg(long, default_value_t = 10.0)]
-    t_end: f64,
-    /// End time of the reference model's runs, s (0: leave the reference model out).
-    #[arg(long, default_value_t = 1.0)]
-    reference_t_end: f64,
-    /// Runs per setting of the generated model (the wall time is their median).
-    #[arg(long, default_value_t = 3)]
-    repeats: usize,
+    /// End time of the generated model's runs, s (default: the standard options').
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// End time of the reference model's runs, s (0: leave the reference model out; default: the
+    /// standard options').
+    #[arg(long)]
+    reference_t_end: Option<f64>,
+    /// Runs per setting of the generated model, the wall time their median (default: the
+    /// standard options').
+    #[arg(long)]
+    repeats: Option<usize>,
     /// Output directory (default out/<scene>/precision/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -51,13 +53,16 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             .map(|r| r.name.clone())
             .ok_or_else(|| CliError::Input(format!("scene {} defines no [[runs]]", scene.name)))?,
     };
+    let standard = PrecisionOptions::standard();
     let options = PrecisionOptions {
         run,
         kick: args.kick,
-        t_end: args.t_end,
-        reference_model_t_end: args.reference_t_end,
-        repeats: args.repeats,
-        ..PrecisionOptions::standard()
+        t_end: args.t_end.unwrap_or(standard.t_end),
+        reference_model_t_end: args
+            .reference_t_end
+            .unwrap_or(standard.reference_model_t_end),
+        repeats: args.repeats.unwrap_or(standard.repeats),
+        ..standard
     };
     let models = SceneModels::of(&scene);
     note_reference(

@@ -36,17 +36,17 @@ pub struct Args {
     /// Integrator: rk4, dopri5, adams (the seed paper's) or radau5 (implicit, for stiff cases).
     /// The default, dopri5, restarts cheaply at the controller's events (two per period), where a
     /// multistep method has to rebuild its history.
-    #[arg(long, default_value = "dopri5")]
-    integrator: String,
+    #[arg(long)]
+    integrator: Option<String>,
     /// Constraint handling: partitioning (the paper's), projection, baumgarte or none. The default,
-    /// projection after each step, holds ‖Φ‖ at 1e-13 like partitioning at about a quarter of its
-    /// cost (partitioning solves for the dependent coordinates at every evaluation).
-    #[arg(long, default_value = "projection")]
-    constraints: String,
-    /// Relative and absolute tolerance of the adaptive integrators (1e-6 keeps the 200 s wind runs'
-    /// RMS within 1e-8 of a 1e-10 run).
-    #[arg(long, default_value_t = 1e-6, conflicts_with = "step")]
-    tol: f64,
+    /// projection after each step, holds ‖Φ‖ as well as partitioning at a fraction of its cost
+    /// (partitioning solves for the dependent coordinates at every evaluation).
+    #[arg(long)]
+    constraints: Option<String>,
+    /// Relative and absolute tolerance of the adaptive integrators (default: the simulation
+    /// settings' default, chosen so that the wind runs' RMS agrees with a far tighter run's).
+    #[arg(long, conflicts_with = "step")]
+    tol: Option<f64>,
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
@@ -57,9 +57,9 @@ pub struct Args {
     /// End time, s (default: the run's).
     #[arg(long)]
     t_end: Option<f64>,
-    /// Interval of the output samples, s.
-    #[arg(long, default_value_t = 0.02)]
-    output_interval: f64,
+    /// Interval of the output samples, s (default: the simulation settings' default).
+    #[arg(long)]
+    output_interval: Option<f64>,
     /// Output directory (default out/<scene>/<run>/; with several runs, DIR/<run>/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -115,20 +115,7 @@ struct RunOutcome {
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
     let runs = select_runs(&scene, args)?;
-    let method = Method::from_name(&args.integrator).ok_or_else(|| {
-        let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-        CliError::Input(format!(
-            "unknown integrator {:?} (one of {})",
-            args.integrator,
-            known.join(", ")
-        ))
-    })?;
-    let handling = ConstraintHandling::from_name(&args.constraints).ok_or_else(|| {
-        CliError::Input(format!(
-            "unknown constraint handling {:?} (partitioning, projection, baumgarte, none)",
-            args.constraints
-        ))
-    })?;
+    let settings = settings_of(args)?;
     let several = runs.len() > 1;
     let mut outcomes = Vec::new();
     for run in runs {
@@ -137,7 +124,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             Some(out) => out.clone(),
             None => PathBuf::from("out").join(&scene.name).join(&run.name),
         };
-        outcomes.push(run_one(&scene, run, args, method, handling, &dir)?);
+        outcomes.push(run_one(&scene, run, args, &settings, &dir)?);
     }
     if several && !args.quiet {
         println!("\nsummary (RMS over the whole run; platform, and the reduction base/platform):");
@@ -160,13 +147,47 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Simulates one run into `dir` and reports on it.
+/// The simulation settings of the arguments: [`SimulationSettings::default`] (the one default
+/// run configuration) with what they change.
+fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
+    let mut settings = SimulationSettings::default();
+    if let Some(name) = &args.integrator {
+        settings.method = Method::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+            CliError::Input(format!(
+                "unknown integrator {name:?} (one of {})",
+                known.join(", ")
+            ))
+        })?;
+    }
+    if let Some(name) = &args.constraints {
+        settings.handling = ConstraintHandling::from_name(name).ok_or_else(|| {
+            CliError::Input(format!(
+                "unknown constraint handling {name:?} (partitioning, projection, baumgarte, none)"
+            ))
+        })?;
+    }
+    if let Some(tol) = args.tol {
+        settings.step.rtol = tol;
+        settings.step.atol = tol;
+    }
+    if let Some(h) = args.step {
+        settings.step.fixed_step = Some(h);
+        settings.step.max_step = settings.step.max_step.max(h);
+    }
+    if let Some(interval) = args.output_interval {
+        settings.output_interval = interval;
+    }
+    Ok(settings)
+}
+
+/// Simulates one run into `dir` with `settings` (its end time the run's unless `--t-end` gives
+/// one) and reports on it.
 fn run_one(
     scene_of_runs: &Scene,
     run: &Run,
     args: &Args,
-    method: Method,
-    handling: ConstraintHandling,
+    settings: &SimulationSettings,
     dir: &Path,
 ) -> Result<RunOutcome, CliError> {
     let variant;
@@ -185,19 +206,10 @@ fn run_one(
     if run.controller.is_some() {
         experiment.inputs.stop_outside_stroke(scene);
     }
-    let mut settings = SimulationSettings {
-        method,
-        handling,
+    let settings = SimulationSettings {
         t_end: args.t_end.unwrap_or(experiment.t_end),
-        output_interval: args.output_interval,
-        ..SimulationSettings::default()
+        ..*settings
     };
-    settings.step.rtol = args.tol;
-    settings.step.atol = args.tol;
-    settings.step.fixed_step = args.step;
-    if let Some(h) = args.step {
-        settings.step.max_step = settings.step.max_step.max(h);
-    }
 
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -267,8 +279,8 @@ fn run_one(
             scene_of_runs.name,
             run.name,
             model_name,
-            method.name(),
-            handling.name(),
+            settings.method.name(),
+            settings.handling.name(),
             d.t_final
         );
         println!(

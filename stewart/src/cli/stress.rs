@@ -14,15 +14,17 @@ pub struct Args {
     /// conservative); all by default. The whole suite takes about 8 minutes, `long` 7 of them.
     #[arg(long, value_delimiter = ',')]
     cases: Vec<String>,
-    /// Simulated time per run, s, for the cases that set none (storm runs 20 s, long 3600 s).
-    #[arg(long, default_value_t = 2.0)]
-    t_end: f64,
-    /// Wall-time budget per run, s, for the cases that set none (long: 300 s).
-    #[arg(long, default_value_t = 20.0)]
-    max_wall: f64,
-    /// Budget of right-hand-side evaluations per run.
-    #[arg(long, default_value_t = 200_000)]
-    max_evaluations: usize,
+    /// Simulated time per run, s, for the cases that set none (storm and long set theirs;
+    /// default: the suite's window).
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Wall-time budget per run, s, for the cases that set none (long sets its own; default:
+    /// the suite's).
+    #[arg(long)]
+    max_wall: Option<f64>,
+    /// Budget of right-hand-side evaluations per run (default: the suite's).
+    #[arg(long)]
+    max_evaluations: Option<usize>,
     /// Output directory (default out/stress/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -33,12 +35,13 @@ pub struct Args {
 
 /// Runs `stewart stress`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let suite = StressOptions::default();
     let options = StressOptions {
-        t_end: args.t_end,
-        max_wall_s: args.max_wall,
-        max_evaluations: args.max_evaluations,
+        t_end: args.t_end.unwrap_or(suite.t_end),
+        max_wall_s: args.max_wall.unwrap_or(suite.max_wall_s),
+        max_evaluations: args.max_evaluations.unwrap_or(suite.max_evaluations),
         cases: args.cases.clone(),
-        ..StressOptions::default()
+        ..suite
     };
     let quiet = args.json;
     let report = run_suite(&options, &mut |progress| match progress {
