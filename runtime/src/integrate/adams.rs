@@ -185,6 +185,58 @@ impl Adams {
         Ok(())
     }
 
+    /// Accepts the step of order `k` and size `h` to `t_new` (the corrected state in `y_corr`):
+    /// the projection, the final evaluation, the new history, and the order and step of the next
+    /// step (`next_order`, with `best` the step ratio its error estimate allows).
+    fn accept(
+        &mut self,
+        sys: &mut dyn OdeSystem,
+        (t_new, h, k): (f64, f64, usize),
+        (next_order, best): (usize, f64),
+        adaptive: bool,
+    ) -> Result<(), StepError> {
+        // accept: project, final evaluation, new history
+        std::mem::swap(&mut self.y, &mut self.y_corr);
+        sys.project(t_new, &mut self.y)?;
+        sys.rhs(t_new, &self.y, &mut self.f_new)?;
+        self.own.rhs_evaluations += 1;
+        check_finite(t_new, &self.f_new)?;
+        let f = std::mem::take(&mut self.f_new);
+        self.push_point(t_new, &f);
+        self.f_new = f;
+        self.t_prev = self.t;
+        self.t = t_new;
+        self.dense_order = k;
+        self.own.record_step(h);
+        if next_order == k {
+            self.steps_at_order += 1;
+        } else {
+            self.order = next_order;
+            self.steps_at_order = 0;
+        }
+        if adaptive {
+            // Shampine–Gordon: keep h unless the estimate for the next order, aimed at half
+            // the tolerance, allows doubling it or asks for less
+            let p = self.order as f64 + 1.0;
+            let half = 0.5f64.powf(1.0 / p);
+            let factor = if best * half >= 2.0 {
+                2.0
+            } else if best * half < 1.0 {
+                (0.9 * best * half).clamp(0.5, 0.9)
+            } else {
+                1.0
+            };
+            let shortened = h < self.h;
+            self.h = if shortened {
+                self.h.max(h * factor)
+            } else {
+                h * factor
+            };
+        }
+        self.refresh_total();
+        Ok(())
+    }
+
     fn weighted(&self, v: &[f64], factor: f64, scratch: &mut [f64]) -> f64 {
         for (s, x) in scratch.iter_mut().zip(v) {
             *s = factor * x;
@@ -336,46 +388,7 @@ impl Integrator for Adams {
                 }
             }
             self.scratch = scratch;
-            // accept: project, final evaluation, new history
-            std::mem::swap(&mut self.y, &mut self.y_corr);
-            sys.project(t_new, &mut self.y)?;
-            sys.rhs(t_new, &self.y, &mut self.f_new)?;
-            self.own.rhs_evaluations += 1;
-            check_finite(t_new, &self.f_new)?;
-            let f = std::mem::take(&mut self.f_new);
-            self.push_point(t_new, &f);
-            self.f_new = f;
-            self.t_prev = self.t;
-            self.t = t_new;
-            self.dense_order = k;
-            self.own.record_step(h);
-            if next_order == k {
-                self.steps_at_order += 1;
-            } else {
-                self.order = next_order;
-                self.steps_at_order = 0;
-            }
-            if adaptive {
-                // Shampine–Gordon: keep h unless the estimate for the next order, aimed at half
-                // the tolerance, allows doubling it or asks for less
-                let p = self.order as f64 + 1.0;
-                let half = 0.5f64.powf(1.0 / p);
-                let factor = if best * half >= 2.0 {
-                    2.0
-                } else if best * half < 1.0 {
-                    (0.9 * best * half).clamp(0.5, 0.9)
-                } else {
-                    1.0
-                };
-                let shortened = h < self.h;
-                self.h = if shortened {
-                    self.h.max(h * factor)
-                } else {
-                    h * factor
-                };
-            }
-            self.refresh_total();
-            return Ok(());
+            return self.accept(sys, (t_new, h, k), (next_order, best), adaptive);
         }
     }
 
