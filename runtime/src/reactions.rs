@@ -120,7 +120,7 @@ pub fn joint_reactions<M: Model + ?Sized>(
 mod tests {
     use super::*;
     use crate::reference::ReferenceModel;
-    use crate::test_scenes::{chain_scene, pendulum, solve, Rng, ALL_JOINTS};
+    use crate::test_scenes::{chain_scene, pendulum, solve, Draws, ALL_JOINTS};
     use model_spec::kinematics::g_matrix;
     use nalgebra::{Quaternion, UnitQuaternion};
 
@@ -168,7 +168,7 @@ mod tests {
 
     /// The initial (assembled) pose of `scene` moved as one rigid body by a random rotation and
     /// translation: the joints between bodies stay satisfied, the Euler parameters of unit length.
-    fn moved_pose(scene: &Scene, rng: &mut Rng) -> Vec<f64> {
+    fn moved_pose(scene: &Scene, rng: &mut Draws) -> Vec<f64> {
         let quaternion = |p: nalgebra::Vector4<f64>| {
             UnitQuaternion::from_quaternion(Quaternion::new(p[0], p[1], p[2], p[3]))
         };
@@ -186,7 +186,7 @@ mod tests {
     #[test]
     fn joint_reactions_between_two_bodies_are_equilibrated() {
         // ΣF = 0 and Σ (n + r × F) = 0 for any multipliers, on the constraint manifold.
-        let mut rng = Rng::new(11);
+        let mut rng = Draws::new(11);
         for what in ALL_JOINTS {
             let scene = chain_scene(what);
             let model = ReferenceModel::new(&scene);

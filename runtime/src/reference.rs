@@ -486,7 +486,9 @@ impl Model for ReferenceModel {
 mod tests {
     use super::*;
     use crate::test_scenes::TestJoint;
-    use crate::test_scenes::{body, chain_scene, joint, pendulum, random_state, scene, solve, Rng};
+    use crate::test_scenes::{
+        body, chain_scene, joint, pendulum, random_state, scene, solve, Draws,
+    };
     use crate::test_scenes::{local_point, ALL_JOINTS};
     use model_spec::kinematics::e_matrix;
     use model_spec::{Actuator, JointKind, Load, Spring};
@@ -522,7 +524,7 @@ mod tests {
 
     #[test]
     fn jacobian_matches_central_differences_of_constraints() {
-        let mut rng = Rng::new(1);
+        let mut rng = Draws::new(1);
         for what in ALL_JOINTS {
             let model = ReferenceModel::new(&chain_scene(what));
             for _ in 0..5 {
@@ -542,7 +544,7 @@ mod tests {
 
     #[test]
     fn gamma_matches_central_differences_of_jacobian_times_velocity() {
-        let mut rng = Rng::new(2);
+        let mut rng = Draws::new(2);
         for what in ALL_JOINTS {
             let model = ReferenceModel::new(&chain_scene(what));
             for _ in 0..5 {
@@ -560,7 +562,7 @@ mod tests {
 
     #[test]
     fn kinetic_energy_of_mass_blocks_matches_rigid_body_energy() {
-        let mut rng = Rng::new(4);
+        let mut rng = Draws::new(4);
         let bodies = vec![
             body("a", 2.5, rng.vector3(), rng.unit_parameters()),
             body("b", 0.7, rng.vector3(), rng.unit_parameters()),
@@ -571,7 +573,7 @@ mod tests {
             let mut qd = Vec::new();
             for _ in 0..2 {
                 let p = rng.unit_parameters();
-                let pd = rng.vector3().push(rng.uniform());
+                let pd = rng.vector3().push(rng.symmetric());
                 let pd = pd - p * p.dot(&pd); // tangent to the unit sphere
                 q.extend(rng.vector3().iter().chain(p.iter()));
                 qd.extend(rng.vector3().iter().chain(pd.iter()));
@@ -621,7 +623,7 @@ mod tests {
     #[test]
     fn free_body_obeys_eulers_equations() {
         // Torque-free tumbling about a non-principal axis: J′ ω̇′ = −ω′ × J′ ω′, r̈ = g.
-        let mut rng = Rng::new(10);
+        let mut rng = Draws::new(10);
         for _ in 0..5 {
             let (s, q, qd) = two_free_bodies(&mut rng);
             let model = ReferenceModel::new(&s);
@@ -639,7 +641,7 @@ mod tests {
 
     #[test]
     fn slider_on_an_inclined_translational_joint_accelerates_with_gravity_along_it() {
-        let mut rng = Rng::new(5);
+        let mut rng = Draws::new(5);
         let bodies = vec![body("slider", 1.5, rng.vector3(), rng.unit_parameters())];
         let axis = Vector3::new(1.0, 0.5, 2.0).normalize();
         let rail = joint(
@@ -734,7 +736,7 @@ mod tests {
     }
 
     /// Two bodies, no gravity, unit Euler parameters and velocities tangent to the unit sphere.
-    fn two_free_bodies(rng: &mut Rng) -> (Scene, Vec<f64>, Vec<f64>) {
+    fn two_free_bodies(rng: &mut Draws) -> (Scene, Vec<f64>, Vec<f64>) {
         let mut s = scene(
             vec![
                 body("a", 2.0, rng.vector3(), rng.unit_parameters()),
@@ -767,7 +769,7 @@ mod tests {
 
     #[test]
     fn spring_power_is_minus_tension_times_lengthening_rate() {
-        let mut rng = Rng::new(6);
+        let mut rng = Draws::new(6);
         for (bi, bj) in [
             (BodyRef::Body(0), BodyRef::Body(1)),
             (BodyRef::Ground, BodyRef::Body(1)),
@@ -799,7 +801,7 @@ mod tests {
 
     #[test]
     fn slack_cable_pulls_nothing() {
-        let mut rng = Rng::new(7);
+        let mut rng = Draws::new(7);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         s.springs.push(Spring {
             name: "cable".to_string(),
@@ -819,7 +821,7 @@ mod tests {
 
     #[test]
     fn actuator_power_is_force_times_lengthening_rate() {
-        let mut rng = Rng::new(8);
+        let mut rng = Draws::new(8);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         let points = [rng.vector3(), rng.vector3()];
         let bodies = [BodyRef::Body(0), BodyRef::Body(1)];
@@ -842,7 +844,7 @@ mod tests {
 
     #[test]
     fn constant_loads_do_the_work_of_a_force_at_a_point_and_a_torque() {
-        let mut rng = Rng::new(9);
+        let mut rng = Draws::new(9);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         let (point, force, torque) = (rng.vector3(), rng.vector3(), rng.vector3());
         s.loads.push(Load::Force {

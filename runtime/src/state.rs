@@ -148,12 +148,12 @@ impl Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scenes::Rng;
+    use crate::test_scenes::Draws;
     use model_spec::kinematics::from_axis_angle;
 
     #[test]
     fn b_matrix_is_the_derivative_of_the_rotated_vector() {
-        let mut rng = Rng::new(3);
+        let mut rng = Draws::new(3);
         for _ in 0..10 {
             let p = 1.3 * rng.unit_parameters();
             let a = rng.vector3();

@@ -8,37 +8,37 @@ use crate::reference::ReferenceModel;
 use model_spec::{Body, BodyRef, Joint, JointKind, Primitive, Scene, Settings};
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-/// The crate's deterministic generator with the helpers the tests need, so that the random states
+/// Random draws for the tests from the crate's deterministic generator, so that the random states
 /// are the same in every run.
-pub struct Rng(crate::control::noise::Rng);
+pub struct Draws(crate::control::noise::Rng);
 
-impl Rng {
+impl Draws {
     pub fn new(seed: u64) -> Self {
-        Rng(crate::control::noise::Rng::new(seed))
+        Draws(crate::control::noise::Rng::new(seed))
     }
 
     /// Uniform in [−1, 1).
-    pub fn uniform(&mut self) -> f64 {
+    pub fn symmetric(&mut self) -> f64 {
         self.0.symmetric()
     }
 
     pub fn vector3(&mut self) -> Vector3<f64> {
-        Vector3::new(self.uniform(), self.uniform(), self.uniform())
+        Vector3::new(self.symmetric(), self.symmetric(), self.symmetric())
     }
 
     pub fn unit_parameters(&mut self) -> Vector4<f64> {
         Vector4::new(
-            1.0 + self.uniform().abs(),
-            self.uniform(),
-            self.uniform(),
-            self.uniform(),
+            1.0 + self.symmetric().abs(),
+            self.symmetric(),
+            self.symmetric(),
+            self.symmetric(),
         )
         .normalize()
     }
 
     /// `n` entries uniform in [−1, 1).
     pub fn vec(&mut self, n: usize) -> Vec<f64> {
-        (0..n).map(|_| self.uniform()).collect()
+        (0..n).map(|_| self.symmetric()).collect()
     }
 }
 
@@ -227,12 +227,12 @@ pub fn chain_scene(what: TestJoint) -> Scene {
 
 /// A state near the scene's initial pose but off the constraint manifold (Euler parameters not of
 /// unit length), and a random velocity.
-pub fn random_state(scene: &Scene, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
+pub fn random_state(scene: &Scene, rng: &mut Draws) -> (Vec<f64>, Vec<f64>) {
     let mut q = scene.initial_coordinates();
     for (i, x) in q.iter_mut().enumerate() {
-        *x += 0.1 * rng.uniform();
+        *x += 0.1 * rng.symmetric();
         if i % 7 >= 3 {
-            *x *= 1.0 + 0.1 * rng.uniform().abs();
+            *x *= 1.0 + 0.1 * rng.symmetric().abs();
         }
     }
     let qd = rng.vec(q.len());

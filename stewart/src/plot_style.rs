@@ -1,5 +1,8 @@
 //! The look every SVG plot shares (the run report's, work–precision, scaling, the study's): one
-//! palette, one grid, one legend frame, so that a change of style is made once.
+//! palette, one grid, one legend frame, so that a change of style is made once; and the one
+//! error a drawing fails with ([`PlotError`]).
+
+use std::path::{Path, PathBuf};
 
 use plotters::chart::{ChartContext, SeriesLabelPosition};
 use plotters::coord::CoordTranslate;
@@ -7,6 +10,26 @@ use plotters::drawing::DrawingAreaErrorKind;
 use plotters::element::PathElement;
 use plotters::prelude::DrawingBackend;
 use plotters::style::{Color, RGBAColor, RGBColor, ShapeStyle, WHITE};
+
+/// A plot could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: drawing the plot: {message}", path.display())]
+pub struct PlotError {
+    /// The SVG file.
+    pub path: PathBuf,
+    /// What the drawing backend reported.
+    pub message: String,
+}
+
+impl PlotError {
+    /// The failure `error` of the drawing backend on the plot `path`.
+    pub fn at(path: &Path, error: impl std::fmt::Display) -> Self {
+        PlotError {
+            path: path.to_path_buf(),
+            message: error.to_string(),
+        }
+    }
+}
 
 /// Line colours in order: the usual ten-colour cycle, minus grey.
 pub const PALETTE: [RGBColor; 9] = [

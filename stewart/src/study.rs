@@ -14,7 +14,7 @@ use model_spec::settings::{Reference, Run, Servo};
 use model_spec::{BodyRef, Scene};
 use plotters::prelude::*;
 
-use crate::plot_style::{legend_background, line_color, LEGEND_BORDER};
+use crate::plot_style::{legend_background, line_color, PlotError, LEGEND_BORDER};
 use serde::Serialize;
 
 use runtime::constraints::ConstraintHandling;
@@ -353,9 +353,10 @@ impl Study {
 
     /// Draws the platform's RMS deviation (norm of X, Y, Z, mm, log scale) against the period per
     /// combination; diverged cases are left out of the lines and marked at the top.
-    pub fn plot(&self, path: &Path) -> Result<(), String> {
+    pub fn plot(&self, path: &Path) -> Result<(), PlotError> {
+        let fail = |e: &dyn std::fmt::Display| PlotError::at(path, e);
         let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE).map_err(|e| fail(&e))?;
         let norm = |c: &Case| c.platform_rms.iter().map(|v| v * v).sum::<f64>().sqrt() * 1e3;
         let values: Vec<f64> = self
             .cases
@@ -380,13 +381,13 @@ impl Study {
             .x_label_area_size(40)
             .y_label_area_size(60)
             .build_cartesian_2d(0.0..0.21, (lo..hi).log_scale())
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
             .x_desc("sampling period T (s)")
             .y_desc("platform RMS |X, Y, Z| (mm)")
             .draw()
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| fail(&e))?;
         for (k, (combination, _)) in self.largest_stable_period.iter().enumerate() {
             let color = line_color(k);
             let cases: Vec<&Case> = self
@@ -401,12 +402,12 @@ impl Study {
                 .collect();
             chart
                 .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
-                .map_err(|e| e.to_string())?
+                .map_err(|e| fail(&e))?
                 .label(combination.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| fail(&e))?;
             chart
                 .draw_series(
                     cases
@@ -414,14 +415,14 @@ impl Study {
                         .filter(|c| !c.bounded)
                         .map(|c| Cross::new((c.period, hi / 1.5), 6, color.stroke_width(2))),
                 )
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| fail(&e))?;
         }
         chart
             .configure_series_labels()
             .background_style(legend_background())
             .border_style(LEGEND_BORDER)
             .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+            .map_err(|e| fail(&e))?;
+        root.present().map_err(|e| fail(&e))
     }
 }

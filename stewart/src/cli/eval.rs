@@ -35,7 +35,7 @@ pub struct Args {
 /// order (m, unit Euler parameters), velocities likewise (m/s, 1/s), actuator forces in N.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct State {
+struct StateFile {
     #[serde(default)]
     t: f64,
     q: Option<Vec<f64>>,
@@ -80,7 +80,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     );
 
     if args.print_state {
-        let state = State {
+        let state = StateFile {
             t: 0.0,
             q: Some(scene.initial_coordinates()),
             qd: Some(vec![0.0; n]),
@@ -92,7 +92,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
 
     let state = match &args.state {
         Some(path) => read_state(path)?,
-        None => State {
+        None => StateFile {
             t: 0.0,
             q: None,
             qd: None,
@@ -134,7 +134,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn read_state(path: &Path) -> Result<State, CliError> {
+fn read_state(path: &Path) -> Result<StateFile, CliError> {
     let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
         path: path.to_owned(),
         source,

@@ -18,7 +18,12 @@ use clap::{Parser, Subcommand};
 use model_spec::{Scene, SpecErrors};
 
 use runtime::model::{Model, ModelError};
-use runtime::model_choice::{ModelKind, SceneModels};
+use runtime::model_choice::{GeneratedUnavailable, ModelKind, SceneModels};
+use runtime::sim::ExperimentError;
+
+use crate::evidence::EvidenceError;
+use crate::plot_style::PlotError;
+use crate::report::ReportError;
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
 #[derive(Debug, Parser)]
@@ -59,6 +64,27 @@ pub enum CliError {
     /// The model could not evaluate.
     #[error("{0}")]
     Model(#[from] ModelError),
+    /// The scene has no run of that name.
+    #[error(transparent)]
+    UnknownRun(#[from] model_spec::UnknownRun),
+    /// The generated kernels asked for cannot be used.
+    #[error(transparent)]
+    Generated(#[from] GeneratedUnavailable),
+    /// A run could not be set up.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// A report could not be made.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// An evidence command failed.
+    #[error(transparent)]
+    Evidence(#[from] EvidenceError),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// JSON could not be written.
+    #[error("writing JSON: {0}")]
+    JsonOutput(serde_json::Error),
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -94,9 +120,7 @@ pub(crate) fn choose_model(
     models: &SceneModels,
     asked: Option<ModelKind>,
 ) -> Result<(&dyn Model, ModelKind), CliError> {
-    let chosen = models
-        .choose(asked)
-        .map_err(|why| CliError::Input(why.to_string()))?;
+    let chosen = models.choose(asked)?;
     if asked.is_none() {
         note_reference(models, "using the reference model");
     }
@@ -119,7 +143,7 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
 
 /// Prints a value as pretty JSON on standard output.
 pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), CliError> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| CliError::Input(e.to_string()))?;
+    let text = serde_json::to_string_pretty(value).map_err(CliError::JsonOutput)?;
     print_text(&(text + "\n"))
 }
 

@@ -85,8 +85,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 error
             );
         }
-    })
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    })?;
     let dir = args
         .out
         .clone()
@@ -102,7 +101,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     };
     write("precision.csv", &report.csv())?;
     write("precision.md", &report.markdown())?;
-    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Input(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     write("precision.json", &json)?;
     let panel = |rotation: bool| LogPanel {
         title: if rotation {
@@ -123,8 +122,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         &svg,
         &format!("work–precision: {} / {}", scene.name, report.options.run),
         &[panel(false), panel(true)],
-    )
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    )?;
     if args.json {
         print_json(&report)?;
     } else {

@@ -59,8 +59,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             .map_err(|_| CliError::Input("--step takes X,Y,Z".to_string()))?;
         options.platform_step = Some(step);
     }
-    let report =
-        write_run_report(&args.dir, &options).map_err(|e| CliError::Input(e.to_string()))?;
+    let report = write_run_report(&args.dir, &options)?;
     if args.json {
         print_json(&report)?;
     } else {

@@ -97,9 +97,7 @@ fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliErr
         return Ok(runs.iter().collect());
     }
     match &args.run {
-        Some(name) => Ok(vec![scene
-            .run(name)
-            .map_err(|e| CliError::Input(e.to_string()))?]),
+        Some(name) => Ok(vec![scene.run(name)?]),
         None => Ok(scene.default_runs()),
     }
 }
@@ -323,8 +321,7 @@ fn run_one(
         Verdict::Diverged { t, reason } => format!("DIVERGED at t = {t:.2} s: {reason}"),
     };
     if let Verdict::Diverged { t, .. } = &report.verdict {
-        let trajectory =
-            report::Trajectory::load(&csv_path).map_err(|e| CliError::Input(e.to_string()))?;
+        let trajectory = report::Trajectory::load(&csv_path)?;
         let period = run.controller.as_ref().map(|c| c.period);
         if let Some(growth) = analyse_divergence(&trajectory, &options, *t, period) {
             let text = growth.describe();

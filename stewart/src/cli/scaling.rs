@@ -35,7 +35,7 @@ fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> CliError {
 
 /// Runs `stewart scaling`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
-    let fail = |e: crate::evidence::EvidenceError| CliError::Input(e.to_string());
+    let fail = CliError::Evidence;
     if args.write_scenes {
         let template = super::load_scene("fast-cabin")?;
         let dir = stacks_dir();
@@ -57,7 +57,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let md = dir.join("scaling.md");
     std::fs::write(&md, report.markdown()).map_err(io(&md))?;
     let json_path = dir.join("scaling.json");
-    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Input(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     std::fs::write(&json_path, json).map_err(io(&json_path))?;
     let line = |label: &str, y: &dyn Fn(&crate::evidence::scaling::ScalingRow) -> Option<f64>| {
         (

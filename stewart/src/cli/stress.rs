@@ -62,8 +62,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 );
             }
         }
-    })
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    })?;
     let dir = args
         .out
         .clone()
@@ -76,7 +75,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let md = dir.join("stress.md");
     std::fs::write(&md, report.markdown()).map_err(io(&md))?;
     let json_path = dir.join("stress.json");
-    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Input(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     std::fs::write(&json_path, json).map_err(io(&json_path))?;
     if args.json {
         print_json(&report)?;

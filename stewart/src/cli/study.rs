@@ -31,9 +31,7 @@ pub struct Args {
 /// Runs `stewart study`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let run = scene
-        .run(&args.run)
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    let run = scene.run(&args.run)?;
     if run.controller.is_none() {
         return Err(CliError::Input(format!(
             "run {} has no controller to study",
@@ -56,8 +54,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 case.wall_s
             );
         }
-    })
-    .map_err(|e| CliError::Input(e.to_string()))?;
+    })?;
     let dir = args
         .out
         .clone()
@@ -66,11 +63,9 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
     let markdown = study.markdown();
     std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
-    let json = serde_json::to_string_pretty(&study).map_err(|e| CliError::Input(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&study).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("study.json"), json + "\n").map_err(io(dir.join("study.json")))?;
-    study
-        .plot(&dir.join("study.svg"))
-        .map_err(|e| CliError::Input(format!("{}: {e}", dir.join("study.svg").display())))?;
+    study.plot(&dir.join("study.svg"))?;
     if args.json {
         print_json(&study)?;
     } else {

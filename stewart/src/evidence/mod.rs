@@ -33,9 +33,9 @@ pub enum EvidenceError {
     /// The options make no sense (empty ladder, non-positive time, …).
     #[error("invalid options: {0}")]
     Options(String),
-    /// The reference solution could not be computed.
-    #[error("reference solution ({method}, tolerance {tol:e}) failed: {message}")]
-    Reference {
+    /// The tight solution the errors are taken against could not be computed.
+    #[error("tight solution ({method}, tolerance {tol:e}) failed: {message}")]
+    TightSolution {
         /// Integrator name.
         method: &'static str,
         /// Its tolerance.
@@ -50,13 +50,8 @@ pub enum EvidenceError {
     #[error(transparent)]
     Experiment(#[from] ExperimentError),
     /// A plot could not be drawn.
-    #[error("{path}: cannot draw the plot: {message}")]
-    Plot {
-        /// The SVG file.
-        path: std::path::PathBuf,
-        /// What plotters reported.
-        message: String,
-    },
+    #[error(transparent)]
+    Plot(#[from] crate::plot_style::PlotError),
 }
 
 /// The bodies whose poses a run is judged by: the hexapod's base (when it is a body) and platform,

@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::EvidenceError;
-use crate::plot_style::{draw_legend, legend_line, line_color, BOLD_GRID, LIGHT_GRID};
+use crate::plot_style::{draw_legend, legend_line, line_color, PlotError, BOLD_GRID, LIGHT_GRID};
 
 /// One set of log–log axes.
 pub struct LogPanel {
@@ -40,10 +40,7 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Writes `panels` side by side into the SVG `path`, under `title`.
 pub fn log_log(path: &Path, title: &str, panels: &[LogPanel]) -> Result<(), EvidenceError> {
-    let fail = |e: &dyn std::fmt::Display| EvidenceError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let fail = |e: &dyn std::fmt::Display| EvidenceError::from(PlotError::at(path, e));
     let width = 720 * panels.len().max(1) as u32;
     let root = SVGBackend::new(path, (width, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;

@@ -2,12 +2,14 @@
 //! for each integrator, a ladder of tolerances (or steps for RK4) and both models, the error at a
 //! grid of output times against the median wall time of repeated runs.
 //!
-//! The reference solution comes from one method at a tight tolerance ([`PrecisionOptions::reference`])
-//! on the generated model when the scene is compiled in (else the reference model), and is
-//! confirmed by a second, different method ([`PrecisionOptions::confirmation`]); their difference
-//! is reported as the floor below which errors mean nothing. The error of a run is the largest, over
-//! the output times (after t0) and the tracked bodies ([`super::tracked_bodies`]), of the position
-//! error (m) and of the rotation angle between the run's and the reference's attitude (rad).
+//! The tight solution the errors are taken against comes from one method at a tight tolerance
+//! ([`PrecisionOptions::tight`]) on the generated model when the scene is compiled in (else the
+//! reference model), and is confirmed by a second, different method
+//! ([`PrecisionOptions::confirmation`]); their difference is reported as the floor below which
+//! errors mean nothing. The error of a run is the largest, over the output times (after t0) and
+//! the tracked bodies ([`super::tracked_bodies`]), of the position error (m) and of the rotation
+//! angle between the run's and the tight solution's attitude (rad). (The JSON keeps its key
+//! `reference` for the tight solution; "reference" in the code is the reference assembler.)
 
 use model_spec::Scene;
 use serde::Serialize;
@@ -112,8 +114,9 @@ pub struct PrecisionOptions {
     pub repeats: usize,
     /// Runs per setting of the reference model. Default 1.
     pub reference_model_repeats: usize,
-    /// The method and tolerance of the reference solution. Default DOPRI5 at 1e-12.
-    pub reference: Setting,
+    /// The method and tolerance of the tight solution. Default DOPRI5 at 1e-12.
+    #[serde(rename = "reference")]
+    pub tight: Setting,
     /// The second method that confirms it. Default Radau IIA at 1e-11.
     pub confirmation: Setting,
     /// Wall-time budget of one run, s (a run over it stops and is reported failed). Default 60 s.
@@ -145,7 +148,7 @@ impl PrecisionOptions {
             reference_model: ladder(&[1e-4, 1e-6, 1e-8], &[0.02, 0.005]),
             repeats: 3,
             reference_model_repeats: 1,
-            reference: Setting::tol(Method::Dopri5, 1e-12),
+            tight: Setting::tol(Method::Dopri5, 1e-12),
             confirmation: Setting::tol(Method::Radau5, 1e-11),
             max_wall_s: 60.0,
         }
@@ -169,15 +172,15 @@ pub struct PrecisionPoint {
     pub steps: usize,
     /// Right-hand-side evaluations.
     pub rhs_evaluations: usize,
-    /// Errors against the reference solution (`None` when the run failed).
+    /// Errors against the tight solution (`None` when the run failed).
     pub error: Option<PoseError>,
     /// The failure, when the run stopped early.
     pub failure: Option<String>,
 }
 
-/// The reference solution and its confirmation.
+/// The tight solution and its confirmation.
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ReferenceSolution {
+pub struct TightSolution {
     /// Model it was computed with.
     pub model: ModelKind,
     /// Method and tolerance.
@@ -201,8 +204,9 @@ pub struct PrecisionReport {
     pub options: PrecisionOptions,
     /// Names of the bodies the error is taken over.
     pub bodies: Vec<String>,
-    /// The reference solution.
-    pub reference: ReferenceSolution,
+    /// The tight solution.
+    #[serde(rename = "reference")]
+    pub tight: TightSolution,
     /// The points, generated model first.
     pub points: Vec<PrecisionPoint>,
 }
@@ -268,11 +272,12 @@ pub fn measure(
         && options.interval > 0.0
         && options.repeats > 0
         && options.reference_model_repeats > 0
-        && options.reference.tol.is_some()
+        && options.tight.tol.is_some()
         && options.confirmation.tol.is_some();
     if !valid {
         return Err(EvidenceError::Options(
-            "need t_end > 0, interval > 0, repeats ≥ 1, and adaptive reference methods".into(),
+            "need t_end > 0, interval > 0, repeats ≥ 1, and adaptive methods for the tight solution"
+                .into(),
         ));
     }
     let t_ref = options.t_end.max(options.reference_model_t_end);
@@ -286,7 +291,7 @@ pub fn measure(
             3600.0,
         );
         match out.failure {
-            Some(message) => Err(EvidenceError::Reference {
+            Some(message) => Err(EvidenceError::TightSolution {
                 method: setting.method.name(),
                 tol: setting.tol.unwrap_or(f64::NAN),
                 message,
@@ -294,10 +299,10 @@ pub fn measure(
             None => Ok(out),
         }
     };
-    let reference = solve(&options.reference)?;
+    let tight = solve(&options.tight)?;
     let confirmation = solve(&options.confirmation)?;
     let bodies = tracked_bodies(scene);
-    let agreement = pose_errors(&confirmation.samples, &reference.samples, &bodies);
+    let agreement = pose_errors(&confirmation.samples, &tight.samples, &bodies);
 
     let mut points = Vec::new();
     // (model kind, model when available, ladder, end time, repeats)
@@ -349,7 +354,7 @@ pub fn measure(
                 error: out
                     .failure
                     .is_none()
-                    .then(|| pose_errors(&out.samples, &reference.samples, &bodies)),
+                    .then(|| pose_errors(&out.samples, &tight.samples, &bodies)),
                 failure: out.failure,
             };
             progress(&point);
@@ -363,11 +368,11 @@ pub fn measure(
             .iter()
             .map(|&b| scene.bodies[b].name.clone())
             .collect(),
-        reference: ReferenceSolution {
+        tight: TightSolution {
             model: best_kind,
-            setting: options.reference,
-            wall_s: reference.wall_s,
-            steps: reference.steps,
+            setting: options.tight,
+            wall_s: tight.wall_s,
+            steps: tight.steps,
             confirmation: options.confirmation,
             agreement,
         },
@@ -403,9 +408,9 @@ impl PrecisionReport {
         out
     }
 
-    /// The markdown table (with the reference solution and its agreement above it).
+    /// The markdown table (with the tight solution and its agreement above it).
     pub fn markdown(&self) -> String {
-        let r = &self.reference;
+        let r = &self.tight;
         let o = &self.options;
         let mut out = format!(
             "Work–precision of `{}` run `{}`{}: error = max over the output times (every {} s) and \
@@ -480,7 +485,7 @@ mod tests {
     use super::*;
 
     /// DOPRI5 on the kicked fast-cabin over 0.5 s: each tightening of the tolerance by 100 lowers
-    /// the position error (tolerance 1e-3 → 1e-5 → 1e-7), and the reference agrees with its
+    /// the position error (tolerance 1e-3 → 1e-5 → 1e-7), and the tight solution agrees with its
     /// confirmation far below the loosest error.
     #[test]
     fn error_decreases_with_tolerance_for_an_adaptive_method() {
@@ -496,7 +501,7 @@ mod tests {
                 .collect(),
             reference_model: Vec::new(),
             repeats: 1,
-            reference: Setting::tol(Method::Dopri5, 1e-11),
+            tight: Setting::tol(Method::Dopri5, 1e-11),
             confirmation: Setting::tol(Method::Adams, 1e-11),
             ..PrecisionOptions::standard()
         };
@@ -507,13 +512,10 @@ mod tests {
             .iter()
             .map(|p| p.error.expect("completed").position)
             .collect();
-        eprintln!(
-            "errors {errors:?}, agreement {:?}",
-            report.reference.agreement
-        );
+        eprintln!("errors {errors:?}, agreement {:?}", report.tight.agreement);
         assert_eq!(errors.len(), 3);
         assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
-        assert!(report.reference.agreement.position < 1e-3 * errors[0]);
+        assert!(report.tight.agreement.position < 1e-3 * errors[0]);
         assert!(report.points.iter().all(|p| p.error.unwrap().samples == 5));
         assert!(report.csv().lines().count() == 4);
     }

@@ -1,7 +1,7 @@
 //! Why a run diverged, from its trajectory: the last seconds before it stopped against what came
 //! before (`stewart run` appends it to `report.md` as "Divergence").
 
-use super::stats::{deviations, rms, Pose, AXES};
+use super::stats::{deviations, rms, IdealPose, AXES};
 use super::trajectory::Trajectory;
 use super::ReportOptions;
 
@@ -117,7 +117,7 @@ pub fn analyse_divergence(
     }
     let mut growing = Vec::new();
     if let Ok(poses) = trajectory.poses(&options.platform) {
-        let mut ideal = Pose::of(&poses[0]);
+        let mut ideal = IdealPose::of(&poses[0]);
         if let Some(step) = options.platform_step {
             for (p, s) in ideal.position.iter_mut().zip(step) {
                 *p += s;

@@ -20,11 +20,12 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::output::Outcome;
+use crate::plot_style::PlotError;
 
 pub use divergence::{analyse_divergence, Growth};
 pub use markdown::{console_table, report_markdown};
 pub use stats::{
-    deviations, extremes, rms, wind_stats, Extreme, Extremes, LegExtremes, LegLimits, Pose,
+    deviations, extremes, rms, wind_stats, Extreme, Extremes, IdealPose, LegExtremes, LegLimits,
     RmsTable, StrokeExcursion, Verdict, WindStats, AXES, AXIS_UNITS,
 };
 pub use trajectory::{BodyPose, Trajectory};
@@ -153,22 +154,17 @@ pub enum ReportError {
         message: String,
     },
     /// A plot could not be drawn.
-    #[error("{path}: drawing the plot: {message}")]
-    Plot {
-        /// The SVG file.
-        path: PathBuf,
-        /// The drawing backend's message.
-        message: String,
-    },
+    #[error(transparent)]
+    Plot(#[from] PlotError),
 }
 
 /// The ideal poses the deviations are measured from.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ideals {
     /// The base's: its initial pose.
-    pub base: Pose,
+    pub base: IdealPose,
     /// The platform's: its initial pose, or the step target.
-    pub platform: Pose,
+    pub platform: IdealPose,
 }
 
 /// The report of one run; `summary.json` holds it under the key `report`. Rotations in degrees,
@@ -221,14 +217,14 @@ impl RunReport {
     ) -> Result<Self, ReportError> {
         let base = options.base_poses(trajectory)?;
         let platform = trajectory.poses(&options.platform)?;
-        let mut platform_ideal = Pose::of(&platform[0]);
+        let mut platform_ideal = IdealPose::of(&platform[0]);
         if let Some(step) = options.platform_step {
             for (p, s) in platform_ideal.position.iter_mut().zip(step) {
                 *p += s;
             }
         }
         let ideal = Ideals {
-            base: Pose::of(&base[0]),
+            base: IdealPose::of(&base[0]),
             platform: platform_ideal,
         };
         let base_dev = deviations(&base, &ideal.base);

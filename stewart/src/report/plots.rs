@@ -11,9 +11,11 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::plot_style::{draw_legend, legend_line, line_color, BOLD_GRID, LIGHT_GRID, PALETTE};
+use crate::plot_style::{
+    draw_legend, legend_line, line_color, PlotError, BOLD_GRID, LIGHT_GRID, PALETTE,
+};
 
-use super::stats::{deviations, Pose, AXES, AXIS_UNITS};
+use super::stats::{deviations, IdealPose, AXES, AXIS_UNITS};
 use super::trajectory::Trajectory;
 use super::{ReportError, ReportOptions, RunReport};
 
@@ -116,11 +118,11 @@ fn figures(
     // platform's target is drawn dashed)
     let base = options.base_poses(trajectory)?;
     let platform = trajectory.poses(&options.platform)?;
-    let base_motion = deviations(&base, &Pose::of(&base[0]));
-    let platform_motion = deviations(&platform, &Pose::of(&platform[0]));
+    let base_motion = deviations(&base, &IdealPose::of(&base[0]));
+    let platform_motion = deviations(&platform, &IdealPose::of(&platform[0]));
     let target = deviations(
         &[report.ideal.platform.body_pose()],
-        &Pose::of(&platform[0]),
+        &IdealPose::of(&platform[0]),
     );
     let motion_panel = |axis: usize| {
         let mut series = vec![
@@ -318,10 +320,7 @@ fn tick_label(value: f64, span: f64) -> String {
 }
 
 fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
-    let fail = |e: &dyn std::fmt::Display| ReportError::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let fail = |e: &dyn std::fmt::Display| ReportError::from(PlotError::at(path, e));
     let rows = figure.panels.len().div_ceil(figure.columns);
     let size = (
         PANEL_WIDTH * figure.columns as u32,

@@ -16,17 +16,17 @@ pub const AXIS_UNITS: [&str; 6] = ["m", "m", "m", "deg", "deg", "deg"];
 
 /// A pose a body should keep: centre of mass (m) and rotation vector of its orientation `A` (rad).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Pose {
+pub struct IdealPose {
     /// Centre of mass, world frame, m.
     pub position: [f64; 3],
     /// Rotation vector (axis times angle) of `A`, rad.
     pub rotation: [f64; 3],
 }
 
-impl Pose {
+impl IdealPose {
     /// The pose of a stored sample.
     pub fn of(pose: &BodyPose) -> Self {
-        Pose {
+        IdealPose {
             position: pose.position.into(),
             rotation: pose.orientation.scaled_axis().into(),
         }
@@ -43,7 +43,7 @@ impl Pose {
 
 /// Deviation of every sample from `reference`, per component of [`AXES`]: `r(t) − r_ref` (m) and
 /// the rotation vector of `A(t) A_refᵀ` (deg).
-pub fn deviations(poses: &[BodyPose], reference: &Pose) -> [Vec<f64>; 6] {
+pub fn deviations(poses: &[BodyPose], reference: &IdealPose) -> [Vec<f64>; 6] {
     let reference = reference.body_pose();
     let mut out: [Vec<f64>; 6] = Default::default();
     for pose in poses {
@@ -368,7 +368,7 @@ mod tests {
         let mut poses = still(2);
         poses[0].orientation = a0;
         poses[1].orientation = turn * a0;
-        let dev = deviations(&poses, &Pose::of(&poses[0]));
+        let dev = deviations(&poses, &IdealPose::of(&poses[0]));
         assert_relative_eq!(dev[3][1], 2.0, epsilon = 1e-12);
         assert_relative_eq!(dev[4][1], 0.0, epsilon = 1e-12);
         assert_relative_eq!(dev[5][1], 0.0, epsilon = 1e-12);
@@ -384,7 +384,7 @@ mod tests {
         for p in &mut poses {
             p.orientation = Rotation3::new(Vector3::x() * 2f64.to_radians());
         }
-        let identity = Pose {
+        let identity = IdealPose {
             position: [0.0; 3],
             rotation: [0.0; 3],
         };
@@ -392,7 +392,7 @@ mod tests {
         assert_relative_eq!(rms(dev[3].iter().copied()), 2.0, max_relative = 1e-12);
         assert!(rms(dev[4].iter().copied()) < 1e-12 && rms(dev[5].iter().copied()) < 1e-12);
         // from its own start it has not moved
-        let dev = deviations(&poses, &Pose::of(&poses[0]));
+        let dev = deviations(&poses, &IdealPose::of(&poses[0]));
         assert!(rms(dev[3].iter().copied()) < 1e-12);
     }
 
