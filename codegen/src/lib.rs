@@ -42,7 +42,7 @@
 //! up dense), 5.7 k for the right side and the substitutions, 2 k for `q̈` and `λᵖ`. Measured in `--release` on
 //! the development machine, applied forces plus accelerations take 10–14 µs against 1.2–1.8 ms
 //! for the reference (about 90–130×), within 2.3× of the op-count limit at the machine's scalar
-//! rate (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).
+//! rate (`stewart bench fast-cabin`, `cargo bench -p stewart --bench dynamics`).
 //!
 //! Compile time of the generated code: the `generated` crate with the four shipped scenes takes
 //! about 10 s (debug) and 24 s (release) from scratch, plus 2–5 s for the generator itself. Kernels
