@@ -1,5 +1,5 @@
-//! Expansion of a `[hexapod]` section into a Gough–Stewart platform with UCS legs (SCENE.md, Joint
-//! points and joints).
+//! Expansion of a `[hexapod]` section into a Gough–Stewart platform with UCS legs (`docs/plant.md`,
+//! The hexapod).
 //!
 //! Leg `i` joins the base point `a_i` to the platform point `b_i`; its unit direction `d_i` points
 //! from `b_i` to `a_i` (world, initial pose) and both leg parts have the frame `z_onto(d_i)`. The
@@ -20,7 +20,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{rotation, z_onto};
-use crate::model::{Actuator, Body, BodyRef, Hexapod, Joint, JointKind};
+use crate::mechanism::{Actuator, Body, BodyRef, Hexapod, Joint, JointKind};
 use crate::raw::{LegMode, RawHexapod, RawLegPart};
 use crate::validate::body_properties;
 

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::model::{JointKind, Primitive};
+use crate::mechanism::{JointKind, Primitive};
 
 /// A body's initial position and rotation matrix (the ground: origin, identity).
 #[derive(Clone, Copy, Debug)]

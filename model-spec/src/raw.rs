@@ -95,11 +95,14 @@
 //! It adds the bodies `upper1, lower1, upper2, …` after the listed bodies, the joints `U1..UN,
 //! C1..CN, S1..SN` (type by type; locked legs also `L1..LN`) after the listed joints, and the
 //! actuators `leg1..legN`.
-//! `[wind]` and `[controller]` hold the settings of SCENE.md (see [`RawWind`] and
-//! [`crate::settings::Controller`]).
+//! `[wind]` and `[controller]` hold the wind and controller settings (see [`RawWind`] and
+//! [`Controller`]); `docs/plant.md` describes those of `fast-cabin`.
 
 use serde::Deserialize;
 use toml::Spanned;
+
+use crate::mechanism::JointKind;
+use crate::settings::{ActuatorMode, Controller, Feedforward, Reference, Servo};
 
 /// A name as written, with its location for error messages.
 pub type Name = Spanned<String>;
@@ -132,10 +135,10 @@ pub struct RawScene {
     /// Named simulation runs.
     #[serde(default)]
     pub runs: Vec<RawRun>,
-    /// Wind on a body (SCENE.md, Wind).
+    /// Wind on a body (`docs/plant.md`, Wind).
     pub wind: Option<RawWind>,
-    /// The platform controller (SCENE.md, Controller).
-    pub controller: Option<crate::settings::Controller>,
+    /// The platform controller (`docs/plant.md`, Controller).
+    pub controller: Option<Controller>,
 }
 
 /// A `[[bodies]]` entry.
@@ -179,7 +182,7 @@ pub struct RawJoint {
     pub name: Name,
     /// Joint type.
     #[serde(rename = "type")]
-    pub kind: crate::model::JointKind,
+    pub kind: JointKind,
     /// First body (`ground` allowed).
     pub body_i: Name,
     /// Second body.
@@ -306,7 +309,7 @@ pub struct RawRun {
     /// End time, s (> 0).
     pub t_end: f64,
     /// Actuator forces without a controller (default `held`).
-    pub actuators: Option<Spanned<crate::settings::ActuatorMode>>,
+    pub actuators: Option<Spanned<ActuatorMode>>,
     /// Initial velocities (others at rest).
     #[serde(default)]
     pub initial_velocity: Vec<RawInitialVelocity>,
@@ -326,11 +329,11 @@ pub struct RawRun {
     /// Controller override: sampling period, s.
     pub period: Option<Spanned<f64>>,
     /// Controller override: reference between updates.
-    pub reference: Option<Spanned<crate::settings::Reference>>,
+    pub reference: Option<Spanned<Reference>>,
     /// Controller override: servo.
-    pub servo: Option<Spanned<crate::settings::Servo>>,
+    pub servo: Option<Spanned<Servo>>,
     /// Controller override: feedforward.
-    pub feedforward: Option<Spanned<crate::settings::Feedforward>>,
+    pub feedforward: Option<Spanned<Feedforward>>,
     /// Controller override: measurement noise, m.
     pub measurement_noise: Option<Spanned<f64>>,
     /// Controller override: lag of the applied update, s.

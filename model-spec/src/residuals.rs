@@ -1,11 +1,12 @@
 //! The constraint equations Φ(q) written out plainly from the definitions of the primitives in
-//! [`crate::model`]: the definition others test their kernels against, and what validation
+//! [`crate::Primitive`]: the definition others test their kernels against, and what validation
 //! differentiates numerically.
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 use crate::kinematics::rotation;
-use crate::model::{BodyRef, Primitive, Scene};
+use crate::mechanism::{BodyRef, Primitive};
+use crate::scene::Scene;
 
 /// Position and rotation matrix of `body` in the coordinates `q` (the ground: origin, identity).
 /// The rotation is the polynomial `E Gᵀ`, also off the unit sphere.

@@ -1,6 +1,9 @@
 //! From the parsed file ([`crate::raw`]) to a validated [`Scene`]: names resolved, orientations and
 //! inertias computed, joints and the hexapod expanded, then the initial pose checked. All problems
 //! are collected and reported together.
+//!
+//! The top of the crate's module graph: nothing in the crate uses it but the crate root, which
+//! re-exports [`GROUND`].
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -11,9 +14,10 @@ use crate::error::{Collector, SpecErrors};
 use crate::hexapod::{expand, Attachment};
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{from_axis_angle, rotation, z_onto};
-use crate::model::{Actuator, Body, BodyRef, Joint, Load, Scene, Settings, Spring};
-use crate::raw::{Name, RawBody, RawLoad, RawPointPair, RawScene};
-use crate::settings::{ActuatorMode, InitialVelocity, Run, Wind};
+use crate::mechanism::{Actuator, Body, BodyRef, Joint, Load, Spring};
+use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
+use crate::scene::Scene;
+use crate::settings::{ActuatorMode, Controller, InitialVelocity, Run, Settings, Wind};
 use crate::validate::{body_properties, initial_pose};
 use toml::Spanned;
 
@@ -22,38 +26,47 @@ pub const GROUND: &str = "ground";
 /// Tolerance on the length of given Euler parameters.
 const EULER_UNIT_TOLERANCE: f64 = 1e-9;
 
-/// Parses and validates `text`; `path` names the file in messages and gives the default name.
-pub(crate) fn scene_from_str(text: &str, path: &Path) -> Result<Scene, SpecErrors> {
-    let file = path.display().to_string();
-    let mut c = Collector::new(file, text);
-    let raw: RawScene = match toml::from_str(text) {
-        Ok(raw) => raw,
-        Err(e) => {
-            let message = e.message().trim().to_string();
-            match e.span() {
-                Some(span) => c.at(span, message),
-                None => c.error(message),
-            }
-            return c.finish(Scene::empty());
-        }
-    };
-    let default_name = path
-        .file_stem()
-        .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
-    let scene = Resolver {
-        c: &mut c,
-        names: HashMap::new(),
-    }
-    .scene(raw, default_name);
-    if c.is_empty() {
-        for message in initial_pose(&scene) {
-            c.error(message);
-        }
-    }
-    c.finish(scene)
-}
-
 impl Scene {
+    /// Parses and validates a scene from `text`; `path` is used in messages and for the default
+    /// name (its file stem). Every problem is reported at once (a syntax error stops there).
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Scene, SpecErrors> {
+        let file = path.display().to_string();
+        let mut c = Collector::new(file, text);
+        let raw: RawScene = match toml::from_str(text) {
+            Ok(raw) => raw,
+            Err(e) => {
+                let message = e.message().trim().to_string();
+                match e.span() {
+                    Some(span) => c.at(span, message),
+                    None => c.error(message),
+                }
+                return c.finish(Scene::empty());
+            }
+        };
+        let default_name = path
+            .file_stem()
+            .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
+        let scene = Resolver {
+            c: &mut c,
+            names: HashMap::new(),
+        }
+        .scene(raw, default_name);
+        if c.is_empty() {
+            for message in initial_pose(&scene) {
+                c.error(message);
+            }
+        }
+        c.finish(scene)
+    }
+
+    /// Reads, parses and validates the scene file at `path`.
+    pub fn load(path: &Path) -> Result<Scene, SpecErrors> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SpecErrors::single(path.display().to_string(), format!("cannot read: {e}"))
+        })?;
+        Scene::from_toml_str(&text, path)
+    }
+
     /// A scene with nothing in it (the placeholder when resolution failed).
     fn empty() -> Scene {
         Scene {
@@ -214,7 +227,7 @@ impl Resolver<'_, '_> {
     }
 
     /// Range checks of a controller's numbers (`what` names the section or run in messages).
-    fn controller_ranges(&mut self, what: &str, ctl: &crate::settings::Controller) {
+    fn controller_ranges(&mut self, what: &str, ctl: &Controller) {
         let positive = [("period", ctl.period), ("kp", ctl.kp), ("kv", ctl.kv)];
         for (key, value) in positive {
             if !(value > 0.0 && value.is_finite()) {
@@ -240,7 +253,7 @@ impl Resolver<'_, '_> {
     }
 
     /// One `[[runs]]` entry, with the scene's resolved wind and controller sections.
-    fn run(&mut self, run: &crate::raw::RawRun, scene: &Settings) -> Run {
+    fn run(&mut self, run: &RawRun, scene: &Settings) -> Run {
         let what = format!("run \"{}\"", run.name.get_ref());
         if !(run.t_end > 0.0 && run.t_end.is_finite()) {
             self.c
@@ -506,7 +519,7 @@ impl Resolver<'_, '_> {
         Some(v / norm)
     }
 
-    fn joint(&mut self, raw: &crate::raw::RawJoint, bodies: &[Body]) -> Option<Joint> {
+    fn joint(&mut self, raw: &RawJoint, bodies: &[Body]) -> Option<Joint> {
         let what = format!("joint \"{}\"", raw.name.get_ref());
         let body_i = self.body_ref(&what, &raw.body_i);
         let body_j = self.body_ref(&what, &raw.body_j);

@@ -1,10 +1,26 @@
-//! Run-time settings of a scene beyond the mechanism: runs, wind and controller (SCENE.md). Typed
-//! data only; the runtime gives them their behaviour.
+//! Run-time settings of a scene beyond the mechanism: runs, wind and controller (the plant's are
+//! described in `docs/plant.md`). Typed data only; the runtime gives them their behaviour.
+//!
+//! Uses only the mechanism's [`Load`] (a run may add loads); [`Scene`](crate::Scene) joins the two.
 
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::model::Load;
+use crate::mechanism::Load;
+
+/// Run-time settings of a scene, beyond the mechanism. Sections are typed; later work adds fields
+/// here (never to the mechanism types), so code that builds a [`Scene`](crate::Scene) by hand can
+/// use `Settings::default()`.
+#[derive(Clone, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct Settings {
+    /// Named simulation runs (`[[runs]]`), in file order.
+    pub runs: Vec<Run>,
+    /// Wind on a body (`[wind]`), if any.
+    pub wind: Option<Wind>,
+    /// The platform controller (`[controller]`), if any.
+    pub controller: Option<Controller>,
+}
 
 /// A named simulation run (`[[runs]]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -30,7 +46,7 @@ pub struct Run {
     /// then sets the actuator forces and `actuators` is not used. `None`: no controller.
     pub controller: Option<Controller>,
     /// Step of the platform's ideal position from its initial one at t = 0 (`step`), world, m
-    /// (default zero; SCENE.md's `step-x` is `[0.5, 0, 0]`). Only with a controller.
+    /// (default zero; fast-cabin's `step-x` is `[0.5, 0, 0]`). Only with a controller.
     pub step: Vector3<f64>,
     /// The scene the run is simulated on (`scene`, a name in the scenes directory, e.g.
     /// `fast-cabin-locked`: the same plant with the legs locked); `None`: this scene. The run's
@@ -61,7 +77,7 @@ pub struct InitialVelocity {
     pub angular: Vector3<f64>,
 }
 
-/// Wind force on a body's centre of mass (SCENE.md, Wind): per world component a mean plus a
+/// Wind force on a body's centre of mass (`docs/plant.md`, Wind): per world component a mean plus a
 /// Davenport-spectrum fluctuation synthesised by harmonic superposition with random phases.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Wind {
@@ -81,7 +97,7 @@ pub struct Wind {
     pub frequency_range: [f64; 2],
 }
 
-/// The sampled platform controller (`[controller]`; SCENE.md, Controller).
+/// The sampled platform controller (`[controller]`; `docs/plant.md`, Controller).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Controller {

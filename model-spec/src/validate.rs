@@ -4,8 +4,8 @@
 
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen};
 
-use crate::model::Scene;
 use crate::residuals::constraint_residuals;
+use crate::scene::Scene;
 
 /// Largest joint residual accepted at the initial pose.
 pub const INITIAL_RESIDUAL_TOLERANCE: f64 = 1e-9;

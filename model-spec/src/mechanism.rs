@@ -1,15 +1,21 @@
-//! The resolved mechanism: what a scene file means once parsed, expanded (the `hexapod` section) and
-//! validated. Every vector is in SI units; body-fixed vectors are in the body's centroidal principal
-//! frame, ground-fixed ones in the world frame.
+//! The resolved mechanism: bodies, joints and their primitive constraints, force elements (springs,
+//! actuators, loads) and the hexapod a scene was expanded from — what a scene file's mechanism
+//! means once parsed, expanded and validated. Every vector is in SI units; body-fixed vectors are in
+//! the body's centroidal principal frame, ground-fixed ones in the world frame.
+//!
+//! The bottom of the crate: it uses no other module. Bodies are referred to by index into the
+//! scene's list ([`Scene::bodies`](crate::Scene::bodies)).
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-/// Either the fixed ground (no coordinates) or a moving body, by index into [`Scene::bodies`].
+/// Either the fixed ground (no coordinates) or a moving body, by index into
+/// [`Scene::bodies`](crate::Scene::bodies).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BodyRef {
     /// The fixed world frame.
     Ground,
-    /// A moving body: index into [`Scene::bodies`]; its coordinates start at `7 * index`.
+    /// A moving body: index into [`Scene::bodies`](crate::Scene::bodies); its coordinates start at
+    /// `7 * index`.
     Body(usize),
 }
 
@@ -177,7 +183,7 @@ pub enum Load {
     Force {
         /// Unique name.
         name: String,
-        /// Index into [`Scene::bodies`].
+        /// Index into [`Scene::bodies`](crate::Scene::bodies).
         body: usize,
         /// Point of application, body frame, m.
         point: Vector3<f64>,
@@ -188,7 +194,7 @@ pub enum Load {
     Torque {
         /// Unique name.
         name: String,
-        /// Index into [`Scene::bodies`].
+        /// Index into [`Scene::bodies`](crate::Scene::bodies).
         body: usize,
         /// Torque, world frame, N m.
         torque: Vector3<f64>,
@@ -206,148 +212,10 @@ pub struct Hexapod {
     pub base_points: Vec<Vector3<f64>>,
     /// Platform joint points `b_i` in the platform frame, m.
     pub platform_points: Vec<Vector3<f64>>,
-    /// Per leg: indices of the upper and lower part in [`Scene::bodies`].
+    /// Per leg: indices of the upper and lower part in [`Scene::bodies`](crate::Scene::bodies).
     pub legs: Vec<(usize, usize)>,
-    /// Per leg: index of its actuator in [`Scene::actuators`].
+    /// Per leg: index of its actuator in [`Scene::actuators`](crate::Scene::actuators).
     pub actuators: Vec<usize>,
     /// Stroke limits of the leg length, m (`[min, max]`).
     pub stroke: [f64; 2],
-}
-
-/// A validated, fully resolved scene.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Scene {
-    /// Scene name (file stem unless the file says otherwise), e.g. `fast-cabin`.
-    pub name: String,
-    /// Gravity acceleration, world frame, m/s².
-    pub gravity: Vector3<f64>,
-    /// Moving bodies in coordinate order.
-    pub bodies: Vec<Body>,
-    /// Joints in constraint-row order.
-    pub joints: Vec<Joint>,
-    /// Spring-dampers and cables.
-    pub springs: Vec<Spring>,
-    /// Actuators, in the order of the actuator-force vector `u`.
-    pub actuators: Vec<Actuator>,
-    /// Constant applied loads.
-    pub loads: Vec<Load>,
-    /// Present when the scene was written with a `hexapod` section.
-    pub hexapod: Option<Hexapod>,
-    /// The scene's run-time settings (runs, wind, controller): what the runtime reads beyond the
-    /// mechanism.
-    pub settings: Settings,
-}
-
-/// Run-time settings of a scene, beyond the mechanism. Sections are typed; later work adds fields here
-/// (never to the mechanism types above), so code that builds a [`Scene`] by hand can use
-/// `Settings::default()`.
-#[derive(Clone, Debug, Default, PartialEq)]
-#[non_exhaustive]
-pub struct Settings {
-    /// Named simulation runs (`[[runs]]`), in file order.
-    pub runs: Vec<crate::settings::Run>,
-    /// Wind on a body (`[wind]`), if any.
-    pub wind: Option<crate::settings::Wind>,
-    /// The platform controller (`[controller]`), if any.
-    pub controller: Option<crate::settings::Controller>,
-}
-
-/// A run asked for by a name the scene does not have.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("scene {scene} has no run {run:?} (runs: {})", known.join(", "))]
-pub struct UnknownRun {
-    /// The scene's name.
-    pub scene: String,
-    /// The name asked for.
-    pub run: String,
-    /// The scene's runs, in file order.
-    pub known: Vec<String>,
-}
-
-impl Scene {
-    /// The run called `name`.
-    pub fn run(&self, name: &str) -> Result<&crate::settings::Run, UnknownRun> {
-        let runs = &self.settings.runs;
-        runs.iter()
-            .find(|r| r.name == name)
-            .ok_or_else(|| UnknownRun {
-                scene: self.name.clone(),
-                run: name.to_string(),
-                known: runs.iter().map(|r| r.name.clone()).collect(),
-            })
-    }
-
-    /// The runs a command runs when none is named: those marked `default = true`, else the first
-    /// one listed (none when the scene has no runs).
-    pub fn default_runs(&self) -> Vec<&crate::settings::Run> {
-        let runs = &self.settings.runs;
-        let defaults: Vec<_> = runs.iter().filter(|r| r.default).collect();
-        if defaults.is_empty() {
-            runs.first().into_iter().collect()
-        } else {
-            defaults
-        }
-    }
-
-    /// Number of generalized coordinates (7 per moving body).
-    pub fn coordinates(&self) -> usize {
-        7 * self.bodies.len()
-    }
-
-    /// Number of joint equations (rows of Φ before the normalizations).
-    pub fn joint_equations(&self) -> usize {
-        self.joints.iter().map(Joint::equations).sum()
-    }
-
-    /// Number of constraint equations: joint equations then one Euler-parameter normalization per body.
-    pub fn constraint_equations(&self) -> usize {
-        self.joint_equations() + self.bodies.len()
-    }
-
-    /// Degrees of freedom for a constraint set of full rank.
-    pub fn degrees_of_freedom(&self) -> usize {
-        self.coordinates()
-            .saturating_sub(self.constraint_equations())
-    }
-
-    /// Names of the coordinates, `base.x`, `base.e0`, …
-    pub fn coordinate_names(&self) -> Vec<String> {
-        const AXES: [&str; 7] = ["x", "y", "z", "e0", "e1", "e2", "e3"];
-        self.bodies
-            .iter()
-            .flat_map(|b| AXES.iter().map(move |a| format!("{}.{a}", b.name)))
-            .collect()
-    }
-
-    /// Names of the constraint rows in row order: `U1.sph.x`, `U1.dot1`, …, then `base.norm`, …
-    pub fn constraint_names(&self) -> Vec<String> {
-        let mut names = Vec::with_capacity(self.constraint_equations());
-        for joint in &self.joints {
-            for prim in &joint.primitives {
-                match prim {
-                    Primitive::Spherical { .. } => {
-                        for axis in ["x", "y", "z"] {
-                            names.push(format!("{}.sph.{axis}", joint.name));
-                        }
-                    }
-                    _ => names.push(format!("{}.{}", joint.name, prim.label())),
-                }
-            }
-        }
-        names.extend(self.bodies.iter().map(|b| format!("{}.norm", b.name)));
-        names
-    }
-
-    /// The initial generalized coordinates `q0` (per body `x y z e0 e1 e2 e3`).
-    pub fn initial_coordinates(&self) -> Vec<f64> {
-        self.bodies
-            .iter()
-            .flat_map(|b| b.position.iter().chain(b.orientation.iter()).copied())
-            .collect()
-    }
-
-    /// Index of the body called `name`.
-    pub fn body_index(&self, name: &str) -> Option<usize> {
-        self.bodies.iter().position(|b| b.name == name)
-    }
 }
