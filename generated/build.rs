@@ -2,7 +2,8 @@
 //! and on the files listed in `STEWART_SCENES` (separated as in `PATH`), writing
 //! `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs` (each only if its contents changed). Relative
 //! paths in `STEWART_SCENES` are taken from the workspace root. An invalid spec prints the same
-//! errors `stewart check` gives and fails the build without a backtrace.
+//! errors `stewart check` gives and fails the build without a backtrace, writing nothing
+//! (`tests/build_script.rs` runs this file as a process and checks that).
 
 use std::path::{Path, PathBuf};
 
@@ -22,7 +23,8 @@ fn scene_files(dir: &Path) -> Vec<PathBuf> {
     specs
 }
 
-fn main() {
+/// `pub(crate)` so that `tests/build_script.rs`, which includes this file as a module, can run it.
+pub(crate) fn main() {
     let dir = model_spec::scenes_dir();
     println!("cargo:rerun-if-env-changed=STEWART_SCENES");
     // the shipped scenes and the stress suite's (`stewart stress`); not the stacks of
