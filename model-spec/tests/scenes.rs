@@ -1,4 +1,4 @@
-//! The shipped scenes: counts, the SCENE.md leg table, the hexapod's naming and order.
+//! The shipped scenes: counts, the leg table of docs/plant.md, the hexapod's naming and order.
 
 use model_spec::kinematics::rotation;
 use model_spec::validate::initial_rank;
@@ -41,7 +41,7 @@ fn fast_cabin_counts() {
         .all(|s| s.tension_only && s.body_i == BodyRef::Ground));
     assert_eq!(scene.actuators.len(), 6);
     assert!(scene.settings.wind.is_some() && scene.settings.controller.is_some());
-    // SCENE.md, Runs, the stress suite's three, and the two runs without a controller
+    // docs/plant.md, Runs, the stress suite's three, and the two runs without a controller
     let names: Vec<&str> = scene
         .settings
         .runs
@@ -147,7 +147,7 @@ fn pendulum_example_loads() {
     check_counts("pendulum", 1, 7, 6, 1);
 }
 
-/// SCENE.md's leg table: a_i (4 decimals), b_i world (4), d_i and h1 (5), as printed.
+/// The leg table of docs/plant.md: a_i (4 decimals), b_i world (4), d_i and h1 (5), as printed.
 #[test]
 fn fast_cabin_reproduces_the_leg_table() {
     #[rustfmt::skip]
@@ -183,7 +183,7 @@ fn fast_cabin_reproduces_the_leg_table() {
         };
         close(h1_base, h1, 0.5e-5 + 1e-12, &format!("h1 of U{leg}"));
     }
-    // Nominal leg length, SCENE.md: 7.8085 m.
+    // Nominal leg length, docs/plant.md: 7.8085 m.
     let a_world = hex.base_points[0];
     let b_world = platform.position + hex.platform_points[0];
     assert!(((a_world - b_world).norm() - 7.8085).abs() < 0.5e-4);
