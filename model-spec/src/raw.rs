@@ -96,13 +96,13 @@
 //! C1..CN, S1..SN` (type by type; locked legs also `L1..LN`) after the listed joints, and the
 //! actuators `leg1..legN`.
 //! `[wind]` and `[controller]` hold the wind and controller settings (see [`RawWind`] and
-//! [`Controller`]); `docs/plant.md` describes those of `fast-cabin`.
+//! [`ControllerSpec`]); `docs/plant.md` describes those of `fast-cabin`.
 
 use serde::Deserialize;
 use toml::Spanned;
 
 use crate::mechanism::JointKind;
-use crate::settings::{ActuatorMode, Controller, Feedforward, Reference, Servo};
+use crate::settings::{ActuatorMode, ControllerSpec, Feedforward, IdealMode, Servo};
 
 /// A name as written, with its location for error messages.
 pub type Name = Spanned<String>;
@@ -138,7 +138,7 @@ pub struct RawScene {
     /// Wind on a body (`docs/plant.md`, Wind).
     pub wind: Option<RawWind>,
     /// The platform controller (`docs/plant.md`, Controller).
-    pub controller: Option<Controller>,
+    pub controller: Option<ControllerSpec>,
 }
 
 /// A `[[bodies]]` entry.
@@ -328,8 +328,8 @@ pub struct RawRun {
     pub controller: bool,
     /// Controller override: sampling period, s.
     pub period: Option<Spanned<f64>>,
-    /// Controller override: reference between updates.
-    pub reference: Option<Spanned<Reference>>,
+    /// Controller override: the ideal leg lengths between updates (`extrapolate` or `hold`).
+    pub reference: Option<Spanned<IdealMode>>,
     /// Controller override: servo.
     pub servo: Option<Spanned<Servo>>,
     /// Controller override: feedforward.

@@ -17,7 +17,7 @@ use crate::kinematics::{from_axis_angle, rotation, z_onto};
 use crate::mechanism::{Actuator, Body, BodyRef, Joint, Load, Spring};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
-use crate::settings::{ActuatorMode, Controller, InitialVelocity, Run, Settings, Wind};
+use crate::settings::{ActuatorMode, ControllerSpec, InitialVelocity, Run, Settings, WindSpec};
 use crate::validate::{body_properties, initial_pose};
 use toml::Spanned;
 
@@ -203,7 +203,7 @@ impl Resolver<'_, '_> {
                     .error(format!("wind: std must be ≥ 0, got {:?}", w.std));
             }
             if let Some(body) = self.moving_body("wind", &w.body) {
-                settings.wind = Some(Wind {
+                settings.wind = Some(WindSpec {
                     body,
                     seed: w.seed,
                     mean: vector(w.mean),
@@ -227,7 +227,7 @@ impl Resolver<'_, '_> {
     }
 
     /// Range checks of a controller's numbers (`what` names the section or run in messages).
-    fn controller_ranges(&mut self, what: &str, ctl: &Controller) {
+    fn controller_ranges(&mut self, what: &str, ctl: &ControllerSpec) {
         let positive = [("period", ctl.period), ("kp", ctl.kp), ("kv", ctl.kv)];
         for (key, value) in positive {
             if !(value > 0.0 && value.is_finite()) {
@@ -333,7 +333,7 @@ impl Resolver<'_, '_> {
                     override_with(&mut c.lag, &run.lag);
                     override_with(&mut c.kp, &run.kp);
                     override_with(&mut c.kv, &run.kv);
-                    override_with(&mut c.reference, &run.reference);
+                    override_with(&mut c.ideal, &run.reference);
                     override_with(&mut c.servo, &run.servo);
                     override_with(&mut c.feedforward, &run.feedforward);
                     override_with(&mut c.measurement_noise, &run.measurement_noise);

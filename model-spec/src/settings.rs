@@ -17,9 +17,9 @@ pub struct Settings {
     /// Named simulation runs (`[[runs]]`), in file order.
     pub runs: Vec<Run>,
     /// Wind on a body (`[wind]`), if any.
-    pub wind: Option<Wind>,
+    pub wind: Option<WindSpec>,
     /// The platform controller (`[controller]`), if any.
-    pub controller: Option<Controller>,
+    pub controller: Option<ControllerSpec>,
 }
 
 /// A named simulation run (`[[runs]]`).
@@ -37,14 +37,14 @@ pub struct Run {
     pub loads: Vec<Load>,
     /// The wind during the run (`wind = true`): the scene's `[wind]` with the run's `seed` if it
     /// gives one; `None`: no wind.
-    pub wind: Option<Wind>,
+    pub wind: Option<WindSpec>,
     /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
     pub wind_scale: f64,
     /// The controller during the run (`controller = true`): the scene's `[controller]` with the
     /// run's overrides (`period`, `reference`, `servo`, `feedforward`, `measurement_noise`, `lag`,
     /// `kp`, `kv`); it
     /// then sets the actuator forces and `actuators` is not used. `None`: no controller.
-    pub controller: Option<Controller>,
+    pub controller: Option<ControllerSpec>,
     /// Step of the platform's ideal position from its initial one at t = 0 (`step`), world, m
     /// (default zero; fast-cabin's `step-x` is `[0.5, 0, 0]`). Only with a controller.
     pub step: Vector3<f64>,
@@ -80,7 +80,7 @@ pub struct InitialVelocity {
 /// Wind force on a body's centre of mass (`docs/plant.md`, Wind): per world component a mean plus a
 /// Davenport-spectrum fluctuation synthesised by harmonic superposition with random phases.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Wind {
+pub struct WindSpec {
     /// Index into [`crate::Scene::bodies`] of the body it acts on.
     pub body: usize,
     /// Seed of the random phases (a run is repeatable).
@@ -100,7 +100,7 @@ pub struct Wind {
 /// The sampled platform controller (`[controller]`; `docs/plant.md`, Controller).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Controller {
+pub struct ControllerSpec {
     /// Sampling period `T`, s.
     pub period: f64,
     /// Lag from a sample to the moment its result takes effect, s.
@@ -112,9 +112,9 @@ pub struct Controller {
     /// Standard deviation of the base-pose measurement noise, m (default 0: exact).
     #[serde(default)]
     pub measurement_noise: f64,
-    /// Reference between updates (default `extrapolate`).
-    #[serde(default)]
-    pub reference: Reference,
+    /// The ideal leg lengths between updates (TOML key `reference`; default `extrapolate`).
+    #[serde(default, rename = "reference")]
+    pub ideal: IdealMode,
     /// Where the PD law is evaluated (default `continuous`).
     #[serde(default)]
     pub servo: Servo,
@@ -123,10 +123,10 @@ pub struct Controller {
     pub feedforward: Feedforward,
 }
 
-/// The controller's reference between updates.
+/// The controller's ideal leg lengths `l̄`, `l̄̇` between updates (the TOML calls it `reference`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Reference {
+pub enum IdealMode {
     /// Follow the prediction polynomial of Eq. (16) between updates.
     #[default]
     Extrapolate,

@@ -367,7 +367,7 @@ fn runs_wind_and_controller_are_typed() {
     assert_eq!(run.loads.len(), 1);
     let ctl = scene.settings.controller.as_ref().expect("controller");
     assert_eq!(ctl.servo, model_spec::settings::Servo::Sampled);
-    assert_eq!(ctl.reference, model_spec::settings::Reference::Extrapolate);
+    assert_eq!(ctl.ideal, model_spec::settings::IdealMode::Extrapolate);
     let e = errors(&text.replace("servo = \"sampled\"", "servo = \"fast\""));
     assert!(
         e[0].starts_with("t.toml:18:9: unknown variant `fast`"),

@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use model_spec::settings::{Reference, Run, Servo};
+use model_spec::settings::{IdealMode, Run, Servo};
 use model_spec::{BodyRef, Scene};
 use plotters::prelude::*;
 
@@ -37,8 +37,9 @@ const TOLERANCE: f64 = 1e-6;
 /// One run of the study.
 #[derive(Clone, Debug, Serialize)]
 pub struct Case {
-    /// `extrapolate` or `hold`.
-    pub reference: String,
+    /// The ideal's mode, `extrapolate` or `hold` (the scene's `reference`; the JSON keeps the key).
+    #[serde(rename = "reference")]
+    pub ideal: String,
     /// `continuous` or `sampled`.
     pub servo: String,
     /// Sampling period, s.
@@ -120,10 +121,10 @@ impl Observer for Tracker {
     }
 }
 
-fn name_of_reference(r: Reference) -> &'static str {
-    match r {
-        Reference::Extrapolate => "extrapolate",
-        Reference::Hold => "hold",
+fn name_of_ideal(mode: IdealMode) -> &'static str {
+    match mode {
+        IdealMode::Extrapolate => "extrapolate",
+        IdealMode::Hold => "hold",
     }
 }
 
@@ -134,12 +135,12 @@ fn name_of_servo(s: Servo) -> &'static str {
     }
 }
 
-/// Runs one case: `run` with the controller's reference, servo, period and noise replaced.
+/// Runs one case: `run` with the controller's ideal mode, servo, period and noise replaced.
 pub fn run_case(
     model: &dyn Model,
     scene: &Scene,
     run: &Run,
-    (reference, servo, period, noise): (Reference, Servo, f64, f64),
+    (ideal, servo, period, noise): (IdealMode, Servo, f64, f64),
 ) -> Result<Case, ExperimentError> {
     let mut run = run.clone();
     let misfit = |message: &str| ExperimentError::Scene {
@@ -150,7 +151,7 @@ pub fn run_case(
         .controller
         .as_mut()
         .ok_or_else(|| misfit("the study needs a run with a controller"))?;
-    controller.reference = reference;
+    controller.ideal = ideal;
     controller.servo = servo;
     controller.period = period;
     controller.lag = controller.lag.min(period);
@@ -200,7 +201,7 @@ pub fn run_case(
     let n = tracker.samples.max(1) as f64;
     let rms = |i: usize| std::array::from_fn(|a| (tracker.sums[i][a] / n).sqrt());
     Ok(Case {
-        reference: name_of_reference(reference).to_string(),
+        ideal: name_of_ideal(ideal).to_string(),
         servo: name_of_servo(servo).to_string(),
         period,
         lag,
@@ -223,18 +224,18 @@ pub fn run_study(
     mut progress: impl FnMut(&Case),
 ) -> Result<Study, ExperimentError> {
     let combinations = [
-        (Reference::Extrapolate, Servo::Continuous),
-        (Reference::Extrapolate, Servo::Sampled),
-        (Reference::Hold, Servo::Continuous),
-        (Reference::Hold, Servo::Sampled),
+        (IdealMode::Extrapolate, Servo::Continuous),
+        (IdealMode::Extrapolate, Servo::Sampled),
+        (IdealMode::Hold, Servo::Continuous),
+        (IdealMode::Hold, Servo::Sampled),
     ];
     let mut cases = Vec::new();
     let mut largest = Vec::new();
-    for (reference, servo) in combinations {
+    for (ideal, servo) in combinations {
         let mut stable_up_to = None;
         let mut all_so_far = true;
         for period in PERIODS {
-            let case = run_case(model, scene, run, (reference, servo, period, 0.0))?;
+            let case = run_case(model, scene, run, (ideal, servo, period, 0.0))?;
             progress(&case);
             all_so_far &= case.bounded;
             if all_so_far {
@@ -243,7 +244,7 @@ pub fn run_study(
             cases.push(case);
         }
         largest.push((
-            format!("{}/{}", name_of_reference(reference), name_of_servo(servo)),
+            format!("{}/{}", name_of_ideal(ideal), name_of_servo(servo)),
             stable_up_to,
         ));
     }
@@ -254,7 +255,7 @@ pub fn run_study(
                 model,
                 scene,
                 run,
-                (Reference::Extrapolate, Servo::Continuous, period, sigma),
+                (IdealMode::Extrapolate, Servo::Continuous, period, sigma),
             )?;
             progress(&case);
             noise.push(case);
@@ -300,7 +301,7 @@ impl Study {
             for case in self
                 .cases
                 .iter()
-                .filter(|c| &format!("{}/{}", c.reference, c.servo) == combination)
+                .filter(|c| &format!("{}/{}", c.ideal, c.servo) == combination)
             {
                 out += &format!(" {} |", cell(case));
             }
@@ -326,9 +327,9 @@ impl Study {
             );
         }
         let noise_free = |period: f64| {
-            self.cases.iter().find(|c| {
-                c.reference == "extrapolate" && c.servo == "continuous" && c.period == period
-            })
+            self.cases
+                .iter()
+                .find(|c| c.ideal == "extrapolate" && c.servo == "continuous" && c.period == period)
         };
         for period in NOISE_PERIODS {
             if let Some(case) = noise_free(period) {
@@ -340,7 +341,7 @@ impl Study {
             if let Some(f) = &case.failure {
                 out += &format!(
                     "\n- {}/{} T = {} s, noise {} mm: {f}",
-                    case.reference,
+                    case.ideal,
                     case.servo,
                     case.period,
                     case.noise * 1e3
@@ -393,7 +394,7 @@ impl Study {
             let cases: Vec<&Case> = self
                 .cases
                 .iter()
-                .filter(|c| &format!("{}/{}", c.reference, c.servo) == combination)
+                .filter(|c| &format!("{}/{}", c.ideal, c.servo) == combination)
                 .collect();
             let points: Vec<(f64, f64)> = cases
                 .iter()

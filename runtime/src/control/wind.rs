@@ -27,7 +27,7 @@
 //! (34 µs for SCENE.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic
 //! Hermite look-up (13 ns; 0.17 s to tabulate 200 s every 0.01 s, error about 1e-4 N).
 
-use model_spec::settings::Wind as WindSettings;
+use model_spec::settings::WindSpec;
 use model_spec::BodyRef;
 use nalgebra::Vector3;
 
@@ -229,8 +229,8 @@ impl Wind {
     /// harmonics per component (≥ 1; 1 024).
     ///
     /// No ramp and scale 1 (see [`Wind::with_ramp`], [`Wind::scaled`]).
-    pub fn new(settings: &WindSettings) -> Result<Self, WindError> {
-        let WindSettings {
+    pub fn new(settings: &WindSpec) -> Result<Self, WindError> {
+        let WindSpec {
             body,
             seed,
             mean,
@@ -375,8 +375,8 @@ mod tests {
     use super::*;
 
     /// SCENE.md's wind, with `seed`.
-    fn settings(seed: u64) -> WindSettings {
-        WindSettings {
+    fn settings(seed: u64) -> WindSpec {
+        WindSpec {
             body: 0,
             seed,
             mean: Vector3::repeat(15_000.0),
@@ -400,7 +400,7 @@ mod tests {
         assert_eq!(scene.bodies[wind.body()].name, "base");
         assert_eq!(
             wind,
-            Wind::new(&WindSettings {
+            Wind::new(&WindSpec {
                 body: wind.body(),
                 ..settings(from_scene.seed)
             })
@@ -410,7 +410,7 @@ mod tests {
 
     #[test]
     fn the_generalized_force_is_the_force_at_the_centre_of_mass() {
-        let wind = Wind::new(&WindSettings {
+        let wind = Wind::new(&WindSpec {
             body: 1,
             ..settings(2)
         })
@@ -693,13 +693,13 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_errors_naming_them() {
-        let err = Wind::new(&WindSettings {
+        let err = Wind::new(&WindSpec {
             frequency_range: [2.0, 0.005],
             ..settings(0)
         })
         .unwrap_err();
         assert!(err.to_string().contains("highest frequency"), "{err}");
-        let err = Wind::new(&WindSettings {
+        let err = Wind::new(&WindSpec {
             std: Vector3::new(1.0, -1.0, 1.0),
             ..settings(0)
         })

@@ -45,7 +45,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         if !quiet {
             eprintln!(
                 "  {}/{} T = {} s noise {} mm: {} (t = {:.1} s, wall {:.2} s)",
-                case.reference,
+                case.ideal,
                 case.servo,
                 case.period,
                 case.noise * 1e3,

@@ -18,15 +18,15 @@
 //!   polynomial. (Eq. (19) as printed uses `v̂(k)`, the rate at τ = 0; the two differ by `â τ`.
 //!   Using the derivative keeps the D term consistent with the P term.)
 //! - What is computed from the sample at `kT` takes effect at `kT + lag` (the lag event) and stays
-//!   in effect until the next sample's lag event. Before the first lag event the reference is the
-//!   initial base pose at rest.
-//! - Reference between updates ([`Reference`]): `Extrapolate` (default) evaluates the prediction at
+//!   in effect until the next sample's lag event. Before the first lag event the ideal leg lengths
+//!   are those of the initial base pose at rest.
+//! - The ideal `l̄_i`, `l̄̇_i` between updates ([`IdealMode`], the scene's `reference`): `Extrapolate` (default) evaluates the prediction at
 //!   τ = t − kT, continuously (τ runs from `lag` to `T + lag`); `Hold` uses its value at τ = T,
 //!   `l̄_i(k+1)` and `l̄̇_i(k+1)`, constant over the whole window.
 //! - Law (Eq. 23, corrected): `u_i = Kp (l̄_i − l_i) + Kv (l̄̇_i − l̇_i) + u_ff,i`, N; a positive
 //!   force lengthens the leg. Servo ([`Servo`]): `Continuous` (default) evaluates it at every
 //!   instant with the actual `l_i`, `l̇_i`; `Sampled` evaluates it once per sample with the `l_i`,
-//!   `l̇_i` measured at `kT` and the reference at the instant the result takes effect (τ = lag for
+//!   `l̇_i` measured at `kT` and the ideal at the instant the result takes effect (τ = lag for
 //!   `Extrapolate`, τ = T for `Hold`: the paper's `u_i(k+1)` read literally), and holds `u` until
 //!   the next update (before the first update, `u = u_ff`).
 //! - Feedforward `u_ff` ([`StaticForces`]): computed once per sample for the base pose predicted
@@ -44,9 +44,8 @@
 //!
 //! ```
 //! use nalgebra::{Vector3, Vector4};
-//! use runtime::control::controller::{
-//!     ConstantForces, Controller, ControllerSettings, EventKind, Feedforward, Reference, Servo,
-//! };
+//! use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Servo};
+//! use runtime::control::controller::{ConstantForces, Controller, EventKind};
 //! use runtime::state::Pose;
 //! # fn main() -> Result<(), runtime::control::controller::ControllerError> {
 //! # let ring = |r: f64, degrees: [f64; 6]| {
@@ -62,9 +61,9 @@
 //! #     actuators: Vec::new(),
 //! #     stroke: [7.1, 8.6],
 //! # };
-//! # let settings = ControllerSettings {
+//! # let settings = ControllerSpec {
 //! #     period: 0.1, lag: 0.02, kp: 200_000.0, kv: 24_500.0, measurement_noise: 0.0,
-//! #     reference: Reference::Extrapolate, servo: Servo::Continuous,
+//! #     ideal: IdealMode::Extrapolate, servo: Servo::Continuous,
 //! #     feedforward: Feedforward::Static,
 //! # };
 //! let u0 = [-8_900.0; 6];
@@ -76,7 +75,7 @@
 //!     &settings, &hexapod, &Pose::identity(), &platform, ConstantForces(u0.to_vec()), 1,
 //! )?;
 //! let (mut lengths, mut rates, mut u) = ([0.0; 6], [0.0; 6], [0.0; 6]);
-//! controller.reference(0.0, &mut lengths, &mut rates)?;
+//! controller.ideal_legs(0.0, &mut lengths, &mut rates)?;
 //! for l in &mut lengths {
 //!     *l += 0.01; // start 1 cm long
 //! }
@@ -102,7 +101,7 @@
 //!     }
 //! }
 //! let mut nominal = [0.0; 6];
-//! controller.reference(t, &mut nominal, &mut rates)?;
+//! controller.ideal_legs(t, &mut nominal, &mut rates)?;
 //! assert!((lengths[0] - nominal[0]).abs() < 1e-4); // settled (ζ ≈ 1.2, ω ≈ 20 rad/s)
 //! # Ok(())
 //! # }
@@ -110,7 +109,7 @@
 
 pub mod estimate;
 
-pub use model_spec::settings::{Controller as ControllerSettings, Feedforward, Reference, Servo};
+use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 
 use model_spec::kinematics::{e_matrix, rotation};
 use model_spec::{BodyRef, Hexapod, Scene};
@@ -343,7 +342,7 @@ impl Legs {
     }
 
     /// `(l̄_i, l̄̇_i)` for the base moving as `motion` and the platform at rest at its ideal pose.
-    fn reference(&self, motion: &BaseMotion, i: usize) -> (f64, f64) {
+    fn ideal(&self, motion: &BaseMotion, i: usize) -> (f64, f64) {
         let arm = motion.rotation * self.base_points[i];
         let d = motion.position + arm - self.platform_points[i];
         let length = d.norm();
@@ -358,7 +357,7 @@ struct Stage {
     prediction: BasePrediction,
     /// `u_ff`, N.
     feedforward: Vec<f64>,
-    /// `l̄_i(k+1)`, m (the `Hold` reference).
+    /// `l̄_i(k+1)`, m (the `Hold` ideal).
     held_length: Vec<f64>,
     /// `l̄̇_i(k+1)`, m/s.
     held_rate: Vec<f64>,
@@ -370,7 +369,7 @@ struct Stage {
 /// feedforward.
 #[derive(Clone, Debug)]
 pub struct Controller<F> {
-    settings: ControllerSettings,
+    settings: ControllerSpec,
     legs: Legs,
     static_forces: F,
     noise: Rng,
@@ -391,13 +390,13 @@ impl<F: StaticForces> Controller<F> {
     ///
     /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag ≤ T`, s; 0.02; with 0 a
     ///   sample takes effect at once, with `T` at the next sample, just before it is taken), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m),
-    ///   measurement noise (≥ 0, m; 0), reference and servo modes.
-    /// - `initial_base`: the base pose at t = 0: the reference until the first lag event.
+    ///   measurement noise (≥ 0, m; 0), ideal and servo modes.
+    /// - `initial_base`: the base pose at t = 0: the ideal's until the first lag event.
     /// - `ideal_platform`: where the platform should stay (its initial pose, or the step target).
     /// - `static_forces`: the feedforward, called now for `initial_base` and then once per sample.
     /// - `noise_seed`: seed of the measurement noise (unused when the noise is 0).
     pub fn new(
-        settings: &ControllerSettings,
+        settings: &ControllerSpec,
         hexapod: &Hexapod,
         initial_base: &Pose,
         ideal_platform: &Pose,
@@ -437,7 +436,7 @@ impl<F: StaticForces> Controller<F> {
             .static_forces(initial_base, &mut feedforward)
             .map_err(|source| ControllerError::Feedforward { t: 0.0, source })?;
         let rest = prediction.at(0.0);
-        let (held_length, held_rate) = (0..count).map(|i| legs.reference(&rest, i)).unzip();
+        let (held_length, held_rate) = (0..count).map(|i| legs.ideal(&rest, i)).unzip();
         let active = Stage {
             prediction,
             held_force: feedforward.clone(),
@@ -463,7 +462,7 @@ impl<F: StaticForces> Controller<F> {
     /// pose its initial one moved by `target_offset` (world frame, m; zero for the wind runs, 0.5 m
     /// along X or Z for `step-x`, `step-z`).
     pub fn for_scene(
-        settings: &ControllerSettings,
+        settings: &ControllerSpec,
         scene: &Scene,
         target_offset: Vector3<f64>,
         static_forces: F,
@@ -589,17 +588,17 @@ impl<F: StaticForces> Controller<F> {
             .static_forces(&ahead_pose, &mut stage.feedforward)
             .map_err(|source| ControllerError::Feedforward { t, source })?;
         for i in 0..self.legs.count() {
-            (stage.held_length[i], stage.held_rate[i]) = self.legs.reference(&ahead, i);
+            (stage.held_length[i], stage.held_rate[i]) = self.legs.ideal(&ahead, i);
         }
         if self.settings.servo == Servo::Sampled {
-            let servo_tau = match self.settings.reference {
-                Reference::Extrapolate => self.settings.lag,
-                Reference::Hold => period,
+            let servo_tau = match self.settings.ideal {
+                IdealMode::Extrapolate => self.settings.lag,
+                IdealMode::Hold => period,
             };
             let effect = prediction.at(servo_tau);
             let (kp, kv) = (self.settings.kp, self.settings.kv);
             for i in 0..self.legs.count() {
-                let (length, rate) = self.legs.reference(&effect, i);
+                let (length, rate) = self.legs.ideal(&effect, i);
                 stage.held_force[i] = kp * (length - leg_lengths[i])
                     + kv * (rate - leg_rates[i])
                     + stage.feedforward[i];
@@ -641,19 +640,19 @@ impl<F: StaticForces> Controller<F> {
         Ok(())
     }
 
-    /// Calls `f(i, l̄_i, l̄̇_i)` for the reference in effect at `t` (s).
-    fn for_each_reference(&self, t: f64, mut f: impl FnMut(usize, f64, f64)) {
+    /// Calls `f(i, l̄_i, l̄̇_i)` for the ideal in effect at `t` (s).
+    fn for_each_ideal(&self, t: f64, mut f: impl FnMut(usize, f64, f64)) {
         let stage = &self.active;
-        match self.settings.reference {
-            Reference::Hold => {
+        match self.settings.ideal {
+            IdealMode::Hold => {
                 for (i, (&l, &r)) in stage.held_length.iter().zip(&stage.held_rate).enumerate() {
                     f(i, l, r);
                 }
             }
-            Reference::Extrapolate => {
+            IdealMode::Extrapolate => {
                 let motion = stage.prediction.at(t - stage.prediction.sample_time);
                 for i in 0..self.legs.count() {
-                    let (l, r) = self.legs.reference(&motion, i);
+                    let (l, r) = self.legs.ideal(&motion, i);
                     f(i, l, r);
                 }
             }
@@ -679,7 +678,7 @@ impl<F: StaticForces> Controller<F> {
             Servo::Sampled => out.copy_from_slice(&self.active.held_force),
             Servo::Continuous => {
                 let (kp, kv, ff) = (self.settings.kp, self.settings.kv, &self.active.feedforward);
-                self.for_each_reference(t, |i, length, rate| {
+                self.for_each_ideal(t, |i, length, rate| {
                     out[i] = kp * (length - leg_lengths[i]) + kv * (rate - leg_rates[i]) + ff[i];
                 });
             }
@@ -687,18 +686,19 @@ impl<F: StaticForces> Controller<F> {
         Ok(())
     }
 
-    /// The reference in effect at `t` (s): `l̄_i` (m) into `lengths`, `l̄̇_i` (m/s) into `rates`.
+    /// The ideal leg lengths in effect at `t` (s): `l̄_i` (m) into `lengths`, `l̄̇_i` (m/s) into
+    /// `rates`.
     /// Same time rule as [`Controller::force`]. Allocation-free.
-    pub fn reference(
+    pub fn ideal_legs(
         &self,
         t: f64,
         lengths: &mut [f64],
         rates: &mut [f64],
     ) -> Result<(), ControllerError> {
-        check_legs("reference lengths", lengths.len(), self.legs())?;
-        check_legs("reference rates", rates.len(), self.legs())?;
+        check_legs("ideal lengths", lengths.len(), self.legs())?;
+        check_legs("ideal rates", rates.len(), self.legs())?;
         self.check_time(t)?;
-        self.for_each_reference(t, |i, length, rate| {
+        self.for_each_ideal(t, |i, length, rate| {
             lengths[i] = length;
             rates[i] = rate;
         });
@@ -710,14 +710,14 @@ impl<F: StaticForces> Controller<F> {
         &self.active.feedforward
     }
 
-    /// The predicted base pose the reference in effect at `t` (s) is built on (τ = t − kT for
+    /// The predicted base pose the ideal in effect at `t` (s) is built on (τ = t − kT for
     /// `Extrapolate`, τ = T for `Hold`). Same time rule as [`Controller::force`].
-    pub fn reference_base_pose(&self, t: f64) -> Result<Pose, ControllerError> {
+    pub fn predicted_base_pose(&self, t: f64) -> Result<Pose, ControllerError> {
         self.check_time(t)?;
         let prediction = &self.active.prediction;
-        let tau = match self.settings.reference {
-            Reference::Extrapolate => t - prediction.sample_time,
-            Reference::Hold => self.settings.period,
+        let tau = match self.settings.ideal {
+            IdealMode::Extrapolate => t - prediction.sample_time,
+            IdealMode::Hold => self.settings.period,
         };
         let motion = prediction.at(tau);
         Ok(Pose {

@@ -2,6 +2,7 @@
 
 use super::*;
 use model_spec::kinematics::from_axis_angle;
+use model_spec::settings::Feedforward;
 
 const T: f64 = 0.1;
 const LAG: f64 = 0.02;
@@ -10,14 +11,14 @@ const KV: f64 = 24_500.0;
 /// SCENE.md's u0 order of magnitude, N (any constant serves these tests).
 const U0: f64 = -8_900.0;
 
-fn settings(reference: Reference, servo: Servo) -> ControllerSettings {
-    ControllerSettings {
+fn settings(mode: IdealMode, servo: Servo) -> ControllerSpec {
+    ControllerSpec {
         period: T,
         lag: LAG,
         kp: KP,
         kv: KV,
         measurement_noise: 0.0,
-        reference,
+        ideal: mode,
         servo,
         feedforward: Feedforward::Static,
     }
@@ -52,9 +53,9 @@ fn ideal_platform() -> Pose {
     }
 }
 
-fn controller(reference: Reference, servo: Servo) -> Controller<ConstantForces> {
+fn controller(mode: IdealMode, servo: Servo) -> Controller<ConstantForces> {
     Controller::new(
-        &settings(reference, servo),
+        &settings(mode, servo),
         &hexapod(),
         &Pose::identity(),
         &ideal_platform(),
@@ -87,11 +88,11 @@ fn geometry(motion: &Motion) -> ([f64; 6], [f64; 6]) {
     (lengths, rates)
 }
 
-fn reference_at<F: StaticForces>(c: &Controller<F>, t: f64) -> ([f64; 6], [f64; 6]) {
+fn ideal_at<F: StaticForces>(c: &Controller<F>, t: f64) -> ([f64; 6], [f64; 6]) {
     let mut lengths = [0.0; 6];
     let mut rates = [0.0; 6];
-    c.reference(t, &mut lengths, &mut rates)
-        .expect("reference in range");
+    c.ideal_legs(t, &mut lengths, &mut rates)
+        .expect("ideal in range");
     (lengths, rates)
 }
 
@@ -149,7 +150,7 @@ fn drive<F: StaticForces>(c: &mut Controller<F>, motion: fn(f64) -> Motion, samp
 
 #[test]
 fn events_are_samples_at_k_t_and_lags_at_k_t_plus_lag() {
-    let c = controller(Reference::Extrapolate, Servo::Continuous);
+    let c = controller(IdealMode::Extrapolate, Servo::Continuous);
     let mut t = -1.0;
     for n in 0..2000u64 {
         let e = c.next_event_after(t);
@@ -170,7 +171,7 @@ fn events_are_samples_at_k_t_and_lags_at_k_t_plus_lag() {
         (e.kind, e.index, e.time),
         (EventKind::Lag, 3, 3.0 * T + LAG)
     );
-    let mut s = settings(Reference::Extrapolate, Servo::Continuous);
+    let mut s = settings(IdealMode::Extrapolate, Servo::Continuous);
     s.lag = 0.0;
     let no_lag = Controller::new(
         &s,
@@ -186,13 +187,13 @@ fn events_are_samples_at_k_t_and_lags_at_k_t_plus_lag() {
 }
 
 #[test]
-fn before_the_first_update_the_reference_is_the_initial_pose_at_rest() {
-    let mut c = controller(Reference::Extrapolate, Servo::Continuous);
-    let initial = reference_at(&c, 0.0);
+fn before_the_first_update_the_ideal_is_that_of_the_initial_pose_at_rest() {
+    let mut c = controller(IdealMode::Extrapolate, Servo::Continuous);
+    let initial = ideal_at(&c, 0.0);
     let m = swaying_motion(0.0);
     let (l, ld) = geometry(&m);
     c.on_sample(0.0, &m.pose, &l, &ld).expect("on schedule");
-    let (l, ld) = reference_at(&c, 0.01);
+    let (l, ld) = ideal_at(&c, 0.01);
     assert_eq!((l, ld), initial);
     // SCENE.md: nominal leg length 7.8085 m.
     for (length, rate) in l.iter().zip(&ld) {
@@ -218,12 +219,12 @@ fn predicted_lengths_are_the_geometric_ones_for_a_base_at_rest() {
         velocity: Vector3::zeros(),
         angular_velocity: Vector3::zeros(),
     };
-    for reference in [Reference::Extrapolate, Reference::Hold] {
-        let mut c = controller(reference, Servo::Continuous);
+    for mode in [IdealMode::Extrapolate, IdealMode::Hold] {
+        let mut c = controller(mode, Servo::Continuous);
         drive(&mut c, at_rest, 5);
         let (l, ld) = geometry(&at_rest(0.0));
         for t in [0.42, 0.47, 0.5] {
-            let (rl, rld) = reference_at(&c, t);
+            let (rl, rld) = ideal_at(&c, t);
             assert!(max_difference(&rl, &l) < 1e-12);
             assert!(max_difference(&rld, &ld) < 1e-12);
         }
@@ -232,38 +233,38 @@ fn predicted_lengths_are_the_geometric_ones_for_a_base_at_rest() {
 
 #[test]
 fn predicted_lengths_are_the_geometric_ones_on_quadratic_motion_after_start_up() {
-    let mut extrapolate = controller(Reference::Extrapolate, Servo::Continuous);
-    let mut hold = controller(Reference::Hold, Servo::Continuous);
+    let mut extrapolate = controller(IdealMode::Extrapolate, Servo::Continuous);
+    let mut hold = controller(IdealMode::Hold, Servo::Continuous);
     // Samples 0 … 3 handled; from sample 3 on, Eq. (22) is exact, so the prediction is.
     drive(&mut extrapolate, quadratic_motion, 4);
     drive(&mut hold, quadratic_motion, 4);
     let (held_l, held_ld) = geometry(&quadratic_motion(4.0 * T));
     for t in [0.32, 0.35, 0.4] {
         let (l, ld) = geometry(&quadratic_motion(t));
-        let (rl, rld) = reference_at(&extrapolate, t);
+        let (rl, rld) = ideal_at(&extrapolate, t);
         assert!(max_difference(&rl, &l) < 1e-12, "t = {t}");
         assert!(max_difference(&rld, &ld) < 1e-12, "t = {t}");
         // Hold: the prediction at (k+1)T all through the window.
-        let (hl, hld) = reference_at(&hold, t);
+        let (hl, hld) = ideal_at(&hold, t);
         assert!(max_difference(&hl, &held_l) < 1e-12, "t = {t}");
         assert!(max_difference(&hld, &held_ld) < 1e-12, "t = {t}");
     }
     // One sample earlier (k = 2) the acceleration is not yet exact.
-    let mut early = controller(Reference::Extrapolate, Servo::Continuous);
+    let mut early = controller(IdealMode::Extrapolate, Servo::Continuous);
     drive(&mut early, quadratic_motion, 3);
     let (l, _) = geometry(&quadratic_motion(0.3));
-    assert!(max_difference(&reference_at(&early, 0.3).0, &l) > 1e-6);
+    assert!(max_difference(&ideal_at(&early, 0.3).0, &l) > 1e-6);
 }
 
 #[test]
-fn reference_rates_are_the_time_derivatives_of_the_reference_lengths() {
-    let mut c = controller(Reference::Extrapolate, Servo::Continuous);
+fn ideal_rates_are_the_time_derivatives_of_the_ideal_lengths() {
+    let mut c = controller(IdealMode::Extrapolate, Servo::Continuous);
     drive(&mut c, swaying_motion, 8);
     let h = 1e-5;
     for t in [0.73, 0.76, 0.79] {
-        let (plus, _) = reference_at(&c, t + h);
-        let (minus, _) = reference_at(&c, t - h);
-        let (_, rate) = reference_at(&c, t);
+        let (plus, _) = ideal_at(&c, t + h);
+        let (minus, _) = ideal_at(&c, t - h);
+        let (_, rate) = ideal_at(&c, t);
         for i in 0..6 {
             let fd = (plus[i] - minus[i]) / (2.0 * h);
             // Central difference: error ~ h² l‴, far below 1e-8 m/s here.
@@ -274,7 +275,7 @@ fn reference_rates_are_the_time_derivatives_of_the_reference_lengths() {
 
 #[test]
 fn between_a_sample_and_its_lag_the_previous_prediction_acts_and_then_the_new_one() {
-    let mut c = controller(Reference::Extrapolate, Servo::Continuous);
+    let mut c = controller(IdealMode::Extrapolate, Servo::Continuous);
     drive(&mut c, quadratic_motion, 4);
     let before = c.clone();
     let m = quadratic_motion(0.4);
@@ -283,9 +284,9 @@ fn between_a_sample_and_its_lag_the_previous_prediction_acts_and_then_the_new_on
     // Between 0.4 and 0.42 the old polynomial continues (it is exact here too, so compare it with
     // the controller from before the sample, evaluated without the schedule check).
     for t in [0.405, 0.42] {
-        let (rl, rld) = reference_at(&c, t);
+        let (rl, rld) = ideal_at(&c, t);
         let mut old = ([0.0; 6], [0.0; 6]);
-        before.for_each_reference(t, |i, a, b| {
+        before.for_each_ideal(t, |i, a, b| {
             old.0[i] = a;
             old.1[i] = b;
         });
@@ -296,22 +297,20 @@ fn between_a_sample_and_its_lag_the_previous_prediction_acts_and_then_the_new_on
     assert_eq!(c.active.prediction.sample_time, 4.0 * T);
 
     // With motion the prediction cannot follow exactly, the switch shows in the force.
-    let mut c = controller(Reference::Extrapolate, Servo::Continuous);
+    let mut c = controller(IdealMode::Extrapolate, Servo::Continuous);
     drive(&mut c, swaying_motion, 4);
     let m = swaying_motion(0.4);
     let (l, ld) = geometry(&m);
     let (mut old, mut new) = ([0.0; 6], [0.0; 6]);
     c.on_sample(0.4, &m.pose, &l, &ld).expect("on schedule");
-    let old_reference = reference_at(&c, 0.42);
+    let old_ideal = ideal_at(&c, 0.42);
     c.force(0.42, &l, &ld, &mut old).expect("in range");
     c.on_lag(0.42).expect("on schedule");
     c.force(0.42, &l, &ld, &mut new).expect("in range");
-    let new_reference = reference_at(&c, 0.42);
+    let new_ideal = ideal_at(&c, 0.42);
     for i in 0..6 {
-        let expected_old =
-            KP * (old_reference.0[i] - l[i]) + KV * (old_reference.1[i] - ld[i]) + U0;
-        let expected_new =
-            KP * (new_reference.0[i] - l[i]) + KV * (new_reference.1[i] - ld[i]) + U0;
+        let expected_old = KP * (old_ideal.0[i] - l[i]) + KV * (old_ideal.1[i] - ld[i]) + U0;
+        let expected_new = KP * (new_ideal.0[i] - l[i]) + KV * (new_ideal.1[i] - ld[i]) + U0;
         assert!((old[i] - expected_old).abs() < 1e-6);
         assert!((new[i] - expected_new).abs() < 1e-6);
         assert!((old[i] - new[i]).abs() > 1e-3, "leg {i}: no switch");
@@ -320,12 +319,12 @@ fn between_a_sample_and_its_lag_the_previous_prediction_acts_and_then_the_new_on
 
 #[test]
 fn hold_is_the_extrapolation_at_the_next_sample_held_over_the_window() {
-    let mut extrapolate = controller(Reference::Extrapolate, Servo::Continuous);
-    let mut hold = controller(Reference::Hold, Servo::Continuous);
+    let mut extrapolate = controller(IdealMode::Extrapolate, Servo::Continuous);
+    let mut hold = controller(IdealMode::Hold, Servo::Continuous);
     drive(&mut extrapolate, swaying_motion, 6);
     drive(&mut hold, swaying_motion, 6);
     // Window of sample 5: [0.52, 0.62); the extrapolation at 0.6 = (k+1)T.
-    let at_next = reference_at(&extrapolate, 0.6);
+    let at_next = ideal_at(&extrapolate, 0.6);
     let m = swaying_motion(6.0 * T);
     let (l, ld) = geometry(&m);
     for t in [0.52, 0.55, 0.6, 0.61, 0.62] {
@@ -334,20 +333,20 @@ fn hold_is_the_extrapolation_at_the_next_sample_held_over_the_window() {
             hold.on_sample(6.0 * T, &m.pose, &l, &ld)
                 .expect("on schedule");
         }
-        let held = reference_at(&hold, t);
+        let held = ideal_at(&hold, t);
         assert!(max_difference(&held.0, &at_next.0) < 1e-12, "t = {t}");
         assert!(max_difference(&held.1, &at_next.1) < 1e-12, "t = {t}");
     }
-    let start = reference_at(&extrapolate, 0.52);
+    let start = ideal_at(&extrapolate, 0.52);
     assert!(max_difference(&start.0, &at_next.0) > 1e-4);
     assert!(max_difference(&start.1, &at_next.1) > 1e-4);
 }
 
 #[test]
 fn sampled_servo_holds_the_law_evaluated_with_the_sampled_legs() {
-    for reference in [Reference::Extrapolate, Reference::Hold] {
-        let mut sampled = controller(reference, Servo::Sampled);
-        let mut continuous = controller(reference, Servo::Continuous);
+    for mode in [IdealMode::Extrapolate, IdealMode::Hold] {
+        let mut sampled = controller(mode, Servo::Sampled);
+        let mut continuous = controller(mode, Servo::Continuous);
         drive(&mut sampled, swaying_motion, 5);
         drive(&mut continuous, swaying_motion, 5);
         let m = swaying_motion(0.5);
@@ -363,7 +362,7 @@ fn sampled_servo_holds_the_law_evaluated_with_the_sampled_legs() {
         sampled.on_lag(0.52).expect("on schedule");
         continuous.on_lag(0.52).expect("on schedule");
         // Expected: the continuous law at the instant the update takes effect with the sampled legs
-        // (for Hold the reference is constant, so any instant of the window).
+        // (for Hold the ideal is constant, so any instant of the window).
         let mut expected = [0.0; 6];
         continuous
             .force(0.52, &measured_l, &measured_ld, &mut expected)
@@ -373,10 +372,7 @@ fn sampled_servo_holds_the_law_evaluated_with_the_sampled_legs() {
             sampled
                 .force(t, &[7.0; 6], &[1.0; 6], &mut u)
                 .expect("in range");
-            assert!(
-                max_difference(&u, &expected) < 1e-6,
-                "{reference:?}, t = {t}"
-            );
+            assert!(max_difference(&u, &expected) < 1e-6, "{mode:?}, t = {t}");
         }
     }
 }
@@ -390,9 +386,9 @@ fn model_feedforward_is_asked_for_the_pose_one_period_ahead_and_acts_after_the_l
         Ok(())
     };
     let mut c = Controller::new(
-        &ControllerSettings {
+        &ControllerSpec {
             feedforward: Feedforward::Model,
-            ..settings(Reference::Extrapolate, Servo::Continuous)
+            ..settings(IdealMode::Extrapolate, Servo::Continuous)
         },
         &hexapod(),
         &Pose::identity(),
@@ -411,7 +407,7 @@ fn model_feedforward_is_asked_for_the_pose_one_period_ahead_and_acts_after_the_l
     assert!((asked.position - truth.position).norm() < 1e-12);
     assert!((asked.orientation - truth.orientation).norm() < 1e-12);
     let expected = U0 + 1_000.0 * truth.position[2];
-    let (l, ld) = reference_at(&c, 0.35);
+    let (l, ld) = ideal_at(&c, 0.35);
     let mut u = [0.0; 6];
     c.force(0.35, &l, &ld, &mut u).expect("in range");
     assert!(max_difference(&u, &[expected; 6]) < 1e-9);
@@ -440,10 +436,10 @@ fn a_failing_feedforward_is_reported_with_the_time_and_changes_nothing() {
         Ok(())
     };
     let mut c = Controller::new(
-        &ControllerSettings {
+        &ControllerSpec {
             feedforward: Feedforward::Model,
             measurement_noise: 0.001,
-            ..settings(Reference::Extrapolate, Servo::Continuous)
+            ..settings(IdealMode::Extrapolate, Servo::Continuous)
         },
         &hexapod(),
         &Pose::identity(),
@@ -468,7 +464,7 @@ fn prediction_error_of_the_pose_is_third_order_in_the_period() {
     // Sample up to t = 2 s, compare the prediction at 2 + T with the truth (see estimate.rs for the
     // error expansion); position and orientation sway at 0.2 Hz.
     let error = |period: f64| -> (f64, f64) {
-        let mut s = settings(Reference::Extrapolate, Servo::Continuous);
+        let mut s = settings(IdealMode::Extrapolate, Servo::Continuous);
         s.period = period;
         s.lag = 0.2 * period;
         let mut c = Controller::new(
@@ -481,7 +477,7 @@ fn prediction_error_of_the_pose_is_third_order_in_the_period() {
         )
         .expect("valid controller");
         drive(&mut c, swaying_motion, (2.0 / period).round() as u64 + 1);
-        let predicted = c.reference_base_pose(2.0 + period).expect("in range");
+        let predicted = c.predicted_base_pose(2.0 + period).expect("in range");
         let truth = swaying_motion(2.0 + period).pose;
         (
             (predicted.position - truth.position).norm(),
@@ -507,7 +503,7 @@ fn prediction_error_of_the_pose_is_third_order_in_the_period() {
 #[test]
 fn measurement_noise_has_the_set_deviation_and_repeats_with_its_seed() {
     let sigma = 0.001;
-    let mut s = settings(Reference::Extrapolate, Servo::Continuous);
+    let mut s = settings(IdealMode::Extrapolate, Servo::Continuous);
     s.measurement_noise = sigma;
     let make = |seed| {
         Controller::new(
@@ -548,8 +544,8 @@ fn measurement_noise_has_the_set_deviation_and_repeats_with_its_seed() {
         drive_one(&mut other, at_rest);
     }
     let t = a.next_event().time;
-    assert_eq!(reference_at(&a, t), reference_at(&b, t));
-    assert_ne!(reference_at(&a, t), reference_at(&other, t));
+    assert_eq!(ideal_at(&a, t), ideal_at(&b, t));
+    assert_ne!(ideal_at(&a, t), ideal_at(&other, t));
 }
 
 /// One sample and its lag.
@@ -564,7 +560,7 @@ fn drive_one<F: StaticForces>(c: &mut Controller<F>, motion: fn(f64) -> Motion) 
 }
 
 #[test]
-fn euler_parameters_of_either_sign_give_the_same_reference() {
+fn euler_parameters_of_either_sign_give_the_same_ideal() {
     let flipped = |t: f64| {
         let mut m = swaying_motion(t);
         if ((t / T).round() as u64) % 2 == 1 {
@@ -572,19 +568,19 @@ fn euler_parameters_of_either_sign_give_the_same_reference() {
         }
         m
     };
-    let mut a = controller(Reference::Extrapolate, Servo::Continuous);
-    let mut b = controller(Reference::Extrapolate, Servo::Continuous);
+    let mut a = controller(IdealMode::Extrapolate, Servo::Continuous);
+    let mut b = controller(IdealMode::Extrapolate, Servo::Continuous);
     drive(&mut a, swaying_motion, 6);
     drive(&mut b, flipped, 6);
-    let (la, lda) = reference_at(&a, 0.55);
-    let (lb, ldb) = reference_at(&b, 0.55);
+    let (la, lda) = ideal_at(&a, 0.55);
+    let (lb, ldb) = ideal_at(&b, 0.55);
     assert!(max_difference(&la, &lb) < 1e-12);
     assert!(max_difference(&lda, &ldb) < 1e-12);
 }
 
 #[test]
 fn off_schedule_calls_and_bad_input_are_errors() {
-    let mut c = controller(Reference::Extrapolate, Servo::Continuous);
+    let mut c = controller(IdealMode::Extrapolate, Servo::Continuous);
     let m = quadratic_motion(0.0);
     let (l, ld) = geometry(&m);
     assert!(matches!(
@@ -615,7 +611,7 @@ fn off_schedule_calls_and_bad_input_are_errors() {
         Err(ControllerError::OffSchedule { .. })
     ));
 
-    let mut s = settings(Reference::Hold, Servo::Sampled);
+    let mut s = settings(IdealMode::Hold, Servo::Sampled);
     s.lag = 1.5 * T;
     let err = Controller::new(
         &s,
@@ -628,7 +624,7 @@ fn off_schedule_calls_and_bad_input_are_errors() {
     .unwrap_err();
     assert!(err.to_string().contains("lag"), "{err}");
     let err = Controller::new(
-        &settings(Reference::Hold, Servo::Sampled),
+        &settings(IdealMode::Hold, Servo::Sampled),
         &hexapod(),
         &Pose::identity(),
         &ideal_platform(),
@@ -664,7 +660,7 @@ fn actuator_length(scene: &Scene, k: usize) -> f64 {
 }
 
 #[test]
-fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_moves_it() {
+fn on_fast_cabin_the_initial_ideal_is_the_actuator_geometry_and_the_step_moves_it() {
     let scene = crate::test_scenes::fast_cabin();
     let settings = scene
         .settings
@@ -676,7 +672,7 @@ fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_mov
         Controller::for_scene(&settings, &scene, offset, ConstantForces(vec![U0; 6]), 0)
             .expect("valid controller")
     };
-    let (l, ld) = reference_at(&make(Vector3::zeros()), 0.0);
+    let (l, ld) = ideal_at(&make(Vector3::zeros()), 0.0);
     for (i, &k) in hexapod.actuators.iter().enumerate() {
         assert!((l[i] - actuator_length(&scene, k)).abs() < 1e-12, "leg {i}");
         assert!((l[i] - 7.8085).abs() < 1e-4, "SCENE.md's nominal length");
@@ -684,7 +680,7 @@ fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_mov
     }
     // Step target: the platform points move with the offset (base at its initial pose, identity).
     let offset = Vector3::new(0.5, 0.0, 0.0);
-    let (stepped, _) = reference_at(&make(offset), 0.0);
+    let (stepped, _) = ideal_at(&make(offset), 0.0);
     let platform = Pose::initial(&scene, BodyRef::Body(hexapod.platform)).expect("platform");
     for i in 0..6 {
         let b = platform.position
@@ -701,7 +697,7 @@ fn on_fast_cabin_the_initial_reference_is_the_actuator_geometry_and_the_step_mov
 
 #[test]
 fn with_no_lag_a_sample_takes_effect_at_once() {
-    let mut s = settings(Reference::Extrapolate, Servo::Continuous);
+    let mut s = settings(IdealMode::Extrapolate, Servo::Continuous);
     s.lag = 0.0;
     let mut c = Controller::new(
         &s,
@@ -722,5 +718,5 @@ fn with_no_lag_a_sample_takes_effect_at_once() {
     }
     // From sample 3 the prediction is exact (quadratic motion).
     let (l, _) = geometry(&quadratic_motion(0.35));
-    assert!(max_difference(&reference_at(&c, 0.35).0, &l) < 1e-12);
+    assert!(max_difference(&ideal_at(&c, 0.35).0, &l) < 1e-12);
 }
