@@ -1,5 +1,5 @@
 //! The choice of a scene's model ([`SceneModels`]): its generated kernels when they are compiled in
-//! and were generated from this very scene (the same [`model_spec::fingerprint`]), else the
+//! and were generated from this very scene (the same [`model_spec::fingerprint`](fn@model_spec::fingerprint)), else the
 //! reference assembler, with the reason ([`GeneratedUnavailable`]: the note a program shows, naming
 //! the command that compiles the kernels in). Asking for the generated kernels of a scene that has
 //! none is an error.

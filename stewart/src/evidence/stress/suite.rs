@@ -30,7 +30,7 @@ pub struct StressCase {
     pub scene: String,
     /// The scene's run (its wind and controller included).
     pub run: &'static str,
-    /// Give the base the kick of [`super::kick_base`] at the start.
+    /// Give the base the kick of [`crate::evidence::kick_base`] at the start.
     pub kick: bool,
     /// How long it simulates.
     pub time: CaseTime,
