@@ -23,7 +23,9 @@ pub struct SimulationSettings {
     pub output_interval: f64,
     /// Width of the bracket a state event is located to, s. Default 1e-10 s.
     pub event_tolerance: f64,
-    /// Limits on the run's cost. Default none.
+    /// Limits on the run's cost. Default none (and then left out of the serialized settings, which
+    /// are those of a run without limits).
+    #[serde(skip_serializing_if = "Budget::is_unlimited")]
     pub budget: Budget,
 }
 
@@ -37,6 +39,13 @@ pub struct Budget {
     pub max_evaluations: Option<usize>,
     /// Most wall time from the start of the run, s; `None`: no limit.
     pub max_wall_s: Option<f64>,
+}
+
+impl Budget {
+    /// Whether neither limit is set.
+    pub fn is_unlimited(&self) -> bool {
+        *self == Budget::default()
+    }
 }
 
 impl Default for SimulationSettings {

@@ -1,7 +1,11 @@
 //! Estimating rates from sampled positions and predicting ahead (the seed paper's Section 4.1):
-//! velocity by Eq. (21), acceleration by Eq. (22), the quadratic prediction of Eq. (16).
+//! velocity by Eq. (21), acceleration by Eq. (22), the quadratic prediction of Eq. (16), and the
+//! base's predicted motion from it ([`BasePrediction`]).
 
-use nalgebra::SVector;
+use model_spec::kinematics::{e_matrix, rotation};
+use nalgebra::{Matrix3, SVector, Vector3, Vector4};
+
+use crate::state::Pose;
 
 /// The quadratic of Eq. (16) about a sample: `value + rate τ + ½ acceleration τ²`, τ (s) the time
 /// since the sample. Units follow the signal (m, m/s, m/s² for a position).
@@ -89,6 +93,60 @@ impl<const N: usize> Differentiator<N> {
             value,
             rate,
             acceleration,
+        }
+    }
+}
+
+/// The predicted base motion at one instant.
+#[derive(Clone, Copy, Debug)]
+pub struct BaseMotion {
+    /// Position of the centre of mass, world frame, m.
+    pub position: Vector3<f64>,
+    /// Its velocity, m/s.
+    pub velocity: Vector3<f64>,
+    /// Unit Euler parameters.
+    pub orientation: Vector4<f64>,
+    /// The rotation matrix `A` of `orientation`.
+    pub rotation: Matrix3<f64>,
+    /// Angular velocity, world frame, rad/s.
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// Eq. (16) about one sample, for the position and the Euler parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BasePrediction {
+    /// `kT`, s.
+    pub sample_time: f64,
+    /// The position's quadratic, m.
+    pub position: Quadratic<3>,
+    /// The Euler parameters' quadratic.
+    pub orientation: Quadratic<4>,
+}
+
+impl BasePrediction {
+    /// A base at rest at `pose`, as before the first sample.
+    pub fn at_rest(pose: &Pose) -> Self {
+        BasePrediction {
+            sample_time: 0.0,
+            position: Quadratic::at_rest(pose.position),
+            orientation: Quadratic::at_rest(pose.orientation),
+        }
+    }
+
+    /// The motion `tau` (s) after the sample; the Euler parameters normalized, their rate projected
+    /// accordingly (`ṗ = (P′ − p pᵀP′) / |P|`), `ω = 2 E(p) ṗ`.
+    pub fn at(&self, tau: f64) -> BaseMotion {
+        let (position, velocity) = self.position.at(tau);
+        let (raw, raw_rate) = self.orientation.at(tau);
+        let norm = raw.norm();
+        let orientation = raw / norm;
+        let rate = (raw_rate - orientation * orientation.dot(&raw_rate)) / norm;
+        BaseMotion {
+            position,
+            velocity,
+            orientation,
+            rotation: rotation(&orientation),
+            angular_velocity: 2.0 * e_matrix(&orientation) * rate,
         }
     }
 }

@@ -111,14 +111,14 @@ pub mod estimate;
 
 use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 
-use model_spec::kinematics::{e_matrix, rotation};
+use model_spec::kinematics::rotation;
 use model_spec::{BodyRef, Hexapod, Scene};
-use nalgebra::{Matrix3, Vector3, Vector4};
+use nalgebra::Vector3;
 
 use crate::control::noise::Rng;
 use crate::model::ModelError;
 use crate::state::Pose;
-use estimate::{Differentiator, Quadratic};
+use estimate::{BaseMotion, BasePrediction, Differentiator};
 
 /// Why a [`StaticForces`] has no forces for a base pose.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -278,54 +278,6 @@ fn check_legs(what: &'static str, got: usize, expected: usize) -> Result<(), Con
             got,
             expected,
         })
-    }
-}
-
-/// The predicted base motion at one instant.
-#[derive(Clone, Copy, Debug)]
-struct BaseMotion {
-    position: Vector3<f64>,
-    velocity: Vector3<f64>,
-    /// Unit Euler parameters.
-    orientation: Vector4<f64>,
-    rotation: Matrix3<f64>,
-    /// World frame, rad/s.
-    angular_velocity: Vector3<f64>,
-}
-
-/// Eq. (16) about one sample, for the position and the Euler parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct BasePrediction {
-    /// `kT`, s.
-    sample_time: f64,
-    position: Quadratic<3>,
-    orientation: Quadratic<4>,
-}
-
-impl BasePrediction {
-    fn at_rest(pose: &Pose) -> Self {
-        BasePrediction {
-            sample_time: 0.0,
-            position: Quadratic::at_rest(pose.position),
-            orientation: Quadratic::at_rest(pose.orientation),
-        }
-    }
-
-    /// The motion `tau` (s) after the sample; the Euler parameters normalized, their rate projected
-    /// accordingly (`ṗ = (P′ − p pᵀP′) / |P|`), `ω = 2 E(p) ṗ`.
-    fn at(&self, tau: f64) -> BaseMotion {
-        let (position, velocity) = self.position.at(tau);
-        let (raw, raw_rate) = self.orientation.at(tau);
-        let norm = raw.norm();
-        let orientation = raw / norm;
-        let rate = (raw_rate - orientation * orientation.dot(&raw_rate)) / norm;
-        BaseMotion {
-            position,
-            velocity,
-            orientation,
-            rotation: rotation(&orientation),
-            angular_velocity: 2.0 * e_matrix(&orientation) * rate,
-        }
     }
 }
 

@@ -3,6 +3,7 @@
 use super::*;
 use model_spec::kinematics::from_axis_angle;
 use model_spec::settings::Feedforward;
+use nalgebra::Vector4;
 
 const T: f64 = 0.1;
 const LAG: f64 = 0.02;
