@@ -22,6 +22,7 @@ pub mod forces;
 pub mod generated_model;
 pub mod integrate;
 pub mod linalg;
+pub mod linear;
 pub mod model;
 pub mod model_choice;
 pub mod reactions;

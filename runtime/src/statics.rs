@@ -39,7 +39,7 @@ pub struct StaticSolution {
 
 /// Accelerations and multipliers at rest at `q` with actuator forces `u` and the generalized forces
 /// `extra` (n entries, or empty for none) added.
-fn at_rest<M: Model + ?Sized>(
+pub(crate) fn at_rest<M: Model + ?Sized>(
     model: &M,
     q: &[f64],
     t: f64,
@@ -60,7 +60,7 @@ fn at_rest<M: Model + ?Sized>(
 }
 
 /// Per body `[r̈; ω̇′ = 2 G p̈]`: the accelerations the static solve weighs (6 per body).
-fn weighted(q: &[f64], qdd: &[f64]) -> DVector<f64> {
+pub(crate) fn weighted(q: &[f64], qdd: &[f64]) -> DVector<f64> {
     let bodies = q.len() / 7;
     let mut out = DVector::zeros(6 * bodies);
     for k in 0..bodies {
@@ -191,19 +191,28 @@ pub fn static_actuator_forces_held<M: Model + ?Sized>(
         }
         let svd = response.svd(true, true);
         let tolerance = svd.singular_values.max() * 1e-12;
-        let solution = svd
-            .solve(&(-&free), tolerance)
-            .map_err(|e| ModelError::Singular {
-                t,
-                detail: format!("least squares for the static actuator forces: {e}"),
-            })?;
-        forces.copy_from_slice(&solution.as_slice()[..actuators]);
-        for j in 0..6 * held.len() {
-            let mut extra = vec![0.0; n];
-            unit_wrench(q, held, j, &mut extra);
-            for (h, e) in hold.iter_mut().zip(&extra) {
-                *h += solution[actuators + j] * e;
+        // the columns are differences of accelerations, so one solve leaves a residual well above
+        // round-off; a second solve against what remains polishes it
+        let mut solution = DVector::zeros(unknowns);
+        let mut remaining = free;
+        for _ in 0..2 {
+            let step = svd
+                .solve(&(-&remaining), tolerance)
+                .map_err(|e| ModelError::Singular {
+                    t,
+                    detail: format!("least squares for the static actuator forces: {e}"),
+                })?;
+            solution += step;
+            forces.copy_from_slice(&solution.as_slice()[..actuators]);
+            hold.fill(0.0);
+            for j in 0..6 * held.len() {
+                let mut extra = vec![0.0; n];
+                unit_wrench(q, held, j, &mut extra);
+                for (h, e) in hold.iter_mut().zip(&extra) {
+                    *h += solution[actuators + j] * e;
+                }
             }
+            remaining = weighted(q, &at_rest(model, q, t, &forces, &hold)?.0);
         }
     }
     let (accelerations, multipliers) = at_rest(model, q, t, &forces, &hold)?;
@@ -220,6 +229,7 @@ pub fn static_actuator_forces_held<M: Model + ?Sized>(
 /// given pose and the leg parts assembled between the two: for base and platform at their poses,
 /// [`assemble`] moves the leg parts onto the joints, then [`static_actuator_forces_held`] solves for
 /// the leg forces with the base held. The controller's feedforward (`crate::sim::experiment`).
+#[derive(Clone)]
 pub struct HeldStatics<'m> {
     model: &'m dyn Model,
     /// Coordinates of the last solve (the next assembly starts from them).

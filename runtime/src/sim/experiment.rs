@@ -56,6 +56,7 @@ pub enum ExperimentError {
 
 /// The feedforward a run's controller calls: the paper's constant forces `u0` (`static`), or the
 /// statics solved anew for each base pose (`model`).
+#[derive(Clone)]
 enum FeedforwardForces<'m> {
     /// `feedforward = "static"`.
     Constant(ConstantForces),
@@ -73,6 +74,7 @@ impl StaticForces for FeedforwardForces<'_> {
 }
 
 /// The controller of a run and the legs it reads.
+#[derive(Clone)]
 struct Control<'m> {
     controller: Controller<FeedforwardForces<'m>>,
     hexapod: Hexapod,
@@ -90,7 +92,8 @@ impl Control<'_> {
 }
 
 /// A run's inputs and events: constant forces and loads, the wind, the controller (see the module
-/// documentation).
+/// documentation). A clone is an independent copy (the controller's memory included).
+#[derive(Clone)]
 pub struct ExperimentInputs<'m> {
     constant: ConstantInputs,
     wind: Option<Wind>,
