@@ -25,6 +25,10 @@
 //!   eigenvalues, inverse iteration for the eigenvectors).
 
 pub mod coordinates;
+pub mod eigen;
+pub mod fit;
+pub mod linearize;
+pub mod modes;
 pub mod trim;
 
 use crate::control::controller::ControllerError;
