@@ -6,6 +6,9 @@
 //! two poles) and returns `s`; a record that is one mode plus a little of others gives that mode's
 //! `s` to the accuracy of the others' share.
 
+use nalgebra::{Complex, DMatrix, DVector};
+
+use super::eigen::eigenvalues;
 use super::LinearError;
 
 /// A fitted damped sinusoid `e^{σt} cos(ωt + φ)`.
@@ -68,6 +71,59 @@ pub fn damped_sinusoid(y: &[f64], h: f64) -> Result<DampedSinusoid, LinearError>
     })
 }
 
+/// The poles `z_j` (per sample) of the order-`order` linear recurrence `y_{k+1} = Σ_j a_j y_{k+1−j}`
+/// that fits `y` best in least squares (Prony's method with `order` poles): the roots of
+/// `z^order − Σ a_j z^{order−j}`, from the eigenvalues of its companion matrix. A record that is a
+/// sum of up to `order` damped sinusoids and exponentials (an offset counts as one, a pole at 1)
+/// gives each of them; the one that grows fastest is the largest `|z|`.
+pub fn poles(y: &[f64], order: usize) -> Result<Vec<Complex<f64>>, LinearError> {
+    if order == 0 || y.len() < 3 * order {
+        return Err(LinearError::NotApplicable(format!(
+            "{order} poles need at least {} samples, got {}",
+            3 * order,
+            y.len()
+        )));
+    }
+    let rows = y.len() - order;
+    let design = DMatrix::from_fn(rows, order, |i, j| y[i + order - 1 - j]);
+    let target = DVector::from_fn(rows, |i, _| y[i + order]);
+    let svd = design.svd(true, true);
+    let tolerance = svd.singular_values.max() * 1e-13;
+    let a = svd
+        .solve(&target, tolerance)
+        .map_err(|e| LinearError::Singular(format!("Prony least squares: {e}")))?;
+    let mut companion = DMatrix::zeros(order, order);
+    for j in 0..order {
+        companion[(0, j)] = a[j];
+    }
+    for i in 1..order {
+        companion[(i, i - 1)] = 1.0;
+    }
+    eigenvalues(&companion)
+}
+
+/// The oscillatory pole (`Im z > 0`) of [`poles`] (order `order`) that carries the most of the
+/// record's end: each pole's amplitude `c_j` by least squares on `y_k = Σ_j c_j z_j^k`, scored by
+/// `|c_j| |z_j|^(N−1)`. Real poles (an offset, slow drifts) are passed over, and so are the
+/// spurious poles that a high order fits to round-off: they carry almost nothing.
+pub fn dominant_pole(y: &[f64], order: usize) -> Result<Complex<f64>, LinearError> {
+    let found = poles(y, order)?;
+    let n = y.len();
+    let vandermonde = DMatrix::from_fn(n, found.len(), |k, j| found[j].powu(k as u32));
+    let target = DVector::from_fn(n, |k, _| Complex::new(y[k], 0.0));
+    let svd = vandermonde.svd(true, true);
+    let tolerance = svd.singular_values.max() * 1e-13;
+    let amplitudes = svd
+        .solve(&target, tolerance)
+        .map_err(|e| LinearError::Singular(format!("Prony amplitudes: {e}")))?;
+    let score = |j: usize| amplitudes[j].norm() * found[j].norm().powi(n as i32 - 1);
+    (0..found.len())
+        .filter(|&j| found[j].im > 0.0)
+        .max_by(|&a, &b| score(a).total_cmp(&score(b)))
+        .map(|j| found[j])
+        .ok_or_else(|| LinearError::NotApplicable("the record does not oscillate".into()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,5 +141,29 @@ mod tests {
         assert!((fit.growth_rate - sigma).abs() < 1e-9);
         assert!((fit.angular_frequency - omega).abs() < 1e-9);
         assert!(damped_sinusoid(&[1.0, 0.5, 0.25, 0.125, 0.0625], 0.1).is_err());
+    }
+
+    #[test]
+    fn poles_separate_a_growing_oscillation_from_a_decaying_one_and_an_offset() {
+        let (grow, decay) = (Complex::new(0.01, 0.4), Complex::new(-0.05, 1.3));
+        let y: Vec<f64> = (0..300)
+            .map(|k| {
+                let k = k as f64;
+                0.3 + (grow * k).exp().re + 5.0 * (decay * k).exp().im
+            })
+            .collect();
+        let found = poles(&y, 5).unwrap();
+        let dominant = dominant_pole(&y, 8).unwrap();
+        assert!(
+            (dominant.norm() - grow.exp().norm()).abs() < 1e-8,
+            "{dominant}"
+        );
+        for expected in [grow.exp(), decay.exp(), Complex::new(1.0, 0.0)] {
+            let nearest = found
+                .iter()
+                .map(|z| (z - expected).norm())
+                .fold(f64::MAX, f64::min);
+            assert!(nearest < 1e-8, "{expected} not among {found:?}");
+        }
     }
 }

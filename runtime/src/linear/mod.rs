@@ -29,6 +29,7 @@ pub mod eigen;
 pub mod fit;
 pub mod linearize;
 pub mod modes;
+pub mod sampled;
 pub mod trim;
 
 use crate::control::controller::ControllerError;

@@ -1,0 +1,451 @@
+//! The sampled loop's period map: the paper's controller closed around the linear plant, exactly.
+//!
+//! About the closed-loop trim ([`super::trim::closed_loop_trim`]) the plant is `ẋ = A x + B u`
+//! and the controller ([`crate::control::controller`]) is linear in the increments: the base pose
+//! it samples is `r = P x` (the base's six independent coordinates: its position and its rotation
+//! about its own axes, to first order the Euler parameters it differences), its ideal leg lengths
+//! are `l̄ = L s₀`, `l̄̇ = L s₁` with `L = ∂l̄/∂r` (Eq. 18 with the platform at its ideal pose, by
+//! central differences) and `(s₀, s₁, s₂)` the prediction polynomial's value, rate and
+//! acceleration at the current τ, and the legs it measures are `l = C_l x`, `l̇ = C_l̇ x` (rows of
+//! `C`). The static feedforward is constant, so it drops out of the increments.
+//!
+//! **State** at `kT⁻`, just before a sample: the plant's `x`, the controller's memory (`r(k−1)`,
+//! `r(k−2)`, `v̂(k−1)`: what Eqs. 21–22 difference), the polynomial in effect `s` (3 × 6), the
+//! force held by a sampled servo `u_h` (6), and two slots that are empty at `kT⁻`: the polynomial
+//! pending between the sample and its lag event (3 × 6) and the legs a sampled servo measured
+//! (12). **One period** is the product of four linear maps: the sample at `kT` (Eq. 21, 22 into the
+//! pending slot, the memory shifted, the legs measured), the flow over `[kT, kT + lag]` with the old
+//! polynomial (`ṡ₀ = s₁`, `ṡ₁ = s₂` when extrapolating, constant when holding; `u = Kp (L s₀ −
+//! C_l x) + Kv (L s₁ − C_l̇ x)` for a continuous servo, `u = u_h` for a sampled one), the lag event
+//! (the pending polynomial at τ = lag (extrapolate) or τ = T (hold) becomes the one in effect, a
+//! sampled servo's `u_h` is computed from it and the measured legs, the slots are emptied), and the
+//! flow over `[kT + lag, (k+1)T]`. The flows are matrix exponentials of the generator
+//! (nalgebra's scaling-and-squaring Padé). The eigenvalues of the period map are the loop's
+//! multipliers: the loop is stable when their largest modulus, the spectral radius, is below 1,
+//! and an increment grows by that factor per period.
+
+use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Servo};
+use model_spec::{BodyRef, Scene};
+use nalgebra::{Complex, DMatrix, Vector4};
+
+use super::eigen::eigenvalues;
+use super::linearize::LinearModel;
+use super::LinearError;
+use crate::state::{world_point, Pose};
+
+/// Central-difference step of the ideal legs' Jacobian, m or rad.
+const STEP_POSE: f64 = 1e-6;
+
+/// The controller's pieces of the period map that do not depend on its settings.
+#[derive(Clone, Debug)]
+pub struct LoopParts {
+    /// The plant.
+    pub a: DMatrix<f64>,
+    /// Its actuator input.
+    pub b: DMatrix<f64>,
+    /// `P`: the base's pose coordinates in `x` (6 × 2dof).
+    pub sampled: DMatrix<f64>,
+    /// `L = ∂l̄/∂r` (legs × 6).
+    pub ideal_legs: DMatrix<f64>,
+    /// `C_l` (legs × 2dof).
+    pub lengths: DMatrix<f64>,
+    /// `C_l̇` (legs × 2dof).
+    pub rates: DMatrix<f64>,
+}
+
+/// The loop's multipliers at one period.
+#[derive(Clone, Debug)]
+pub struct Multipliers {
+    /// The sampling period `T`, s.
+    pub period: f64,
+    /// All eigenvalues of the period map.
+    pub values: Vec<Complex<f64>>,
+    /// The largest modulus (the growth of an increment per period).
+    pub spectral_radius: f64,
+    /// The frequency of the dominant multiplier `μ`, `|arg μ| / (2π T)`, Hz (in `[0, 1/2T]`).
+    pub frequency: f64,
+}
+
+impl LoopParts {
+    /// The pieces of `linear` (at the closed-loop trim of a hexapod scene).
+    pub fn new(linear: &LinearModel, scene: &Scene) -> Result<Self, LinearError> {
+        let hexapod = scene.hexapod.as_ref().ok_or_else(|| {
+            LinearError::NotApplicable(format!("scene {} has no hexapod", scene.name))
+        })?;
+        let BodyRef::Body(base) = hexapod.base else {
+            return Err(LinearError::NotApplicable(
+                "the hexapod's base is the ground: nothing to sample".into(),
+            ));
+        };
+        let states = 2 * linear.coordinates.dof();
+        let mut sampled = DMatrix::zeros(6, states);
+        for (k, &(body, axis)) in linear.coordinates.kinds().iter().enumerate() {
+            if body == base {
+                sampled[(axis, k)] = 1.0;
+            }
+        }
+        let row = |name: &str| {
+            linear
+                .outputs
+                .iter()
+                .position(|o| o == name)
+                .ok_or_else(|| LinearError::NotApplicable(format!("no output {name}")))
+        };
+        let legs = hexapod.legs.len();
+        let mut lengths = DMatrix::zeros(legs, states);
+        let mut rates = DMatrix::zeros(legs, states);
+        for i in 0..legs {
+            lengths.set_row(i, &linear.c.row(row(&format!("leg{}.length", i + 1))?));
+            rates.set_row(i, &linear.c.row(row(&format!("leg{}.rate", i + 1))?));
+        }
+        let q = &linear.point.q;
+        let platform = Pose::initial(scene, BodyRef::Body(hexapod.platform))
+            .ok_or_else(|| LinearError::NotApplicable("the platform is not a body".into()))?;
+        let base_pose = Pose::of_body(q, hexapod.base);
+        let ideal = |delta: &[f64; 6]| -> Vec<f64> {
+            let g = model_spec::kinematics::g_matrix(&base_pose.orientation);
+            let dp: Vector4<f64> =
+                0.5 * g.transpose() * nalgebra::Vector3::new(delta[3], delta[4], delta[5]);
+            let pose = Pose {
+                position: base_pose.position + nalgebra::Vector3::new(delta[0], delta[1], delta[2]),
+                orientation: (base_pose.orientation + dp).normalize(),
+            };
+            let mut qq = q.clone();
+            pose.write_into(&mut qq, base);
+            platform.write_into(&mut qq, hexapod.platform);
+            (0..legs)
+                .map(|i| {
+                    (world_point(&qq, hexapod.base, &hexapod.base_points[i])
+                        - world_point(
+                            &qq,
+                            BodyRef::Body(hexapod.platform),
+                            &hexapod.platform_points[i],
+                        ))
+                    .norm()
+                })
+                .collect()
+        };
+        let mut ideal_legs = DMatrix::zeros(legs, 6);
+        for j in 0..6 {
+            let mut delta = [0.0; 6];
+            delta[j] = STEP_POSE;
+            let plus = ideal(&delta);
+            delta[j] = -STEP_POSE;
+            let minus = ideal(&delta);
+            for i in 0..legs {
+                ideal_legs[(i, j)] = (plus[i] - minus[i]) / (2.0 * STEP_POSE);
+            }
+        }
+        Ok(LoopParts {
+            a: linear.a.clone(),
+            b: linear.b.clone(),
+            sampled,
+            ideal_legs,
+            lengths,
+            rates,
+        })
+    }
+
+    /// The period map for the controller `spec` at its own period (module documentation).
+    pub fn period_map(&self, spec: &ControllerSpec) -> Result<DMatrix<f64>, LinearError> {
+        if spec.feedforward != Feedforward::Static {
+            return Err(LinearError::NotApplicable(
+                "the period map is built for the static feedforward".into(),
+            ));
+        }
+        let layout = Slots::new(self.a.nrows(), self.lengths.nrows());
+        let (t, lag) = (spec.period, spec.lag);
+        let generator = self.generator(spec, &layout);
+        let before_lag = (&generator * lag).exp();
+        let after_lag = (&generator * (t - lag)).exp();
+        Ok(after_lag * self.lag_event(spec, &layout) * before_lag * self.sample(spec, &layout))
+    }
+
+    /// The multipliers of [`LoopParts::period_map`].
+    pub fn multipliers(&self, spec: &ControllerSpec) -> Result<Multipliers, LinearError> {
+        let values = eigenvalues(&self.period_map(spec)?)?;
+        let dominant = values
+            .iter()
+            .copied()
+            .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+            .unwrap_or_default();
+        Ok(Multipliers {
+            period: spec.period,
+            spectral_radius: dominant.norm(),
+            frequency: dominant.arg().abs() / (std::f64::consts::TAU * spec.period),
+            values,
+        })
+    }
+
+    /// The generator of the flow between events.
+    fn generator(&self, spec: &ControllerSpec, s: &Slots) -> DMatrix<f64> {
+        let mut g = DMatrix::zeros(s.total, s.total);
+        g.view_mut((0, 0), (s.x, s.x)).copy_from(&self.a);
+        match spec.servo {
+            Servo::Continuous => {
+                let feedback = &self.lengths * spec.kp + &self.rates * spec.kv;
+                let closed = &self.a - &self.b * feedback;
+                g.view_mut((0, 0), (s.x, s.x)).copy_from(&closed);
+                g.view_mut((0, s.signal), (s.x, 6))
+                    .copy_from(&(&self.b * &self.ideal_legs * spec.kp));
+                g.view_mut((0, s.signal + 6), (s.x, 6))
+                    .copy_from(&(&self.b * &self.ideal_legs * spec.kv));
+            }
+            Servo::Sampled => {
+                g.view_mut((0, s.held), (s.x, self.b.ncols()))
+                    .copy_from(&self.b);
+            }
+        }
+        if spec.ideal == IdealMode::Extrapolate {
+            for k in 0..6 {
+                g[(s.signal + k, s.signal + 6 + k)] = 1.0;
+                g[(s.signal + 6 + k, s.signal + 12 + k)] = 1.0;
+            }
+        }
+        g
+    }
+
+    /// The sample at `kT`: Eqs. 21–22 into the pending slot, the memory shifted, the legs measured.
+    fn sample(&self, spec: &ControllerSpec, s: &Slots) -> DMatrix<f64> {
+        let t = spec.period;
+        let mut m = DMatrix::identity(s.total, s.total);
+        let p = &self.sampled;
+        let block = |m: &mut DMatrix<f64>, row: usize, col: usize, value: &DMatrix<f64>| {
+            let mut view = m.view_mut((row, col), value.shape());
+            view += value;
+        };
+        let eye = DMatrix::<f64>::identity(6, 6);
+        // memory: r1 ← r, r2 ← r1, v1 ← v
+        for slot in [s.r1, s.r2, s.v1] {
+            m.view_mut((slot, 0), (6, s.total)).fill(0.0);
+        }
+        // the slots are empty at kT⁻: they are set, not carried
+        m.view_mut((s.pending, 0), (s.total - s.pending, s.total))
+            .fill(0.0);
+        block(&mut m, s.r1, 0, p);
+        block(&mut m, s.r2, s.r1, &eye);
+        // v = (1.5 r − 2 r1 + 0.5 r2) / T, a = (v − v1) / T
+        let (vr, v1, v2) = (p * (1.5 / t), &eye * (-2.0 / t), &eye * (0.5 / t));
+        block(&mut m, s.v1, 0, &vr);
+        block(&mut m, s.v1, s.r1, &v1);
+        block(&mut m, s.v1, s.r2, &v2);
+        let pending = s.pending;
+        block(&mut m, pending, 0, p);
+        block(&mut m, pending + 6, 0, &vr);
+        block(&mut m, pending + 6, s.r1, &v1);
+        block(&mut m, pending + 6, s.r2, &v2);
+        block(&mut m, pending + 12, 0, &(&vr / t));
+        block(&mut m, pending + 12, s.r1, &(&v1 / t));
+        block(&mut m, pending + 12, s.r2, &(&v2 / t));
+        block(&mut m, pending + 12, s.v1, &(&eye * (-1.0 / t)));
+        if spec.servo == Servo::Sampled {
+            let legs = self.lengths.nrows();
+            block(&mut m, s.measured, 0, &self.lengths);
+            block(&mut m, s.measured + legs, 0, &self.rates);
+        }
+        m
+    }
+
+    /// The lag event: the pending polynomial takes effect (and a sampled servo's force with it),
+    /// the slots are emptied.
+    fn lag_event(&self, spec: &ControllerSpec, s: &Slots) -> DMatrix<f64> {
+        let tau = match spec.ideal {
+            IdealMode::Extrapolate => spec.lag,
+            IdealMode::Hold => spec.period,
+        };
+        let mut m = DMatrix::identity(s.total, s.total);
+        let eye = DMatrix::<f64>::identity(6, 6);
+        m.view_mut((s.signal, 0), (18, s.total)).fill(0.0);
+        m.view_mut((s.pending, 0), (s.total - s.pending, s.total))
+            .fill(0.0);
+        // s0 = r + v τ + ½ a τ², s1 = v + a τ, s2 = a (0 when holding)
+        let (pr, pv, pa) = (s.pending, s.pending + 6, s.pending + 12);
+        let mut put = |row: usize, col: usize, c: f64| {
+            m.view_mut((row, col), (6, 6)).copy_from(&(&eye * c));
+        };
+        put(s.signal, pr, 1.0);
+        put(s.signal, pv, tau);
+        put(s.signal, pa, 0.5 * tau * tau);
+        put(s.signal + 6, pv, 1.0);
+        put(s.signal + 6, pa, tau);
+        if spec.ideal == IdealMode::Extrapolate {
+            put(s.signal + 12, pa, 1.0);
+        }
+        if spec.servo == Servo::Sampled {
+            // u_h = Kp (L s0 − l) + Kv (L s1 − l̇), of the new polynomial and the measured legs
+            let legs = self.lengths.nrows();
+            let l = &self.ideal_legs;
+            let mut held = DMatrix::zeros(legs, s.total);
+            let s0 = m.rows(s.signal, 6).into_owned();
+            let s1 = m.rows(s.signal + 6, 6).into_owned();
+            held += l * s0 * spec.kp + l * s1 * spec.kv;
+            for i in 0..legs {
+                held[(i, s.measured + i)] -= spec.kp;
+                held[(i, s.measured + legs + i)] -= spec.kv;
+            }
+            m.rows_mut(s.held, legs).copy_from(&held);
+        } else {
+            m.rows_mut(s.held, self.b.ncols()).fill(0.0);
+        }
+        m
+    }
+}
+
+/// Where each part of the period map's state starts.
+struct Slots {
+    x: usize,
+    r1: usize,
+    r2: usize,
+    v1: usize,
+    signal: usize,
+    held: usize,
+    pending: usize,
+    measured: usize,
+    total: usize,
+}
+
+impl Slots {
+    fn new(x: usize, legs: usize) -> Self {
+        let r1 = x;
+        let held = r1 + 3 * 6 + 18;
+        let pending = held + legs;
+        let measured = pending + 18;
+        Slots {
+            x,
+            r1,
+            r2: r1 + 6,
+            v1: r1 + 12,
+            signal: r1 + 18,
+            held,
+            pending,
+            measured,
+            total: measured + 2 * legs,
+        }
+    }
+}
+
+/// The critical period: the `T` in `[low, high]` where the spectral radius crosses 1, by bisection
+/// to `tolerance` (s), for `spec` with its period replaced; `None` when it does not cross there
+/// (the same side of 1 at both ends).
+pub fn critical_period(
+    parts: &LoopParts,
+    spec: &ControllerSpec,
+    low: f64,
+    high: f64,
+    tolerance: f64,
+) -> Result<Option<f64>, LinearError> {
+    let radius = |t: f64| -> Result<f64, LinearError> {
+        let at = ControllerSpec {
+            period: t,
+            lag: spec.lag.min(t),
+            ..spec.clone()
+        };
+        Ok(parts.multipliers(&at)?.spectral_radius - 1.0)
+    };
+    let (mut a, mut b) = (low, high);
+    let (fa, fb) = (radius(a)?, radius(b)?);
+    if fa.signum() == fb.signum() {
+        return Ok(None);
+    }
+    while b - a > tolerance {
+        let mid = 0.5 * (a + b);
+        if radius(mid)?.signum() == fa.signum() {
+            a = mid;
+        } else {
+            b = mid;
+        }
+    }
+    Ok(Some(0.5 * (a + b)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linear::fit::dominant_pole;
+    use crate::linear::linearize::linearize;
+    use crate::linear::trim::{closed_loop_trim, steady_run};
+    use crate::reference::ReferenceModel;
+    use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings, State};
+    use crate::test_scenes::fast_cabin;
+
+    /// The platform's x at every output sample.
+    struct PlatformX(Vec<f64>);
+
+    impl Observer for PlatformX {
+        fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+            self.0.push(sample.q[7]);
+            Ok(())
+        }
+    }
+
+    /// Growth per period and frequency of a kicked nonlinear run of `spec` from the closed-loop
+    /// trim, sampled at the sampling instants, after `settle` periods.
+    fn simulated(
+        model: &ReferenceModel,
+        scene: &Scene,
+        linear: &LinearModel,
+        spec: &ControllerSpec,
+        periods: usize,
+        settle: usize,
+    ) -> (f64, f64) {
+        let mut run = steady_run(scene.run("wind").unwrap());
+        run.controller = Some(spec.clone());
+        let mut experiment = prepare_experiment(model, scene, &run).unwrap();
+        let q = linear.point.q.clone();
+        let mut zd = vec![0.0; linear.coordinates.dof()];
+        zd[0] = 1e-4;
+        let mut qd = vec![0.0; q.len()];
+        linear
+            .coordinates
+            .velocity(model, &q, &zd, &mut qd)
+            .unwrap();
+        let settings = SimulationSettings {
+            t_end: periods as f64 * spec.period,
+            output_interval: spec.period,
+            ..SimulationSettings::default()
+        };
+        let mut record = PlatformX(Vec::new());
+        let start = State { t: 0.0, q, qd };
+        simulate(
+            model,
+            scene,
+            &mut experiment.inputs,
+            &start,
+            &settings,
+            &mut record,
+        )
+        .unwrap();
+        // the growing oscillation, apart from what still decays and the slow drifts
+        let z = dominant_pole(&record.0[settle..], 8).unwrap();
+        (
+            z.norm(),
+            z.arg().abs() / (std::f64::consts::TAU * spec.period),
+        )
+    }
+
+    #[test]
+    fn at_the_papers_period_the_loop_diverges_at_the_rate_a_run_shows() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        let spec = run.controller.clone().unwrap();
+        let at = parts.multipliers(&spec).unwrap();
+        eprintln!(
+            "T = {} s: ρ = {}, {} Hz",
+            spec.period, at.spectral_radius, at.frequency
+        );
+        let (growth, frequency) = simulated(&model, &scene, &linear, &spec, 300, 100);
+        eprintln!("run: growth {growth} per period, {frequency} Hz");
+        assert!(at.spectral_radius > 1.0);
+        assert!((frequency / at.frequency - 1.0).abs() < 0.01);
+        assert!(((growth - 1.0) / (at.spectral_radius - 1.0) - 1.0).abs() < 0.01);
+        assert!(
+            (at.frequency / 0.70 - 1.0).abs() < 0.05,
+            "{} Hz",
+            at.frequency
+        );
+    }
+}
