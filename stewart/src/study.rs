@@ -121,14 +121,14 @@ impl Observer for Tracker {
     }
 }
 
-fn name_of_ideal(mode: IdealMode) -> &'static str {
+pub(crate) fn name_of_ideal(mode: IdealMode) -> &'static str {
     match mode {
         IdealMode::Extrapolate => "extrapolate",
         IdealMode::Hold => "hold",
     }
 }
 
-fn name_of_servo(s: Servo) -> &'static str {
+pub(crate) fn name_of_servo(s: Servo) -> &'static str {
     match s {
         Servo::Continuous => "continuous",
         Servo::Sampled => "sampled",

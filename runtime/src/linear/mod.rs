@@ -33,14 +33,14 @@ pub mod sampled;
 pub mod trim;
 
 use crate::control::controller::ControllerError;
-use crate::model::ModelError;
+use crate::model;
 
 /// Why a linear analysis could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum LinearError {
     /// The model could not evaluate (a singular configuration, a size).
     #[error(transparent)]
-    Model(#[from] ModelError),
+    Model(#[from] model::ModelError),
     /// The controller's settings are out of range, or its feedforward failed.
     #[error(transparent)]
     Controller(#[from] ControllerError),
@@ -64,4 +64,35 @@ pub enum LinearError {
     /// A simulation the analysis relies on failed.
     #[error("simulation: {0}")]
     Simulation(String),
+}
+
+/// The operating point a run is analysed about: for a hexapod scene whose run drives its actuators
+/// (a controller, or held forces) the pose trim (the platform at its ideal pose, the actuator forces
+/// that hold it); otherwise the equilibrium with the run's own actuator forces (e.g. zero for
+/// locked legs). With wind, the wind's mean force is among the loads.
+pub fn operating_point(
+    model: &dyn model::Model,
+    scene: &model_spec::Scene,
+    run: &model_spec::settings::Run,
+) -> Result<trim::OperatingPoint, LinearError> {
+    let drives =
+        run.controller.is_some() || run.actuators == model_spec::settings::ActuatorMode::Held;
+    if scene.hexapod.is_some() && drives && model.layout().actuators() > 0 {
+        trim::pose_trim(model, scene, run)
+    } else {
+        let u = trim::run_forces(model, scene, run)?;
+        trim::free_trim(model, scene, run, &u)
+    }
+}
+
+/// The body a run's wind force `w` acts on: the wind's, else the hexapod's base, else the first.
+pub fn wind_body(scene: &model_spec::Scene, run: &model_spec::settings::Run) -> usize {
+    match (&run.wind, &scene.hexapod) {
+        (Some(wind), _) => wind.body,
+        (None, Some(h)) => match h.base {
+            model_spec::BodyRef::Body(k) => k,
+            model_spec::BodyRef::Ground => 0,
+        },
+        _ => 0,
+    }
 }

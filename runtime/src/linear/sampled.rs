@@ -23,6 +23,13 @@
 //! (nalgebra's scaling-and-squaring Padé). The eigenvalues of the period map are the loop's
 //! multipliers: the loop is stable when their largest modulus, the spectral radius, is below 1,
 //! and an increment grows by that factor per period.
+//!
+//! **Conditioning.** The six legs are alike, so some multipliers come in tight clusters that are
+//! nearly defective: a perturbation of the period map at round-off (1e-15) moves them by up to
+//! ~1e-3. With a continuous servo the dominant multiplier is a single one and is found to ~1e-6
+//! (the run at T = 0.1 s in the tests agrees to 1e-5); with a sampled servo the dominant
+//! multipliers are such a cluster (at 8 Hz for T = 0.02 s), and its spectral radius holds to about
+//! 0.5 %.
 
 use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Servo};
 use model_spec::{BodyRef, Scene};
@@ -77,11 +84,14 @@ impl LoopParts {
                 "the hexapod's base is the ground: nothing to sample".into(),
             ));
         };
-        let states = 2 * linear.coordinates.dof();
+        let kept = active_states(&linear.a);
+        let states = kept.len();
         let mut sampled = DMatrix::zeros(6, states);
-        for (k, &(body, axis)) in linear.coordinates.kinds().iter().enumerate() {
-            if body == base {
-                sampled[(axis, k)] = 1.0;
+        for (j, &k) in kept.iter().enumerate() {
+            if let Some(&(body, axis)) = linear.coordinates.kinds().get(k) {
+                if body == base {
+                    sampled[(axis, j)] = 1.0;
+                }
             }
         }
         let row = |name: &str| {
@@ -95,8 +105,12 @@ impl LoopParts {
         let mut lengths = DMatrix::zeros(legs, states);
         let mut rates = DMatrix::zeros(legs, states);
         for i in 0..legs {
-            lengths.set_row(i, &linear.c.row(row(&format!("leg{}.length", i + 1))?));
-            rates.set_row(i, &linear.c.row(row(&format!("leg{}.rate", i + 1))?));
+            let length = row(&format!("leg{}.length", i + 1))?;
+            let rate = row(&format!("leg{}.rate", i + 1))?;
+            for (j, &k) in kept.iter().enumerate() {
+                lengths[(i, j)] = linear.c[(length, k)];
+                rates[(i, j)] = linear.c[(rate, k)];
+            }
         }
         let q = &linear.point.q;
         let platform = Pose::initial(scene, BodyRef::Body(hexapod.platform))
@@ -137,8 +151,8 @@ impl LoopParts {
             }
         }
         Ok(LoopParts {
-            a: linear.a.clone(),
-            b: linear.b.clone(),
+            a: linear.a.select_rows(&kept).select_columns(&kept),
+            b: linear.b.select_rows(&kept),
             sampled,
             ideal_legs,
             lengths,
@@ -291,6 +305,30 @@ impl LoopParts {
     }
 }
 
+/// The states of `A` (`x = (z, ż)`) that take part: all but the idle freedoms, a coordinate `z_k`
+/// on which nothing depends and that nothing drives (columns `k` and `dof + k` of `A` zero but for
+/// the kinematic `ż_k` entry, row `dof + k` zero; to 1e-7 of `A`'s scale, well above the central
+/// differences' noise of ~1e-9): a lower leg part's spin.
+/// Left in, each would add a multiplier 1 to every period map, a drift that does nothing.
+fn active_states(a: &DMatrix<f64>) -> Vec<usize> {
+    let dof = a.nrows() / 2;
+    let tiny = 1e-7 * a.amax();
+    let idle = |k: usize| {
+        let quiet_column = |c: usize, except: usize| {
+            (0..a.nrows()).all(|r| r == except || a[(r, c)].abs() <= tiny)
+        };
+        quiet_column(k, usize::MAX)
+            && quiet_column(dof + k, k)
+            && (0..a.ncols()).all(|c| a[(dof + k, c)].abs() <= tiny)
+    };
+    (0..dof)
+        .filter(|&k| !idle(k))
+        .flat_map(|k| [k, dof + k])
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect()
+}
+
 /// Where each part of the period map's state starts.
 struct Slots {
     x: usize,
@@ -324,43 +362,51 @@ impl Slots {
     }
 }
 
-/// The critical period: the `T` in `[low, high]` where the spectral radius crosses 1, by bisection
-/// to `tolerance` (s), for `spec` with its period replaced; `None` when it does not cross there
-/// (the same side of 1 at both ends).
+/// The critical period: the first `T` of `periods` (increasing, s) where the spectral radius crosses
+/// 1 from below, located by bisection to `tolerance` (s) between the two grid periods around it;
+/// `spec` with its period replaced (and its lag capped at it). `None` when no grid period is stable
+/// or none after a stable one is unstable.
 pub fn critical_period(
     parts: &LoopParts,
     spec: &ControllerSpec,
-    low: f64,
-    high: f64,
+    periods: &[f64],
     tolerance: f64,
 ) -> Result<Option<f64>, LinearError> {
-    let radius = |t: f64| -> Result<f64, LinearError> {
+    let unstable = |t: f64| -> Result<bool, LinearError> {
         let at = ControllerSpec {
             period: t,
             lag: spec.lag.min(t),
             ..spec.clone()
         };
-        Ok(parts.multipliers(&at)?.spectral_radius - 1.0)
+        Ok(parts.multipliers(&at)?.spectral_radius >= 1.0)
     };
-    let (mut a, mut b) = (low, high);
-    let (fa, fb) = (radius(a)?, radius(b)?);
-    if fa.signum() == fb.signum() {
-        return Ok(None);
-    }
-    while b - a > tolerance {
-        let mid = 0.5 * (a + b);
-        if radius(mid)?.signum() == fa.signum() {
-            a = mid;
-        } else {
-            b = mid;
+    let mut last_stable = None;
+    for &t in periods {
+        if !unstable(t)? {
+            last_stable = Some(t);
+            continue;
         }
+        let Some(mut a) = last_stable else {
+            continue;
+        };
+        let mut b = t;
+        while b - a > tolerance {
+            let mid = 0.5 * (a + b);
+            if unstable(mid)? {
+                b = mid;
+            } else {
+                a = mid;
+            }
+        }
+        return Ok(Some(0.5 * (a + b)));
     }
-    Ok(Some(0.5 * (a + b)))
+    Ok(None)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrate::StepSettings;
     use crate::linear::fit::dominant_pole;
     use crate::linear::linearize::linearize;
     use crate::linear::trim::{closed_loop_trim, steady_run};
@@ -378,30 +424,36 @@ mod tests {
         }
     }
 
-    /// Growth per period and frequency of a kicked nonlinear run of `spec` from the closed-loop
-    /// trim, sampled at the sampling instants, after `settle` periods.
+    /// Growth per period and frequency of a nonlinear run of `spec` from the closed-loop trim with
+    /// the base kicked along x at `kick` m/s, sampled at the sampling instants, after `settle`
+    /// periods.
     fn simulated(
         model: &ReferenceModel,
         scene: &Scene,
         linear: &LinearModel,
         spec: &ControllerSpec,
-        periods: usize,
-        settle: usize,
+        (periods, settle, kick): (usize, usize, f64),
     ) -> (f64, f64) {
         let mut run = steady_run(scene.run("wind").unwrap());
         run.controller = Some(spec.clone());
         let mut experiment = prepare_experiment(model, scene, &run).unwrap();
         let q = linear.point.q.clone();
         let mut zd = vec![0.0; linear.coordinates.dof()];
-        zd[0] = 1e-4;
+        zd[0] = kick;
         let mut qd = vec![0.0; q.len()];
         linear
             .coordinates
             .velocity(model, &q, &zd, &mut qd)
             .unwrap();
+        // tolerances well below the kick's motion
         let settings = SimulationSettings {
             t_end: periods as f64 * spec.period,
             output_interval: spec.period,
+            step: StepSettings {
+                rtol: 1e-3 * kick,
+                atol: 1e-3 * kick,
+                ..StepSettings::default()
+            },
             ..SimulationSettings::default()
         };
         let mut record = PlatformX(Vec::new());
@@ -437,7 +489,7 @@ mod tests {
             "T = {} s: ρ = {}, {} Hz",
             spec.period, at.spectral_radius, at.frequency
         );
-        let (growth, frequency) = simulated(&model, &scene, &linear, &spec, 300, 100);
+        let (growth, frequency) = simulated(&model, &scene, &linear, &spec, (300, 100, 1e-4));
         eprintln!("run: growth {growth} per period, {frequency} Hz");
         assert!(at.spectral_radius > 1.0);
         assert!((frequency / at.frequency - 1.0).abs() < 0.01);
@@ -447,5 +499,48 @@ mod tests {
             "{} Hz",
             at.frequency
         );
+    }
+
+    #[test]
+    fn a_sampled_servo_at_twice_the_rate_diverges_as_its_multipliers_say() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        for ideal in [IdealMode::Extrapolate, IdealMode::Hold] {
+            let spec = ControllerSpec {
+                period: 0.02,
+                lag: 0.02,
+                servo: Servo::Sampled,
+                ideal,
+                ..run.controller.clone().unwrap()
+            };
+            let at = parts.multipliers(&spec).unwrap();
+            let (growth, frequency) = simulated(&model, &scene, &linear, &spec, (60, 25, 1e-5));
+            // a cluster of multipliers near 8 Hz grows within 1 % of each other (1.160, 1.153 per
+            // period; the cluster is ill-conditioned, see the module documentation): a record of
+            // 35 periods cannot tell them apart, and the platform's x follows one of them
+            let run_pole =
+                Complex::from_polar(growth, frequency * std::f64::consts::TAU * spec.period);
+            let nearest = at
+                .values
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - run_pole).norm().total_cmp(&(b - run_pole).norm()))
+                .unwrap();
+            let nearest_frequency = nearest.arg().abs() / (std::f64::consts::TAU * spec.period);
+            eprintln!(
+                "{ideal:?}: ρ = {} at {} Hz; run {growth} at {frequency} Hz, nearest multiplier {} at {} Hz",
+                at.spectral_radius,
+                at.frequency,
+                nearest.norm(),
+                nearest_frequency
+            );
+            assert!((frequency / nearest_frequency - 1.0).abs() < 0.01);
+            assert!(((growth - 1.0) / (nearest.norm() - 1.0) - 1.0).abs() < 0.01);
+            assert!(nearest.norm() > 1.0 && (nearest.norm() - at.spectral_radius).abs() < 0.01);
+        }
     }
 }

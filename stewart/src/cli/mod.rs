@@ -4,10 +4,13 @@
 mod bench;
 mod check;
 mod eval;
+mod linearize;
+mod modes;
 mod precision;
 mod report;
 mod run;
 mod scaling;
+mod stability;
 mod stress;
 mod study;
 
@@ -53,6 +56,12 @@ enum Command {
     Stress(stress::Args),
     /// Cost against size: stacked hexapods of 1, 2, 4, 8 stages, generated and reference.
     Scaling(scaling::Args),
+    /// The linear model of a run at its operating point: A, B, C, D, E with names (CSV, JSON).
+    Linearize(linearize::Args),
+    /// The modes of a run at its operating point: frequency, damping ratio, shape.
+    Modes(modes::Args),
+    /// The sampled loop's stability from its period map: spectral radius against T, and T*.
+    Stability(stability::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -101,6 +110,9 @@ pub enum CliError {
         /// What went wrong, with line and column.
         source: serde_json::Error,
     },
+    /// A linear analysis failed.
+    #[error(transparent)]
+    Linear(#[from] runtime::linear::LinearError),
     /// An input did not fit the scene (wrong length, …).
     #[error("{0}")]
     Input(String),
@@ -174,6 +186,9 @@ pub fn main() -> ExitCode {
         Command::Precision(args) => precision::run(&args),
         Command::Stress(args) => stress::run(&args),
         Command::Scaling(args) => scaling::run(&args),
+        Command::Linearize(args) => linearize::run(&args),
+        Command::Modes(args) => modes::run(&args),
+        Command::Stability(args) => stability::run(&args),
     };
     match result {
         Ok(code) => code,

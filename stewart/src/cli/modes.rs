@@ -1,0 +1,101 @@
+//! `stewart modes SCENE`: the modes of one of the scene's runs at its operating point
+//! ([`runtime::linear::modes`]): frequency, damping ratio and shape, sorted by natural frequency,
+//! the idle freedoms named as such.
+
+use std::process::ExitCode;
+
+use serde::Serialize;
+
+use super::{load_scene, print_json, print_text, CliError};
+use runtime::linear::linearize::linearize;
+use runtime::linear::modes::modes;
+use runtime::linear::trim::default_run;
+use runtime::linear::{operating_point, wind_body};
+use runtime::model_choice::SceneModels;
+
+/// Arguments of `stewart modes`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// The run whose operating point and loads to use (default: the scene's first default run).
+    #[arg(long)]
+    run: Option<String>,
+    /// Print machine-readable JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One mode in `--json`; the key names are stable.
+#[derive(Debug, Serialize)]
+struct ModeJson {
+    /// Eigenvalue `s` (rad/s): real and imaginary parts.
+    eigenvalue: [f64; 2],
+    /// `Im s / 2π`, Hz.
+    frequency: f64,
+    /// `|s| / 2π`, Hz.
+    natural_frequency: f64,
+    damping_ratio: f64,
+    idle: bool,
+    /// Shares of the kinetic energy of at least 5 %: `[name, share]`.
+    shape: Vec<(String, f64)>,
+    /// The shape as text.
+    description: String,
+}
+
+/// What `stewart modes --json` prints.
+#[derive(Debug, Serialize)]
+struct ModesJson {
+    scene: String,
+    run: String,
+    modes: Vec<ModeJson>,
+}
+
+/// Runs `stewart modes`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let run = match &args.run {
+        Some(name) => scene.run(name)?.clone(),
+        None => default_run(&scene),
+    };
+    let models = SceneModels::of(&scene);
+    let model = models.reference();
+    let point = operating_point(model, &scene, &run)?;
+    let linear = linearize(model, &scene, &point, wind_body(&scene, &run))?;
+    let mass = linear.mass_matrix(model)?;
+    let found = modes(&linear, &mass)?;
+    let report = ModesJson {
+        scene: scene.name.clone(),
+        run: run.name.clone(),
+        modes: found
+            .iter()
+            .map(|m| ModeJson {
+                eigenvalue: [m.eigenvalue.re, m.eigenvalue.im],
+                frequency: m.frequency,
+                natural_frequency: m.natural_frequency,
+                damping_ratio: m.damping_ratio,
+                idle: m.idle,
+                shape: m.shape().iter().map(|(n, s)| (n.to_string(), *s)).collect(),
+                description: m.describe(),
+            })
+            .collect(),
+    };
+    if args.json {
+        print_json(&report)?;
+    } else {
+        let mut text = format!(
+            "modes of {} / {} (frequency of the damped oscillation, damping ratio, shares of the \
+             kinetic energy)\n",
+            report.scene, report.run
+        );
+        text.push_str("| frequency (Hz) | damping ratio | shape |\n|---:|---:|---|\n");
+        for m in &report.modes {
+            text.push_str(&format!(
+                "| {:.4} | {:.4} | {} |\n",
+                m.frequency, m.damping_ratio, m.description
+            ));
+        }
+        print_text(&text)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
