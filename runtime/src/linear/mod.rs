@@ -67,9 +67,10 @@ pub enum LinearError {
 }
 
 /// The operating point a run is analysed about: for a hexapod scene whose run drives its actuators
-/// (a controller, or held forces) the pose trim (the platform at its ideal pose, the actuator forces
-/// that hold it); otherwise the equilibrium with the run's own actuator forces (e.g. zero for
-/// locked legs). With wind, the wind's mean force is among the loads.
+/// (a controller, or held forces) and whose platform moves on its own (its pose is among the
+/// independent coordinates: not with locked legs), the pose trim (the platform at its ideal pose,
+/// the actuator forces that hold it); otherwise the equilibrium with the run's own actuator forces.
+/// With wind, the wind's mean force is among the loads.
 pub fn operating_point(
     model: &dyn model::Model,
     scene: &model_spec::Scene,
@@ -77,7 +78,16 @@ pub fn operating_point(
 ) -> Result<trim::OperatingPoint, LinearError> {
     let drives =
         run.controller.is_some() || run.actuators == model_spec::settings::ActuatorMode::Held;
-    if scene.hexapod.is_some() && drives && model.layout().actuators() > 0 {
+    let platform_moves = match &scene.hexapod {
+        Some(hexapod) => {
+            coordinates::Coordinates::choose(model, &scene.initial_coordinates(), 0.0)?
+                .kinds()
+                .iter()
+                .any(|&(body, _)| body == hexapod.platform)
+        }
+        None => false,
+    };
+    if drives && platform_moves && model.layout().actuators() > 0 {
         trim::pose_trim(model, scene, run)
     } else {
         let u = trim::run_forces(model, scene, run)?;

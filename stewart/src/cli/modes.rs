@@ -1,6 +1,6 @@
 //! `stewart modes SCENE`: the modes of one of the scene's runs at its operating point
 //! ([`runtime::linear::modes`]): frequency, damping ratio and shape, sorted by natural frequency,
-//! the idle freedoms named as such.
+//! the idle freedoms named as such. With `--out DIR`, also writes the table to `DIR/modes.md`.
 
 use std::process::ExitCode;
 
@@ -21,6 +21,9 @@ pub struct Args {
     /// The run whose operating point and loads to use (default: the scene's first default run).
     #[arg(long)]
     run: Option<String>,
+    /// Also write the table to DIR/modes.md.
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
     /// Print machine-readable JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -80,22 +83,46 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             })
             .collect(),
     };
+    let table = markdown(&report);
+    if let Some(dir) = &args.out {
+        let io = |path: std::path::PathBuf| move |source| CliError::Io { path, source };
+        std::fs::create_dir_all(dir).map_err(io(dir.clone()))?;
+        std::fs::write(dir.join("modes.md"), &table).map_err(io(dir.join("modes.md")))?;
+    }
     if args.json {
         print_json(&report)?;
     } else {
-        let mut text = format!(
-            "modes of {} / {} (frequency of the damped oscillation, damping ratio, shares of the \
-             kinetic energy)\n",
-            report.scene, report.run
-        );
-        text.push_str("| frequency (Hz) | damping ratio | shape |\n|---:|---:|---|\n");
-        for m in &report.modes {
-            text.push_str(&format!(
-                "| {:.4} | {:.4} | {} |\n",
-                m.frequency, m.damping_ratio, m.description
-            ));
-        }
-        print_text(&text)?;
+        print_text(&table)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The modes table in markdown.
+fn markdown(report: &ModesJson) -> String {
+    let mut text = format!(
+        "Modes of {} / {} (frequency of the damped oscillation, damping ratio, shares of the \
+         kinetic energy of at least 5 %):\n\n",
+        report.scene, report.run
+    );
+    text.push_str("| frequency (Hz) | damping ratio | shape |\n|---:|---:|---|\n");
+    for m in report.modes.iter().filter(|m| !m.idle) {
+        text.push_str(&format!(
+            "| {:.4} | {:.4} | {} |\n",
+            m.frequency, m.damping_ratio, m.description
+        ));
+    }
+    let idle: std::collections::BTreeSet<&str> = report
+        .modes
+        .iter()
+        .filter(|m| m.idle)
+        .flat_map(|m| m.shape.iter().map(|(n, _)| n.as_str()))
+        .collect();
+    if !idle.is_empty() {
+        let count = report.modes.iter().filter(|m| m.idle).count();
+        text.push_str(&format!(
+            "\nIdle (eigenvalue 0, nothing restores or damps them; {count} modes): {}.\n",
+            idle.into_iter().collect::<Vec<_>>().join(", ")
+        ));
+    }
+    text
 }
