@@ -665,7 +665,7 @@ mod tests {
 
     #[test]
     fn fast_cabin_is_assembled_with_independent_constraints() {
-        // SCENE.md: 98 coordinates, 80 independent constraints, 18 degrees of freedom, and the
+        // docs/plant.md: 98 coordinates, 80 independent constraints, 18 degrees of freedom, and the
         // initial pose satisfies every constraint.
         let model = ReferenceModel::new(&crate::test_scenes::fast_cabin());
         let q = model.scene().initial_coordinates();

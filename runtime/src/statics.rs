@@ -405,7 +405,7 @@ mod tests {
 
     #[test]
     fn fast_cabin_legs_hold_the_platform_with_equal_pulls() {
-        // SCENE.md: at the initial pose the cables hold the base and the six legs the platform, all
+        // docs/plant.md: at the initial pose the cables hold the base and the six legs the platform, all
         // six with the same force (the layout's 3-fold symmetry), about −8.9 kN (pulling).
         let s = crate::test_scenes::fast_cabin();
         let model = ReferenceModel::new(&s);

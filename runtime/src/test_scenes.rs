@@ -283,7 +283,7 @@ pub fn solve(model: &ReferenceModel, q: &[f64], qd: &[f64], u: &[f64]) -> (Vec<f
     (qdd, lambda)
 }
 
-/// The shipped fast-cabin scene of `SCENE.md` (base, platform, 6 UCS legs, 12 cables, 6 actuators),
+/// The shipped fast-cabin scene of `docs/plant.md` (base, platform, 6 UCS legs, 12 cables, 6 actuators),
 /// bodies in the order base, platform, upper1, lower1, …
 pub fn fast_cabin() -> Scene {
     let path = model_spec::find_scene("fast-cabin").expect("fast-cabin is shipped");

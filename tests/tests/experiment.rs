@@ -1,12 +1,13 @@
-//! The paper's experiment on fast-cabin (SCENE.md, Runs) with the generated model: the wind runs,
-//! the locked baseline, the step, the `wind` run's verdict, the controller's events, and what a run
-//! writes. Dopri5 at tolerance 1e-6 (the runs restart at every controller event; README, "The
-//! paper's experiment", compares it with a tight-tolerance run).
+//! The paper's experiment on fast-cabin (docs/plant.md, "Runs") with the generated model: the wind
+//! runs, the locked baseline, the step, the `wind` run's verdict, the controller's events, and what
+//! a run writes. DOPRI5 with partitioning at tolerance 1e-6, except the `wind` verdict, which is
+//! pinned as `stewart run` gives it (the default settings).
 
 use std::path::PathBuf;
 
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
+use nalgebra::{UnitQuaternion, Vector3};
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
@@ -25,7 +26,7 @@ fn fast_cabin_run(name: &str) -> (Scene, Run) {
         .runs
         .iter()
         .find(|r| r.name == name)
-        .expect("a SCENE.md run")
+        .expect("a docs/plant.md run")
         .clone();
     (scene, run)
 }
@@ -48,8 +49,9 @@ fn out_dir(run: &str) -> PathBuf {
     dir
 }
 
-/// Runs `run` as `stewart run` does (trajectory.csv, summary.json, report) into a fresh directory.
-fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
+/// Runs `run` with `settings` as `stewart run` does (trajectory.csv, summary.json, report) into a
+/// fresh directory.
+fn run_and_report(run: &Run, settings: &SimulationSettings) -> (PathBuf, RunReport) {
     let simulated = match &run.scene {
         Some(name) => scene(name),
         None => scene("fast-cabin"),
@@ -64,14 +66,13 @@ fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
     let mut csv =
         TrajectoryCsv::create_with_wind(&csv_path, &simulated, experiment.inputs.wind().cloned())
             .expect("csv");
-    let settings = settings(run.t_end);
     let start = experiment.start.clone();
     let result = simulate(
         &model,
         &simulated,
         &mut experiment.inputs,
         &start,
-        &settings,
+        settings,
         &mut csv,
     );
     drop(csv);
@@ -86,7 +87,7 @@ fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
             run: &run.name,
             model: "generated",
             crate_version: "test",
-            settings: &settings,
+            settings,
             outcome,
             diagnostics,
         },
@@ -98,6 +99,39 @@ fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
     (dir, report)
 }
 
+/// The platform's RMS deviation from its initial pose over every row of a trajectory CSV,
+/// computed without the report's code (text split by commas, nalgebra's quaternions): X, Y, Z in
+/// m from `platform.x …`, θx, θy, θz in deg from the rotation vector of `A(t) A(0)ᵀ`, the CSV
+/// giving each `A` as its rotation vector `platform.rx …`.
+fn platform_rms_by_hand(csv: &str) -> [f64; 6] {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let columns = ["x", "y", "z", "rx", "ry", "rz"].map(|c| {
+        let name = format!("platform.{c}");
+        header
+            .iter()
+            .position(|h| *h == name)
+            .expect("a platform column")
+    });
+    let rows: Vec<[f64; 6]> = lines
+        .map(|line| {
+            let cells: Vec<&str> = line.split(',').collect();
+            columns.map(|c| cells[c].parse().expect("a number"))
+        })
+        .collect();
+    let attitude = |r: &[f64; 6]| UnitQuaternion::from_scaled_axis(Vector3::new(r[3], r[4], r[5]));
+    let first = rows[0];
+    let mut sums = [0.0; 6];
+    for row in &rows {
+        let turn = (attitude(row) * attitude(&first).inverse()).scaled_axis();
+        for a in 0..3 {
+            sums[a] += (row[a] - first[a]).powi(2);
+            sums[3 + a] += turn[a].to_degrees().powi(2);
+        }
+    }
+    sums.map(|s| (s / rows.len() as f64).sqrt())
+}
+
 fn reductions(report: &RunReport) -> [f64; 3] {
     std::array::from_fn(|i| report.reduction[i].expect("platform moves"))
 }
@@ -105,7 +139,7 @@ fn reductions(report: &RunReport) -> [f64; 3] {
 #[test]
 fn wind_fast_is_bounded_and_reduces_x_y_5_times_and_z_30_times() {
     let (_, run) = fast_cabin_run("wind-fast");
-    let (dir, report) = run_and_report(&run);
+    let (dir, report) = run_and_report(&run, &settings(run.t_end));
     let r = reductions(&report);
     eprintln!("wind-fast reductions X Y Z {r:?} (paper: more than 15)");
     assert_eq!(report.verdict, Verdict::Bounded);
@@ -124,26 +158,20 @@ fn wind_fast_is_bounded_and_reduces_x_y_5_times_and_z_30_times() {
         );
         assert!(dir.join(plot).is_file(), "{plot} written");
     }
-    // summary.json's RMS is the one recomputed from trajectory.csv
+    // summary.json's RMS is the one computed here from trajectory.csv alone
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let trajectory = Trajectory::load(&dir.join("trajectory.csv")).expect("csv");
-    let again = RunReport::compute(
-        &trajectory,
-        Some(&summary),
-        "wind-fast",
-        &ReportOptions::for_scene(&scene("fast-cabin")),
-    )
-    .expect("recomputed");
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).expect("csv");
+    let by_hand = platform_rms_by_hand(&csv);
     let stored = &summary["report"]["rms"]["platform"];
-    for i in 0..6 {
+    for (i, want) in by_hand.iter().enumerate() {
         let v = stored[i].as_f64().expect("a number");
         assert!(
-            (v - again.rms.platform[i]).abs() <= 1e-12 * v.abs().max(1e-30),
-            "{i}: {v} vs {}",
-            again.rms.platform[i]
+            (v - want).abs() <= 1e-9 * want.abs(),
+            "{i}: summary.json {v}, by hand {want}"
         );
     }
+    let trajectory = Trajectory::load(&dir.join("trajectory.csv")).expect("csv");
     assert!(
         trajectory.wind().is_some(),
         "wind columns in trajectory.csv"
@@ -154,7 +182,7 @@ fn wind_fast_is_bounded_and_reduces_x_y_5_times_and_z_30_times() {
 #[test]
 fn model_feedforward_reduces_x_y_z_20_times() {
     let (_, run) = fast_cabin_run("wind-model-ff");
-    let (dir, report) = run_and_report(&run);
+    let (dir, report) = run_and_report(&run, &settings(run.t_end));
     let r = reductions(&report);
     eprintln!("wind-model-ff reductions X Y Z {r:?}");
     assert_eq!(report.verdict, Verdict::Bounded);
@@ -165,7 +193,7 @@ fn model_feedforward_reduces_x_y_z_20_times() {
 #[test]
 fn locked_legs_carry_the_platform_with_the_base() {
     let (_, run) = fast_cabin_run("wind-locked");
-    let (dir, report) = run_and_report(&run);
+    let (dir, report) = run_and_report(&run, &settings(run.t_end));
     let r = reductions(&report);
     eprintln!("wind-locked ratios X Y Z {r:?}");
     // the platform rides with the base: its translation is the base's plus the tilt's lever arm
@@ -179,7 +207,7 @@ fn locked_legs_carry_the_platform_with_the_base() {
 #[test]
 fn step_x_reaches_the_target_within_10_s_and_the_leg_force_converges() {
     let (_, run) = fast_cabin_run("step-x");
-    let (dir, report) = run_and_report(&run);
+    let (dir, report) = run_and_report(&run, &settings(run.t_end));
     assert_eq!(report.verdict, Verdict::Bounded);
     let trajectory = Trajectory::load(&dir.join("trajectory.csv")).expect("csv");
     let (t, x) = (trajectory.time(), trajectory.require("platform.x").unwrap());
@@ -217,56 +245,76 @@ fn step_x_reaches_the_target_within_10_s_and_the_leg_force_converges() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The README's headline: the paper's `wind` run (T = 0.1 s), simulated as `stewart run
+/// fast-cabin` does (the default settings), diverges when leg 3 passes the top of its stroke just
+/// before t = 57 s, after growing from a bounded start.
 #[test]
-fn wind_verdict_matches_its_trajectory() {
+fn wind_diverges_when_leg3_leaves_its_stroke_before_57_s() {
     let (_, run) = fast_cabin_run("wind");
-    let (dir, report) = run_and_report(&run);
+    let defaults = SimulationSettings {
+        t_end: run.t_end,
+        ..SimulationSettings::default()
+    };
+    let (dir, report) = run_and_report(&run, &defaults);
+    eprintln!("wind: {:?}", report.verdict);
+    let Verdict::Diverged { t, reason } = &report.verdict else {
+        panic!("wind stays bounded: {:?}", report.verdict);
+    };
+    assert!((56.9..57.0).contains(t), "diverged at t = {t} s");
+    assert!(reason.contains("leg3 left the stroke"), "{reason}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let outcome = &summary["outcome"];
+    assert_eq!(outcome["status"], "failed", "{outcome}");
+    assert_eq!(
+        (
+            &outcome["failure"]["kind"],
+            &outcome["failure"]["leg"],
+            &outcome["failure"]["side"]
+        ),
+        (&"left_stroke".into(), &3.into(), &"above".into()),
+        "{outcome}"
+    );
+
     let trajectory = Trajectory::load(&dir.join("trajectory.csv")).expect("csv");
-    let t_last = trajectory.time()[trajectory.len() - 1];
+    let time = trajectory.time();
+    let t_last = time[trajectory.len() - 1];
+    // the last sample is at most one output interval before the stop
+    assert!(
+        t - t_last <= defaults.output_interval + 1e-9,
+        "{t} vs {t_last}"
+    );
     let lengths: Vec<&[f64]> = trajectory
         .legs()
         .iter()
         .map(|leg| trajectory.require(&format!("{leg}.length")).unwrap())
         .collect();
-    let outside = |k: usize| lengths.iter().any(|l| !(7.1..=8.6).contains(&l[k]));
-    eprintln!("wind: {:?}", report.verdict);
-    match &report.verdict {
-        Verdict::Bounded => {
-            assert!(t_last >= 200.0 - 1e-9);
-            assert!(!(0..trajectory.len()).any(outside));
-        }
-        Verdict::Diverged { t, .. } => {
-            // the run stopped where a leg reached its stroke: the last sample is there
-            assert!(
-                t_last < 200.0 && (t - t_last).abs() < 0.05,
-                "{t} vs {t_last}"
-            );
-            let end = trajectory.len() - 1;
-            let near_limit = lengths
-                .iter()
-                .any(|l| (l[end] - 7.1).abs() < 0.05 || (l[end] - 8.6).abs() < 0.05);
-            // (the last sample is up to one output interval, 0.02 s, before the stop)
-            assert!(near_limit, "a leg within 5 cm of its limit at the end");
-            // and it grew: the leg lengths' spread in the last 5 s exceeds that of the first 50 s
-            let spread = |from: f64, to: f64| {
-                lengths
+    // every sample inside the stroke, leg 3 within 5 cm of its top at the end
+    let (lo, hi) = (7.1, 8.6);
+    assert!(lengths
+        .iter()
+        .all(|l| l.iter().all(|x| (lo..=hi).contains(x))));
+    assert!(hi - lengths[2][trajectory.len() - 1] < 0.05);
+    // and it grew: the largest spread of a leg length in the last 5 s is more than twice that
+    // of the first 20 s
+    let spread = |from: f64, to: f64| {
+        lengths
+            .iter()
+            .map(|l| {
+                let v: Vec<f64> = time
                     .iter()
-                    .map(|l| {
-                        let v: Vec<f64> = trajectory
-                            .time()
-                            .iter()
-                            .zip(*l)
-                            .filter(|(&s, _)| s >= from && s < to)
-                            .map(|(_, &x)| x)
-                            .collect();
-                        v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                            - v.iter().cloned().fold(f64::INFINITY, f64::min)
-                    })
-                    .fold(0.0, f64::max)
-            };
-            assert!(spread(t_last - 5.0, t_last + 1.0) > spread(0.0, 20.0_f64.min(t_last - 5.0)));
-        }
-    }
+                    .zip(*l)
+                    .filter(|(&s, _)| s >= from && s < to)
+                    .map(|(_, &x)| x)
+                    .collect();
+                v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                    - v.iter().cloned().fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (early, late) = (spread(0.0, 20.0), spread(t_last - 5.0, t_last + 1.0));
+    eprintln!("wind: leg length spread {early:.3} m in 0–20 s, {late:.3} m in the last 5 s");
+    assert!(late > 2.0 * early, "{late} vs {early}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,4 +1,4 @@
-//! The fast-cabin scene of SCENE.md through the whole foundation: parsed from its file, assembled by
+//! The fast-cabin scene of docs/plant.md through the whole foundation: parsed from its file, assembled by
 //! the reference, held by the static solve, and released.
 
 use model_spec::{find_scene, Scene};
@@ -58,7 +58,7 @@ fn static_forces_are_equal_and_hold_the_whole_system() {
     let statics = static_actuator_forces(&model, &q, 0.0).expect("static solve");
     let u = &statics.forces;
     assert_eq!(u.len(), 6);
-    // SCENE.md: all six equal and negative (the legs pull), about −8.9 kN.
+    // docs/plant.md: all six equal and negative (the legs pull), about −8.9 kN.
     for f in u {
         assert!(
             (f - u[0]).abs() <= 1e-6 * u[0].abs(),

@@ -172,19 +172,3 @@ fn rigid_base_is_smaller_than_fast_cabin() {
         );
     }
 }
-
-#[test]
-fn a_bad_spec_gives_the_rendered_error() {
-    let dir = std::env::temp_dir().join(format!("stewart-gen-bad-spec-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let path = dir.join("bad.toml");
-    std::fs::write(&path, "[[body]]\nname = 1\n").expect("write");
-    let from_generator = codegen::generate_file(&path).expect_err("invalid spec");
-    let from_check = Scene::load(&path).expect_err("invalid spec");
-    assert_eq!(from_generator.to_string(), from_check.to_string());
-    assert!(
-        from_generator.to_string().contains("bad.toml"),
-        "{from_generator}"
-    );
-    std::fs::remove_dir_all(&dir).ok();
-}

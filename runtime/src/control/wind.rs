@@ -1,4 +1,4 @@
-//! The wind load of SCENE.md (the seed paper's Section 5.1): a force at the base's centre of mass
+//! The wind load of docs/plant.md (the seed paper's Section 5.1): a force at the base's centre of mass
 //! with three independent world components, each a mean plus a zero-mean Gaussian-like fluctuation
 //! with the Davenport spectrum, synthesised by harmonic superposition with random phases.
 //!
@@ -24,7 +24,7 @@
 //! 1, Z from stream 2 (non-overlapping), the jitter and phase of each harmonic in turn. The same
 //! seed gives the same force, bit for bit. Evaluation at any `t` is allocation-free (amplitudes,
 //! angular frequencies and phases are precomputed); it costs one cosine per harmonic and component
-//! (34 µs for SCENE.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic
+//! (34 µs for docs/plant.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic
 //! Hermite look-up (13 ns; 0.17 s to tabulate 200 s every 0.01 s, error about 1e-4 N).
 
 use model_spec::settings::WindSpec;
@@ -134,7 +134,7 @@ pub struct Wind {
 }
 
 /// The three fluctuations and their rates at nodes `j h`, j = 0 … n, for piecewise cubic Hermite
-/// interpolation: on a node interval the error is at most `h⁴/384 max|F⁗|` (for SCENE.md's wind
+/// interpolation: on a node interval the error is at most `h⁴/384 max|F⁗|` (for docs/plant.md's wind
 /// about 1e-4 N with h = 0.01 s: the spectrum's top, 2 Hz, is sampled 50 times a period).
 #[derive(Clone, Debug, PartialEq)]
 struct Table {
@@ -223,7 +223,7 @@ fn check(
 
 impl Wind {
     /// Synthesises the wind of a scene's `[wind]` section: the body it acts on, the `seed` (the
-    /// same seed gives the same force), the mean force per world component (N; SCENE.md: 15 000
+    /// same seed gives the same force), the mean force per world component (N; docs/plant.md: 15 000
     /// each), the standard deviation of each component's fluctuation (N, ≥ 0; 1 000), `u10` for the
     /// Davenport spectrum (m/s, > 0; 8.2), the band (Hz, `0 < lo < hi`; 0.005–2) and the number of
     /// harmonics per component (≥ 1; 1 024).
@@ -293,9 +293,9 @@ impl Wind {
     }
 
     /// The same wind with its fluctuations tabulated on `[0, duration]` (s, > 0) every `step` (s,
-    /// `0 < step ≤ duration`; 0.01 s keeps the interpolation error near 1e-4 N for SCENE.md's
+    /// `0 < step ≤ duration`; 0.01 s keeps the interpolation error near 1e-4 N for docs/plant.md's
     /// wind): [`Wind::force`] then costs a table look-up instead of one cosine per harmonic (3 072
-    /// for SCENE.md), and falls back to the sum beyond `duration`. The table holds
+    /// for docs/plant.md), and falls back to the sum beyond `duration`. The table holds
     /// `6 (duration/step + 2)` numbers (1 MB for 200 s at 0.01 s).
     pub fn tabulated(mut self, duration: f64, step: f64) -> Result<Self, WindError> {
         check("table duration", duration, duration > 0.0, "> 0, s")?;
@@ -374,7 +374,7 @@ impl Wind {
 mod tests {
     use super::*;
 
-    /// SCENE.md's wind, with `seed`.
+    /// docs/plant.md's wind, with `seed`.
     fn settings(seed: u64) -> WindSpec {
         WindSpec {
             body: 0,

@@ -235,8 +235,7 @@ mod tests {
         let st = integ.stats();
         eprintln!("radau5 stiff: error {err:.2e}, {st:?}");
         assert!(err < 1e-5, "error {err}");
-        // an explicit method needs about |λ| t / 3.3 ≈ 3e6 steps here
-        assert!(st.accepted < 500, "{} steps", st.accepted);
+        // its step and evaluation counts are pinned in `step_and_evaluation_counts_are_pinned`
     }
 
     /// Restarting every 0.1 s (as at a controller's events) on the stiff Prothero–Robinson problem:
@@ -300,8 +299,112 @@ mod tests {
         let err1 = (integ.y()[1] - exact[1]).abs();
         eprintln!("radau5 VdP: errors {err0:.1e} {err1:.1e}, {st:?}");
         assert!(err0 < 1e-6 && err1 < 1e-5, "{err0} {err1}");
-        // an explicit method would need of the order of 1e6 steps (stiffness 1/ε)
-        assert!(st.accepted < 2000, "{} steps", st.accepted);
+        // its step and evaluation counts are pinned in `step_and_evaluation_counts_are_pinned`
+    }
+
+    /// A reference problem of [`PINNED`]: the system, its initial value, end time and largest step.
+    fn problem(name: &str) -> (Box<dyn OdeSystem>, Vec<f64>, f64, f64) {
+        match name {
+            "smooth" => (Box::new(Smooth), Smooth::exact(0.0).to_vec(), 10.0, 1.0),
+            "prothero-robinson 1e4" => (
+                Box::new(ProtheroRobinson { lambda: -1e4 }),
+                vec![0.0],
+                1.0,
+                10.0,
+            ),
+            "prothero-robinson 1e6" => (
+                Box::new(ProtheroRobinson { lambda: -1e6 }),
+                vec![0.0],
+                10.0,
+                10.0,
+            ),
+            "van der pol 1e-3" => (
+                Box::new(VanDerPol { epsilon: 1e-3 }),
+                vec![2.0, -0.66],
+                2.0,
+                1.0,
+            ),
+            "van der pol 1e-6" => (
+                Box::new(VanDerPol { epsilon: 1e-6 }),
+                vec![2.0, -0.66],
+                2.0,
+                1.0,
+            ),
+            _ => panic!("no reference problem {name}"),
+        }
+    }
+
+    /// Per reference problem and method, at a tolerance (rtol = atol; RK4: its fixed step, s), the
+    /// counts [accepted steps, rejected steps, evaluations of f, Jacobians, LU factorizations,
+    /// Newton iterations] of one integration from 0 to the problem's end. The explicit methods
+    /// are left out of the problems they would need millions of steps for (stiffness 1e6).
+    #[rustfmt::skip]
+    const PINNED: &[(&str, Method, f64, [usize; 6])] = &[
+        ("smooth",                 Method::Rk4,     1e-1, [100, 0, 401, 0, 0, 0]),
+        ("smooth",                 Method::Dopri5,  1e-5, [26, 0, 158, 0, 0, 0]),
+        ("smooth",                 Method::Dopri5,  1e-10, [238, 0, 1430, 0, 0, 0]),
+        ("smooth",                 Method::Adams,   1e-5, [65, 4, 152, 0, 0, 0]),
+        ("smooth",                 Method::Adams,   1e-10, [208, 3, 437, 0, 0, 0]),
+        ("smooth",                 Method::Radau5,  1e-5, [36, 5, 427, 35, 82, 83]),
+        ("smooth",                 Method::Radau5,  1e-10, [229, 0, 1773, 42, 214, 458]),
+        ("prothero-robinson 1e4",  Method::Rk4,     2e-4, [5000, 0, 20001, 0, 0, 0]),
+        ("prothero-robinson 1e4",  Method::Dopri5,  1e-6, [3025, 2, 18164, 0, 0, 0]),
+        ("prothero-robinson 1e4",  Method::Adams,   1e-6, [5070, 738, 10906, 0, 0, 0]),
+        ("prothero-robinson 1e4",  Method::Radau5,  1e-6, [6, 0, 33, 1, 12, 8]),
+        ("prothero-robinson 1e6",  Method::Radau5,  1e-6, [7, 0, 37, 1, 14, 9]),
+        ("van der pol 1e-3",       Method::Rk4,     1e-4, [20000, 0, 80001, 0, 0, 0]),
+        ("van der pol 1e-3",       Method::Dopri5,  1e-6, [1413, 31, 8666, 0, 0, 0]),
+        ("van der pol 1e-3",       Method::Adams,   1e-6, [2210, 299, 4747, 0, 0, 0]),
+        ("van der pol 1e-3",       Method::Radau5,  1e-6, [266, 15, 2603, 184, 482, 654]),
+        ("van der pol 1e-6",       Method::Radau5,  1e-8, [968, 14, 8754, 432, 1578, 2305]),
+    ];
+
+    /// What a change to an integrator costs or saves shows here: every count of [`PINNED`] must
+    /// stay exactly as it is. After a deliberate change, paste the table the failure prints.
+    #[test]
+    fn step_and_evaluation_counts_are_pinned() {
+        let mut table = String::new();
+        let mut changed = Vec::new();
+        for &(name, method, setting, pinned) in PINNED {
+            let (mut sys, y0, t_end, max_step) = problem(name);
+            let settings = StepSettings {
+                rtol: setting,
+                atol: setting,
+                fixed_step: (method == Method::Rk4).then_some(setting),
+                max_step,
+                ..StepSettings::default()
+            };
+            let mut integ = method.build(y0.len(), settings);
+            integ.start(sys.as_mut(), 0.0, &y0).expect("start");
+            while integ.t() < t_end {
+                integ.step(sys.as_mut(), t_end).expect("step");
+            }
+            let st = integ.stats();
+            let counts = [
+                st.accepted,
+                st.rejected,
+                st.rhs_evaluations,
+                st.jacobian_evaluations,
+                st.factorizations,
+                st.newton_iterations,
+            ];
+            let method_path = format!("Method::{:?},", method);
+            table += &format!(
+                "        ({:<25} {method_path:<16} {setting:e}, {counts:?}),\n",
+                format!("{name:?},")
+            );
+            if counts != pinned {
+                changed.push(format!(
+                    "{name} / {}: {pinned:?} → {counts:?}",
+                    method.name()
+                ));
+            }
+        }
+        assert!(
+            changed.is_empty(),
+            "counts changed:\n{}\n\nthe whole table now:\n{table}",
+            changed.join("\n")
+        );
     }
 
     /// [`Smooth`], remembering the latest time it was evaluated at.

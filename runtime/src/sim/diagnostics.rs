@@ -33,7 +33,7 @@ pub struct EnergyDrift {
     pub relative_drift: f64,
 }
 
-/// The hexapod's leg lengths over a run (SCENE.md: a report flags any excursion from the stroke).
+/// The hexapod's leg lengths over a run (docs/plant.md: a report flags any excursion from the stroke).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StrokeReport {
     /// The stroke limits, m.

@@ -1,4 +1,4 @@
-//! The paper's experiment (SCENE.md, Runs): a scene's run with its wind and its controller wired
+//! The paper's experiment (docs/plant.md, Runs): a scene's run with its wind and its controller wired
 //! into the simulation loop of [`crate::sim`].
 //!
 //! - The wind's generalized force ([`Wind::add_generalized_force`], tabulated over the run) is added

@@ -1,4 +1,4 @@
-//! The platform controller of SCENE.md (the seed paper's Section 4) as a state machine that knows
+//! The platform controller of docs/plant.md (the seed paper's Section 4) as a state machine that knows
 //! nothing of the integrator: the simulation loop stops at the instants
 //! [`Controller::next_event_after`] gives, hands over what is measured there
 //! ([`Controller::on_sample`], [`Controller::on_lag`]), and asks for the actuator forces at any
@@ -340,7 +340,7 @@ impl<F: StaticForces> Controller<F> {
     /// A controller for `hexapod` (its base points `a_i` and platform points `b_i`, one leg per
     /// pair).
     ///
-    /// - `settings`: period `T` (> 0, s; SCENE.md 0.1), lag (`0 ≤ lag ≤ T`, s; 0.02; with 0 a
+    /// - `settings`: period `T` (> 0, s; docs/plant.md 0.1), lag (`0 ≤ lag ≤ T`, s; 0.02; with 0 a
     ///   sample takes effect at once, with `T` at the next sample, just before it is taken), gains `Kp`, `Kv` (≥ 0; 200 000 N/m, 24 500 N s/m),
     ///   measurement noise (≥ 0, m; 0), ideal and servo modes.
     /// - `initial_base`: the base pose at t = 0: the ideal's until the first lag event.

@@ -9,7 +9,7 @@ const T: f64 = 0.1;
 const LAG: f64 = 0.02;
 const KP: f64 = 200_000.0;
 const KV: f64 = 24_500.0;
-/// SCENE.md's u0 order of magnitude, N (any constant serves these tests).
+/// docs/plant.md's u0 order of magnitude, N (any constant serves these tests).
 const U0: f64 = -8_900.0;
 
 fn settings(mode: IdealMode, servo: Servo) -> ControllerSpec {
@@ -30,7 +30,7 @@ fn on_circle(radius: f64, degrees: f64) -> Vector3<f64> {
     Vector3::new(radius * a.cos(), radius * a.sin(), 0.0)
 }
 
-/// SCENE.md's hexapod: base points at 4.9 m, platform points at 1.8 m.
+/// docs/plant.md's hexapod: base points at 4.9 m, platform points at 1.8 m.
 fn hexapod() -> Hexapod {
     Hexapod {
         base: BodyRef::Body(0),
@@ -196,7 +196,7 @@ fn before_the_first_update_the_ideal_is_that_of_the_initial_pose_at_rest() {
     c.on_sample(0.0, &m.pose, &l, &ld).expect("on schedule");
     let (l, ld) = ideal_at(&c, 0.01);
     assert_eq!((l, ld), initial);
-    // SCENE.md: nominal leg length 7.8085 m.
+    // docs/plant.md: nominal leg length 7.8085 m.
     for (length, rate) in l.iter().zip(&ld) {
         assert!((length - 7.8085).abs() < 1e-4, "length {length}");
         assert_eq!(*rate, 0.0);
@@ -676,7 +676,10 @@ fn on_fast_cabin_the_initial_ideal_is_the_actuator_geometry_and_the_step_moves_i
     let (l, ld) = ideal_at(&make(Vector3::zeros()), 0.0);
     for (i, &k) in hexapod.actuators.iter().enumerate() {
         assert!((l[i] - actuator_length(&scene, k)).abs() < 1e-12, "leg {i}");
-        assert!((l[i] - 7.8085).abs() < 1e-4, "SCENE.md's nominal length");
+        assert!(
+            (l[i] - 7.8085).abs() < 1e-4,
+            "docs/plant.md's nominal length"
+        );
         assert_eq!(ld[i], 0.0);
     }
     // Step target: the platform points move with the offset (base at its initial pose, identity).
