@@ -6,7 +6,9 @@
 //! kernels ([`SceneModels::note`]) has its reference model timed alone.
 //!
 //! Times are medians of several batches, each long enough to make the clock's resolution
-//! negligible; they vary with the machine's load, so they are a report, never a test.
+//! negligible; they vary with the machine's load, so they are a report, never a test. The report
+//! judges the kernels against the project's targets ([`SPEEDUP_TARGET`], [`LIMIT_TARGET`]) and
+//! records the conditions it was measured under.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -14,8 +16,15 @@ use std::time::{Duration, Instant};
 use generated::OpCount;
 use serde::Serialize;
 
+use crate::conditions::Conditions;
 use runtime::model::Model;
 use runtime::model_choice::SceneModels;
+
+/// The target for the full evaluation "state → q̈, λ": at least this many times faster than the
+/// reference assembler's dense route.
+pub const SPEEDUP_TARGET: f64 = 50.0;
+/// The target for every kernel: at most this many times its op-count limit.
+pub const LIMIT_TARGET: f64 = 3.0;
 
 /// One kernel's timing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -46,6 +55,8 @@ pub struct BenchReport {
     pub flop_rate: f64,
     /// Per kernel, in the order of the `Model` trait, then `accelerations`.
     pub kernels: Vec<KernelTiming>,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
 }
 
 /// Independent chains in [`mul_add_chains`]: enough to hide the latency of a multiply-add.
@@ -188,6 +199,7 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
 /// generated kernels cannot be used. The full evaluation's count is that of `applied_forces` plus
 /// `accelerations`.
 pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport {
+    let conditions = Conditions::start();
     let reference = models.reference();
     let generated = models.generated().ok();
     let state = BenchState::new(reference, q);
@@ -237,6 +249,77 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
         scene: reference.layout().scene.clone(),
         flop_rate,
         kernels,
+        conditions: conditions.finish(),
+    }
+}
+
+/// `ns` with a unit that keeps it short: ns, µs or ms.
+fn duration(ns: f64) -> String {
+    match ns {
+        ns if ns >= 1e6 => format!("{:.3} ms", ns / 1e6),
+        ns if ns >= 1e3 => format!("{:.3} µs", ns / 1e3),
+        ns => format!("{ns:.0} ns"),
+    }
+}
+
+impl BenchReport {
+    /// The full evaluation's timing (`accelerations`).
+    fn full_evaluation(&self) -> Option<&KernelTiming> {
+        self.kernels.iter().find(|k| k.kernel == "accelerations")
+    }
+
+    /// The report as markdown (`bench.md`): the table, the scalar rate and the targets, met or
+    /// not, and the conditions.
+    pub fn markdown(&self) -> String {
+        let mut out = format!(
+            "Kernels of `{}`, generated against the reference assembler: median ns per call over \
+             batches. {}\n\n\
+             | kernel | flops | generated | reference | speedup | × op-count limit |\n\
+             |---|---|---|---|---|---|\n",
+            self.scene,
+            self.conditions.sentence()
+        );
+        let cell = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
+        for k in &self.kernels {
+            let name = if k.kernel == "accelerations" {
+                "state → q̈, λ"
+            } else {
+                &k.kernel
+            };
+            out += &format!(
+                "| {name} | {} | {} | {} | {} | {} |\n",
+                cell(k.flops.map(|v| v.to_string())),
+                cell(k.generated_ns.map(duration)),
+                duration(k.reference_ns),
+                cell(k.speedup.map(|v| format!("{v:.1}×"))),
+                cell(k.over_limit.map(|v| format!("{v:.2}")))
+            );
+        }
+        out += &format!(
+            "\nThe op-count limit is a kernel's flops at this machine's scalar rate, {:.2} flops/ns \
+             (independent mul-add chains).",
+            self.flop_rate
+        );
+        let speedup = self.full_evaluation().and_then(|k| k.speedup);
+        let worst = self
+            .kernels
+            .iter()
+            .filter_map(|k| k.over_limit)
+            .reduce(f64::max);
+        match (speedup, worst) {
+            (Some(speedup), Some(worst)) => {
+                let met = |ok: bool| if ok { "met" } else { "**not met**" };
+                out += &format!(
+                    " Targets: the full evaluation at least {SPEEDUP_TARGET}× faster than the \
+                     reference ({}: {speedup:.1}×); every kernel within {LIMIT_TARGET}× of its \
+                     op-count limit ({}: at most {worst:.2}×).",
+                    met(speedup >= SPEEDUP_TARGET),
+                    met(worst <= LIMIT_TARGET)
+                );
+            }
+            _ => out += " Without generated kernels the targets cannot be judged.",
+        }
+        out + "\n"
     }
 }
 
@@ -247,6 +330,7 @@ impl std::fmt::Display for BenchReport {
             "{}: scalar rate {:.2} flops/ns (mul-add chains)",
             self.scene, self.flop_rate
         )?;
+        writeln!(f, "{}", self.conditions.sentence())?;
         writeln!(
             f,
             "{:<15} {:>7} {:>12} {:>12} {:>9} {:>10} {:>9}",

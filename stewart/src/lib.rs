@@ -2,13 +2,15 @@
 //! run writes ([`output`]: the trajectory CSV and `summary.json`), the report of a run with its
 //! plots ([`report`], drawn in the style of [`plot_style`]), the evidence on the numerics
 //! ([`evidence`]: work–precision, the stress suite, scaling), the controller's stability study
-//! ([`study`]) and the timing of the generated kernels ([`bench`](mod@bench)). It is the only crate of the
-//! workspace that uses clap, indicatif and plotters.
+//! ([`study`]) and the timing of the generated kernels ([`bench`](mod@bench)); every command that
+//! times something records the [`conditions`] it ran under. It is the only crate of the workspace
+//! that uses clap, indicatif and plotters.
 
 #![forbid(unsafe_code)]
 
 pub mod bench;
 pub mod cli;
+pub mod conditions;
 pub mod evidence;
 pub mod output;
 pub mod plot_style;

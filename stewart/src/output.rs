@@ -183,6 +183,15 @@ impl Outcome {
     }
 }
 
+/// The stable snake_case tag of `kind` (`non_finite`, `left_stroke`, …), as `summary.json`
+/// writes it under `outcome.failure.kind`.
+pub fn failure_tag(kind: &FailureKind) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v["kind"].as_str().map(String::from))
+        .unwrap_or_default()
+}
+
 /// Writes `summary` as pretty JSON to `path`.
 pub fn write_summary(path: &Path, summary: &Summary<'_>) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;

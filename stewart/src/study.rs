@@ -1,4 +1,4 @@
-//! The stability study of the controller (SCENE.md, Controller: "which combinations are stable at
+//! The stability study of the controller (docs/plant.md, Controller: "which combinations are stable at
 //! T = 0.1 s, and from which period each becomes stable"): the scene's `wind` run for every
 //! reference (`extrapolate`, `hold`) × servo (`continuous`, `sampled`) and sampling period of
 //! [`PERIODS`], and the effect of measurement noise at the default combination.
@@ -14,6 +14,7 @@ use model_spec::settings::{IdealMode, Run, Servo};
 use model_spec::{BodyRef, Scene};
 use plotters::prelude::*;
 
+use crate::conditions::Conditions;
 use crate::plot_style::{legend_background, line_color, PlotError, LEGEND_BORDER};
 use serde::Serialize;
 
@@ -71,6 +72,12 @@ pub struct Study {
     pub scene: String,
     /// Run varied.
     pub run: String,
+    /// Its end time, s.
+    pub t_end: f64,
+    /// Its controller's lag, s (capped at each case's period).
+    pub lag: f64,
+    /// Its own combination, `reference/servo`.
+    pub own_combination: String,
     /// Every (reference, servo, period) case, without noise.
     pub cases: Vec<Case>,
     /// Per combination `reference/servo`: the largest period of [`PERIODS`] up to which every
@@ -80,6 +87,8 @@ pub struct Study {
     pub noise: Vec<Case>,
     /// The bound on the platform deviation, m.
     pub deviation_bound: f64,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
 }
 
 /// RMS sums and the deviation bound, sample by sample.
@@ -223,6 +232,7 @@ pub fn run_study(
     run: &Run,
     mut progress: impl FnMut(&Case),
 ) -> Result<Study, ExperimentError> {
+    let conditions = Conditions::start();
     let combinations = [
         (IdealMode::Extrapolate, Servo::Continuous),
         (IdealMode::Extrapolate, Servo::Sampled),
@@ -261,13 +271,20 @@ pub fn run_study(
             noise.push(case);
         }
     }
+    let own = run.controller.as_ref().map_or(String::new(), |c| {
+        format!("{}/{}", name_of_ideal(c.ideal), name_of_servo(c.servo))
+    });
     Ok(Study {
         scene: scene.name.clone(),
         run: run.name.clone(),
+        t_end: run.t_end,
+        lag: run.controller.as_ref().map_or(0.0, |c| c.lag),
+        own_combination: own,
         cases,
         largest_stable_period: largest,
         noise,
         deviation_bound: DEVIATION_BOUND,
+        conditions: conditions.finish(),
     })
 }
 
@@ -284,11 +301,16 @@ impl Study {
     /// The study as markdown: the stability table, the largest stable periods, the noise table.
     pub fn markdown(&self) -> String {
         let mut out = format!(
-            "# Stability study: {} / {}\n\nEach cell: the 200 s run bounded (no solver failure, \
+            "# Stability study: {} / {}\n\nEach cell: the {} s run bounded (no solver failure, \
              legs within the stroke, platform within {} m of its ideal position) with the \
              platform's RMS deviation X / Y / Z in mm, or the time it diverged. Dopri5 at \
-             tolerance {TOLERANCE:e}; lag min(0.02 s, T).\n\n| reference / servo |",
-            self.scene, self.run, self.deviation_bound
+             tolerance {TOLERANCE:e}; lag min({} s, T). {}\n\n| reference / servo |",
+            self.scene,
+            self.run,
+            self.t_end,
+            self.deviation_bound,
+            self.lag,
+            self.conditions.sentence()
         );
         for p in PERIODS {
             out += &format!(" T = {p} s |");
@@ -349,6 +371,88 @@ impl Study {
             }
         }
         out += "\n";
+        out
+    }
+
+    /// The summary the README embeds (`study-summary.md`): per combination the largest stable
+    /// period and the first unstable one with the time it diverged, the range of the bounded
+    /// cases' platform RMS, and the noise cases.
+    pub fn summary(&self) -> String {
+        let periods: Vec<String> = PERIODS.iter().map(|p| p.to_string()).collect();
+        let mut out = format!(
+            "`{}` run `{}` ({} s) for every reference × servo at the periods T = {} s, stopped as \
+             soon as a leg leaves its stroke, the solver fails or the platform strays {} m from its \
+             ideal position (Dopri5 at tolerance {TOLERANCE:e}, lag min({} s, T)). {}\n\n\
+             | reference / servo | largest stable T (s) | first unstable T (s), diverged at |\n\
+             |---|---|---|\n",
+            self.scene,
+            self.run,
+            self.t_end,
+            periods.join(", "),
+            self.deviation_bound,
+            self.lag,
+            self.conditions.sentence()
+        );
+        for (combination, largest) in &self.largest_stable_period {
+            let first_unstable = self
+                .cases
+                .iter()
+                .filter(|c| &format!("{}/{}", c.ideal, c.servo) == combination)
+                .find(|c| !c.bounded);
+            out += &format!(
+                "| {}{} | {} | {} |\n",
+                combination.replace('/', " / "),
+                if *combination == self.own_combination {
+                    " (the run's own)"
+                } else {
+                    ""
+                },
+                largest.map_or("none".to_string(), |p| p.to_string()),
+                first_unstable.map_or("none".to_string(), |c| format!(
+                    "{} ({:.1} s)",
+                    c.period, c.t_final
+                ))
+            );
+        }
+        let bounded: Vec<&Case> = self.cases.iter().filter(|c| c.bounded).collect();
+        if !bounded.is_empty() {
+            let range = |a: usize| {
+                let values = bounded.iter().map(|c| c.platform_rms[a] * 1e3);
+                let lo = values.clone().fold(f64::INFINITY, f64::min);
+                let hi = values.fold(f64::NEG_INFINITY, f64::max);
+                format!("{lo:.3}–{hi:.3}")
+            };
+            out += &format!(
+                "\nThe {} bounded cases keep the platform's RMS deviation at X {} mm, Y {} mm, \
+                 Z {} mm.\n",
+                bounded.len(),
+                range(0),
+                range(1),
+                range(2)
+            );
+        }
+        out += "\nMeasurement noise on the base pose (extrapolate / continuous):\n\n\
+                | T (s) | noise σ (mm) | platform RMS X / Y / Z (mm), or when it diverged |\n\
+                |---|---|---|\n";
+        let noise_free = self
+            .cases
+            .iter()
+            .filter(|c| c.ideal == "extrapolate" && c.servo == "continuous")
+            .filter(|c| NOISE_PERIODS.contains(&c.period));
+        let mut rows: Vec<&Case> = noise_free.chain(&self.noise).collect();
+        rows.sort_by(|a, b| {
+            b.period
+                .total_cmp(&a.period)
+                .then(a.noise.total_cmp(&b.noise))
+        });
+        for case in rows {
+            out += &format!(
+                "| {} | {} | {} |\n",
+                case.period,
+                case.noise * 1e3,
+                cell(case)
+            );
+        }
         out
     }
 
@@ -425,5 +529,104 @@ impl Study {
             .draw()
             .map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A case of `combination` at `period`: bounded with the platform RMS `rms` mm, or diverged
+    /// at `t` s.
+    fn case(ideal: &str, servo: &str, period: f64, noise: f64, diverged_at: Option<f64>) -> Case {
+        let rms = [0.023 + period * 1e-3, 0.022, 0.001 + noise];
+        Case {
+            ideal: ideal.to_string(),
+            servo: servo.to_string(),
+            period,
+            lag: 0.02_f64.min(period),
+            noise,
+            bounded: diverged_at.is_none(),
+            failure: diverged_at.map(|t| format!("leg3 left the stroke at t = {t} s")),
+            t_final: diverged_at.unwrap_or(200.0),
+            platform_rms: rms,
+            base_rms: [0.2; 3],
+            max_platform_deviation: 0.05,
+            wall_s: 1.0,
+        }
+    }
+
+    /// extrapolate/continuous bounded up to 0.08 s and diverging at 0.1 s; hold/continuous
+    /// bounded at 0.01 s, diverging at 0.02 s and bounded again at 0.05 s (the largest stable
+    /// period is the last of an unbroken run from the shortest); sampled diverging at once.
+    fn study() -> Study {
+        let mut cases = Vec::new();
+        for p in PERIODS {
+            cases.push(case(
+                "extrapolate",
+                "continuous",
+                p,
+                0.0,
+                (p > 0.09).then_some(57.0),
+            ));
+            cases.push(case(
+                "hold",
+                "continuous",
+                p,
+                0.0,
+                (p == 0.02 || p > 0.06).then_some(54.0),
+            ));
+            cases.push(case("extrapolate", "sampled", p, 0.0, Some(1.4)));
+        }
+        Study {
+            scene: "fast-cabin".to_string(),
+            run: "wind".to_string(),
+            t_end: 200.0,
+            lag: 0.02,
+            own_combination: "extrapolate/continuous".to_string(),
+            cases,
+            largest_stable_period: vec![
+                ("extrapolate/continuous".to_string(), Some(0.08)),
+                ("hold/continuous".to_string(), Some(0.01)),
+                ("extrapolate/sampled".to_string(), None),
+            ],
+            noise: vec![
+                case("extrapolate", "continuous", 0.02, 0.001, None),
+                case("extrapolate", "continuous", 0.1, 0.003, Some(63.0)),
+            ],
+            deviation_bound: DEVIATION_BOUND,
+            conditions: Conditions::start().finish(),
+        }
+    }
+
+    #[test]
+    fn the_summary_gives_each_combinations_stable_and_first_unstable_period() {
+        let text = study().summary();
+        let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ")).collect();
+        assert_eq!(
+            rows[1],
+            "| extrapolate / continuous (the run's own) | 0.08 | 0.1 (57.0 s) |"
+        );
+        assert_eq!(rows[2], "| hold / continuous | 0.01 | 0.02 (54.0 s) |");
+        assert_eq!(rows[3], "| extrapolate / sampled | none | 0.01 (1.4 s) |");
+        // the bounded cases' platform RMS: X from the shortest to the longest bounded period
+        assert!(
+            text.contains(
+                "The 6 bounded cases keep the platform's RMS deviation at X 23.010–23.080 mm"
+            ),
+            "{text}"
+        );
+        // the noise table: the noise-free cases beside the noisy ones, longest period first
+        let noise: Vec<&str> = rows.iter().skip(5).copied().collect();
+        assert_eq!(
+            noise,
+            [
+                "| 0.1 | 0 | diverged at 57.0 s |",
+                "| 0.1 | 3 | diverged at 63.0 s |",
+                "| 0.02 | 0 | 23.02 / 22.00 / 1.000 |",
+                "| 0.02 | 1 | 23.02 / 22.00 / 2.000 |",
+            ],
+            "{text}"
+        );
     }
 }

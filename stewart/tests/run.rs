@@ -65,7 +65,7 @@ fn run_writes_the_trajectory_and_the_summary() {
     // samples every 0.02 s from 0 to 0.2 s
     assert_eq!(rows.len(), 11);
     assert!((rows[10][0] - 0.2).abs() < 1e-12);
-    // held: the legs keep their nominal length (SCENE.md: 7.8085 m) and the static force
+    // held: the legs keep their nominal length (docs/plant.md: 7.8085 m) and the static force
     let leg1 = header.iter().position(|h| h == "leg1.length").unwrap();
     assert!((rows[10][leg1] - 7.8085).abs() < 1e-3, "{}", rows[10][leg1]);
     let summary: serde_json::Value =

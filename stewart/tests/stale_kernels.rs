@@ -120,11 +120,14 @@ fn precision_notes_stale_kernels_and_leaves_the_generated_ladder_out() {
 #[test]
 fn bench_notes_stale_kernels_and_times_the_reference_alone() {
     let path = moved_joint_point("stale-bench");
+    let out = path.with_file_name("bench");
     let output = stewart(&[
         "bench",
         path.to_str().expect("utf-8 path"),
         "--seconds",
         "0.05",
+        "--out",
+        out.to_str().expect("utf-8 path"),
         "--json",
     ]);
     assert_stale_note(&output);
@@ -135,4 +138,9 @@ fn bench_notes_stale_kernels_and_times_the_reference_alone() {
         assert!(k["generated_ns"].is_null() && k["flops"].is_null(), "{k}");
         assert!(k["reference_ns"].as_f64().expect("number") > 0.0, "{k}");
     }
+    let markdown = std::fs::read_to_string(out.join("bench.md")).expect("bench.md written");
+    assert!(
+        markdown.contains("Without generated kernels the targets cannot be judged"),
+        "{markdown}"
+    );
 }

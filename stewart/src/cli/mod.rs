@@ -161,6 +161,22 @@ pub(crate) fn print_text(text: &str) -> Result<(), CliError> {
     }
 }
 
+/// The long `--help` text of the tool (named `stewart`) and of each subcommand, as
+/// `(name, text)`: what the tests read to keep measured numbers out of them.
+pub fn help_texts() -> Vec<(String, String)> {
+    use clap::CommandFactory as _;
+    let mut tool = Cli::command();
+    tool.build();
+    let mut texts = vec![("stewart".to_string(), tool.render_long_help().to_string())];
+    for sub in tool.get_subcommands_mut() {
+        texts.push((
+            sub.get_name().to_string(),
+            sub.render_long_help().to_string(),
+        ));
+    }
+    texts
+}
+
 /// Runs the tool with the process arguments; the binary's whole `main`.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();

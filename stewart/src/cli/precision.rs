@@ -1,5 +1,6 @@
 //! `stewart precision SCENE`: work–precision data (error against median wall time per integrator,
-//! tolerance and model) into `precision.csv`, `precision.md`, `precision.svg` and
+//! tolerance and model) into `precision.csv`, `precision.md` (the whole ladder),
+//! `precision-summary.md` (the cheapest setting per method at a given error), `precision.svg` and
 //! `precision.json` in the output directory (default `out/<scene>/precision/`).
 
 use std::path::PathBuf;
@@ -19,7 +20,7 @@ pub struct Args {
     /// `default`, else the first listed; fast-cabin's is `wind`).
     #[arg(long)]
     run: Option<String>,
-    /// Kick the base at the start (0.2 m/s along x, 0.02 rad/s about y), for a run in which
+    /// Kick the base at the start (a small velocity along x and about y), for a run in which
     /// nothing moves (e.g. `held`).
     #[arg(long)]
     kick: bool,
@@ -101,6 +102,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     };
     write("precision.csv", &report.csv())?;
     write("precision.md", &report.markdown())?;
+    write("precision-summary.md", &report.summary())?;
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     write("precision.json", &json)?;
     let panel = |rotation: bool| LogPanel {
@@ -128,7 +130,8 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     } else {
         println!("{}", report.markdown());
         println!(
-            "wrote precision.csv, precision.md, precision.json, precision.svg in {}",
+            "wrote precision.csv, precision.md, precision-summary.md, precision.json, precision.svg \
+             in {}",
             dir.display()
         );
     }

@@ -3,7 +3,8 @@
 //! `out/<scene>/<run>/`). Without `--run` or `--all`, the runs marked `default` (for fast-cabin
 //! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
 //! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
-//! non-zero only for bad input.
+//! non-zero only for bad input. With `--summary FILE`, the overview of all the runs
+//! ([`crate::report::runs_summary`]) goes to that file too.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -15,8 +16,11 @@ use model_spec::settings::Run;
 use model_spec::Scene;
 
 use super::{choose_model, load_scene, model_arg, CliError};
+use crate::conditions::Conditions;
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
-use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
+use crate::report::{
+    self, analyse_divergence, runs_summary, ReportOptions, RunLine, Verdict, AXES,
+};
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::model_choice::{ModelKind, SceneModels};
@@ -27,9 +31,10 @@ use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSet
 pub struct Args {
     /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
     scene: String,
-    /// Which of the scene's runs (default: those marked `default`, else the first one listed).
-    #[arg(long, conflicts_with = "all")]
-    run: Option<String>,
+    /// Which of the scene's runs, separated by commas (default: those marked `default`, else the
+    /// first one listed).
+    #[arg(long, conflicts_with = "all", value_delimiter = ',')]
+    run: Vec<String>,
     /// All of the scene's runs, one after the other.
     #[arg(long)]
     all: bool,
@@ -63,6 +68,10 @@ pub struct Args {
     /// Output directory (default out/<scene>/<run>/; with several runs, DIR/<run>/).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write the overview of the runs (outcome and cost of each, the RMS table of the wind
+    /// runs, the divergence analyses) as markdown to this file, e.g. under docs/evidence/.
+    #[arg(long)]
+    summary: Option<PathBuf>,
     /// No progress bar and no summary table.
     #[arg(long)]
     quiet: bool,
@@ -96,21 +105,25 @@ fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliErr
     if args.all {
         return Ok(runs.iter().collect());
     }
-    match &args.run {
-        Some(name) => Ok(vec![scene.run(name)?]),
-        None => Ok(scene.default_runs()),
+    if args.run.is_empty() {
+        return Ok(scene.default_runs());
     }
+    Ok(args
+        .run
+        .iter()
+        .map(|name| scene.run(name))
+        .collect::<Result<_, _>>()?)
 }
 
-/// What one run gave, for the closing table.
+/// What one run gave: for the closing table, and for the overview.
 struct RunOutcome {
-    name: String,
-    report: Option<RunReport>,
     verdict: String,
+    line: RunLine,
 }
 
 /// Runs `stewart run`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let conditions = Conditions::start();
     let scene = load_scene(&args.scene)?;
     let runs = select_runs(&scene, args)?;
     let settings = settings_of(args)?;
@@ -127,7 +140,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     if several && !args.quiet {
         println!("\nsummary (RMS over the whole run; platform, and the reduction base/platform):");
         for o in &outcomes {
-            match &o.report {
+            match &o.line.report {
                 Some(r) => {
                     let cells: Vec<String> = (0..6)
                         .map(|i| {
@@ -136,10 +149,27 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                             format!("{} {:.3e} ({red})", AXES[i], r.rms.platform[i])
                         })
                         .collect();
-                    println!("  {:<14} {}  {}", o.name, cells.join(", "), o.verdict);
+                    println!("  {:<14} {}  {}", o.line.run, cells.join(", "), o.verdict);
                 }
-                None => println!("  {:<14} {}", o.name, o.verdict),
+                None => println!("  {:<14} {}", o.line.run, o.verdict),
             }
+        }
+    }
+    if let Some(path) = &args.summary {
+        let lines: Vec<RunLine> = outcomes.into_iter().map(|o| o.line).collect();
+        let text = runs_summary(&scene.name, &settings, &lines, &conditions.finish());
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| CliError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        std::fs::write(path, text).map_err(|source| CliError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        if !args.quiet {
+            println!("wrote {}", path.display());
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -263,6 +293,15 @@ fn run_one(
         Ok(done) => (Outcome::Completed, &done.diagnostics),
         Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
     };
+    let mut line = RunLine {
+        run: run.name.clone(),
+        model: model_name.to_string(),
+        period: run.controller.as_ref().map(|c| c.period),
+        outcome: outcome.clone(),
+        diagnostics: diagnostics.clone(),
+        report: None,
+        growth: None,
+    };
     let summary = Summary {
         outcome: outcome.clone(),
         diagnostics,
@@ -309,11 +348,7 @@ fn run_one(
             // a run that stopped at once has too little to report on: say so and go on
             let verdict = format!("no report: {e}; outcome {}", outcome.describe());
             eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
-            return Ok(RunOutcome {
-                name: run.name.clone(),
-                report: None,
-                verdict,
-            });
+            return Ok(RunOutcome { verdict, line });
         }
     };
     let mut verdict = match &report.verdict {
@@ -322,11 +357,11 @@ fn run_one(
     };
     if let Verdict::Diverged { t, .. } = &report.verdict {
         let trajectory = report::Trajectory::load(&csv_path)?;
-        let period = run.controller.as_ref().map(|c| c.period);
-        if let Some(growth) = analyse_divergence(&trajectory, &options, *t, period) {
+        if let Some(growth) = analyse_divergence(&trajectory, &options, *t, line.period) {
             let text = growth.describe();
             verdict = format!("{verdict}; {text}");
             append_divergence(dir, &text).map_err(io(&dir.join(report::REPORT_FILE)))?;
+            line.growth = Some(text);
         }
     }
     if matches!(report.verdict, Verdict::Diverged { .. }) {
@@ -342,11 +377,8 @@ fn run_one(
             report.plots.len()
         );
     }
-    Ok(RunOutcome {
-        name: run.name.clone(),
-        report: Some(report),
-        verdict,
-    })
+    line.report = Some(report);
+    Ok(RunOutcome { verdict, line })
 }
 
 /// Appends the divergence analysis to the run's report.md.

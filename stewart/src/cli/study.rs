@@ -1,6 +1,6 @@
 //! `stewart study SCENE`: the controller's stability study ([`crate::study`]) on the scene's `wind`
-//! run; writes `study.md`, `study.svg` and `study.json` to the output directory (default
-//! `out/<scene>/study/`) and prints the markdown (or, with `--json`, the JSON).
+//! run; writes `study.md`, `study-summary.md`, `study.svg` and `study.json` to the output
+//! directory (default `out/<scene>/study/`) and prints the markdown (or, with `--json`, the JSON).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -63,6 +63,8 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
     let markdown = study.markdown();
     std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
+    let summary = dir.join("study-summary.md");
+    std::fs::write(&summary, study.summary()).map_err(io(summary.clone()))?;
     let json = serde_json::to_string_pretty(&study).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("study.json"), json + "\n").map_err(io(dir.join("study.json")))?;
     study.plot(&dir.join("study.svg"))?;
@@ -70,7 +72,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         print_json(&study)?;
     } else {
         println!("{markdown}");
-        println!("wrote {}/study.md, study.svg, study.json", dir.display());
+        println!(
+            "wrote {}/study.md, study-summary.md, study.svg, study.json",
+            dir.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }

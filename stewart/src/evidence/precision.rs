@@ -17,6 +17,7 @@ use serde::Serialize;
 use super::{
     median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseError, PoseRecorder,
 };
+use crate::conditions::Conditions;
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::{Method, StepSettings};
 use runtime::model_choice::{ModelKind, SceneModels};
@@ -25,6 +26,10 @@ use runtime::Model;
 
 /// Largest step of the adaptive methods in the work–precision runs, s.
 pub const MAX_STEP: f64 = 1.0;
+
+/// The position error the summary compares the methods at, m: per method the cheapest setting
+/// whose error is at most this ([`PrecisionReport::summary`]).
+pub const SUMMARY_ERROR: f64 = 2e-8;
 
 /// One integrator setting: a tolerance of an adaptive method or a step of RK4.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -209,6 +214,8 @@ pub struct PrecisionReport {
     pub tight: TightSolution,
     /// The points, generated model first.
     pub points: Vec<PrecisionPoint>,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
 }
 
 /// A model's ladder: kind, the model when available, settings, end time (s), repeats.
@@ -280,6 +287,7 @@ pub fn measure(
                 .into(),
         ));
     }
+    let conditions = Conditions::start();
     let t_ref = options.t_end.max(options.reference_model_t_end);
     let (best, best_kind) = models.fastest();
     let solve = |setting: &Setting| -> Result<Outcome, EvidenceError> {
@@ -377,6 +385,7 @@ pub fn measure(
             agreement,
         },
         points,
+        conditions: conditions.finish(),
     })
 }
 
@@ -417,7 +426,7 @@ impl PrecisionReport {
              the bodies {} of the position error (m) and of the rotation angle (rad), against a \
              reference solution by {} at {} on the {} model ({} steps, {:.2} s), confirmed by {} at \
              {}: agreement {:.1e} m, {:.1e} rad. Generated model to t = {} s ({} runs per setting, \
-             median wall time); reference model to t = {} s ({} run per setting).\n\n",
+             median wall time); reference model to t = {} s ({} run per setting). {}\n\n",
             self.scene,
             o.run,
             if o.kick { " with the base kicked" } else { "" },
@@ -436,6 +445,7 @@ impl PrecisionReport {
             o.repeats,
             o.reference_model_t_end,
             o.reference_model_repeats,
+            self.conditions.sentence(),
         );
         out.push_str(
             "| model | method | setting | t_end (s) | wall (s) | steps | evaluations | position error (m) | rotation error (rad) |\n\
@@ -463,6 +473,86 @@ impl PrecisionReport {
         out
     }
 
+    /// The summary the README embeds (`precision-summary.md`): per method, the cheapest setting
+    /// of the generated model's ladder whose position error is at most [`SUMMARY_ERROR`], with
+    /// its cost per evaluation, beside the tight solution; and the cost per evaluation of each
+    /// model in a run (median over its completed points).
+    pub fn summary(&self) -> String {
+        let r = &self.tight;
+        let generated: Vec<&PrecisionPoint> = self
+            .points
+            .iter()
+            .filter(|p| p.model == ModelKind::Generated && p.error.is_some())
+            .collect();
+        let mut out = format!(
+            "`{}` run `{}`, generated model to t = {} s: per method the cheapest setting of the \
+             ladder whose position error is at most {SUMMARY_ERROR:e} m, against a tight solution \
+             by {} at {} ({} steps, {:.2} s) that {} at {} confirms to {:.1e} m and {:.1e} rad. {}\n\n\
+             | method | setting | wall (s) | steps | evaluations | µs per evaluation | position error (m) | rotation error (rad) |\n\
+             |---|---|---|---|---|---|---|---|\n",
+            self.scene,
+            self.options.run,
+            self.options.t_end,
+            r.setting.method.name(),
+            r.setting.label(),
+            r.steps,
+            r.wall_s,
+            r.confirmation.method.name(),
+            r.confirmation.label(),
+            r.agreement.position,
+            r.agreement.rotation,
+            self.conditions.sentence()
+        );
+        for method in Method::ALL {
+            let cheapest = generated
+                .iter()
+                .filter(|p| p.method == method.name())
+                .filter(|p| p.error.is_some_and(|e| e.position <= SUMMARY_ERROR))
+                .min_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+            match cheapest {
+                Some(p) => {
+                    let e = p.error.expect("filtered");
+                    out += &format!(
+                        "| {} | {} | {:.3} | {} | {} | {:.1} | {:.1e} | {:.1e} |\n",
+                        p.method,
+                        p.setting.label(),
+                        p.wall_s,
+                        p.steps,
+                        p.rhs_evaluations,
+                        per_evaluation_us(p),
+                        e.position,
+                        e.rotation
+                    )
+                }
+                None => {
+                    out += &format!(
+                        "| {} | none of the ladder reaches it | | | | | | |\n",
+                        method.name()
+                    )
+                }
+            }
+        }
+        let cost = |kind: ModelKind| {
+            let costs: Vec<f64> = self
+                .points
+                .iter()
+                .filter(|p| p.model == kind && p.error.is_some())
+                .map(per_evaluation_us)
+                .collect();
+            (!costs.is_empty()).then(|| (median(&costs), costs.len()))
+        };
+        for kind in [ModelKind::Generated, ModelKind::Reference] {
+            if let Some((us, n)) = cost(kind) {
+                out += &format!(
+                    "\nIn a run, the {} model costs {us:.1} µs per evaluation of the right-hand side \
+                     (median over its {n} completed points).",
+                    kind.name()
+                );
+            }
+        }
+        out + "\n"
+    }
+
     /// The lines of the work–precision plot: per model and method, `(wall s, error)` of the
     /// completed runs, for the position (`rotation = false`) or rotation error.
     pub fn lines(&self, rotation: bool) -> Vec<(String, Vec<(f64, f64)>)> {
@@ -478,6 +568,11 @@ impl PrecisionReport {
         }
         lines
     }
+}
+
+/// Wall time per right-hand-side evaluation of a point, µs.
+fn per_evaluation_us(p: &PrecisionPoint) -> f64 {
+    p.wall_s / p.rhs_evaluations.max(1) as f64 * 1e6
 }
 
 #[cfg(test)]
@@ -518,5 +613,23 @@ mod tests {
         assert!(report.tight.agreement.position < 1e-3 * errors[0]);
         assert!(report.points.iter().all(|p| p.error.unwrap().samples == 5));
         assert!(report.csv().lines().count() == 4);
+        // the summary picks DOPRI5's cheapest setting below its error, and leaves out no method
+        let summary = report.summary();
+        let rows: Vec<&str> = summary.lines().filter(|l| l.starts_with("| ")).collect();
+        assert_eq!(rows.len(), 5, "{summary}");
+        let cheapest = report
+            .points
+            .iter()
+            .filter(|p| p.error.unwrap().position <= SUMMARY_ERROR)
+            .min_by(|a, b| a.wall_s.total_cmp(&b.wall_s))
+            .map(|p| p.setting.label());
+        match cheapest {
+            Some(label) => assert!(
+                rows[2].starts_with(&format!("| dopri5 | {label} |")),
+                "{summary}"
+            ),
+            None => assert!(rows[2].contains("none of the ladder"), "{summary}"),
+        }
+        assert!(rows[1].contains("rk4 | none of the ladder"), "{summary}");
     }
 }

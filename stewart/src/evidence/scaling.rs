@@ -23,6 +23,7 @@ use serde::Serialize;
 
 use super::{fit_exponent, EvidenceError};
 use crate::bench::time_per_call;
+use crate::conditions::Conditions;
 use runtime::model_choice::SceneModels;
 use runtime::{Layout, Model};
 
@@ -279,6 +280,8 @@ pub struct ScalingReport {
     pub not_compiled: Vec<String>,
     /// The command that compiles them in.
     pub compile_command: &'static str,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
 }
 
 /// Growth exponents against the stage count.
@@ -310,6 +313,7 @@ fn evaluation_ns(model: &dyn Model, q: &[f64], budget: Duration) -> f64 {
 
 /// Measures [`STAGES`] with about `budget` of timing per model and stage count.
 pub fn measure(budget: Duration) -> Result<ScalingReport, EvidenceError> {
+    let conditions = Conditions::start();
     let mut rows = Vec::new();
     let mut not_compiled = Vec::new();
     for stages in STAGES {
@@ -360,21 +364,25 @@ pub fn measure(budget: Duration) -> Result<ScalingReport, EvidenceError> {
         exponents,
         not_compiled,
         compile_command: COMPILE_COMMAND,
+        conditions: conditions.finish(),
     })
 }
 
 impl ScalingReport {
-    /// The markdown table with the exponents below it.
+    /// The markdown table with the exponents below it and the conditions.
     pub fn markdown(&self) -> String {
-        let mut out = String::from(
-            "| stages | bodies | coordinates | constraints | flops (evaluation) | flops (all kernels) | generated (µs) | reference (µs) | speedup |\n\
-             |---|---|---|---|---|---|---|---|---|\n",
+        let mut out = format!(
+            "Time per full evaluation \"state → q̈, λ\" (applied forces and the solve of Eq. 3), \
+             median of batches. {}\n\n\
+             | stages | bodies | coordinates | constraints | flops (evaluation) | flops (all kernels) | generated (µs) | generated (ns per flop) | reference (µs) | speedup |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
+            self.conditions.sentence()
         );
         let opt = |v: Option<String>| v.unwrap_or_else(|| "not compiled".to_string());
         for r in &self.rows {
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} |",
                 r.stages,
                 r.bodies,
                 r.coordinates,
@@ -382,6 +390,10 @@ impl ScalingReport {
                 opt(r.evaluation_flops.map(|f| f.to_string())),
                 opt(r.total_flops.map(|f| f.to_string())),
                 opt(r.generated_ns.map(|ns| format!("{:.1}", ns / 1e3))),
+                opt(r
+                    .generated_ns
+                    .zip(r.evaluation_flops)
+                    .map(|(ns, flops)| format!("{:.2}", ns / flops as f64))),
                 r.reference_ns / 1e3,
                 opt(r
                     .generated_ns

@@ -25,7 +25,11 @@ pub struct Growth {
 }
 
 impl Growth {
-    /// One paragraph: when, the mode (frequency, legs, axes) and the likely cause.
+    /// One paragraph of what was measured on this run's trajectory: when it diverged, the
+    /// oscillation (frequency, the leg that grew most), the platform components that grew and,
+    /// with a controller, the frequency against its sampling (cycles per period, the Nyquist
+    /// frequency). It states no cause: which mode of the mechanism this is, is a question for a
+    /// linear analysis of the scene, not for the trajectory.
     pub fn describe(&self) -> String {
         let mut text = format!(
             "Diverged at t = {:.2} s. In the {:.1} s before ({:.1}–{:.1} s)",
@@ -54,27 +58,12 @@ impl Growth {
             );
         }
         if let (Some(f), Some(period)) = (self.frequency_hz, self.period) {
-            let nyquist = 0.5 / period;
-            if f > 0.2 * nyquist {
-                text += &format!(
-                    " The oscillation is fast against the controller's sampling ({:.2} cycles per \
-                     period T = {period} s; the Nyquist frequency is {nyquist:.1} Hz) and far above \
-                     the cabin's 0.2 Hz modes: a sampled-data instability of the PD loop at this \
-                     period (the gains Kp, Kv are too high for T; a shorter T or the continuous \
-                     servo with the extrapolated reference holds).",
-                    f * period
-                );
-            } else {
-                text += &format!(
-                    " The oscillation is slow against the sampling ({:.2} cycles per period T = \
-                     {period} s) but above the cabin's modes (0.18–0.53 Hz): a mode of the coupled \
-                     cabin–platform loop made unstable by the delay of the sampled prediction (the \
-                     difference formulas of Eqs. (21)–(22) and the extrapolation of Eq. (16) over \
-                     T + lag lag the base by about a period), which the leg forces feed back into \
-                     the base; a shorter period removes it.",
-                    f * period
-                );
-            }
+            text += &format!(
+                " Against the controller's sampling: {:.2} cycles per period T = {period} s (the \
+                 Nyquist frequency is {:.1} Hz).",
+                f * period,
+                0.5 / period
+            );
         }
         text
     }

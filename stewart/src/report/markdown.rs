@@ -12,7 +12,7 @@ use super::stats::{Extremes, RmsTable, Verdict, AXES, AXIS_UNITS};
 use super::{RunReport, PAPER_REDUCTION, PAPER_TABLE_1};
 
 /// `value` to `digits` significant digits (scientific below 1e-4 and from 1e6).
-fn sig(value: f64, digits: usize) -> String {
+pub(super) fn sig(value: f64, digits: usize) -> String {
     if value == 0.0 {
         return "0".to_string();
     }
@@ -30,7 +30,8 @@ fn seconds(t: f64) -> String {
     text.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
-fn factor(value: Option<f64>) -> String {
+/// A reduction factor to 3 significant digits, `–` where there is none.
+pub(super) fn factor(value: Option<f64>) -> String {
     value.map_or_else(|| "–".to_string(), |v| sig(v, 3))
 }
 
@@ -151,7 +152,7 @@ fn legs_section(out: &mut String, e: &Extremes) {
     if e.excursions.is_empty() {
         let _ = writeln!(
             out,
-            "Every leg stayed inside the stroke {short}–{long} m.\n"
+            "At every output sample every leg was inside the stroke {short}–{long} m.\n"
         );
     } else {
         let _ = writeln!(out, "**Stroke excursions** (outside {short}–{long} m):\n");
@@ -270,12 +271,12 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
         }
     }
     let window = report.reduction_after.as_ref().unwrap_or(&report.reduction);
-    // θz is left out: the base hardly turns about Z (the paper's own factor there is 0.67)
+    // θz is left out: the paper's own factor there is 0.67
     let smallest = window[..5].iter().flatten().copied().reduce(f64::min);
     let _ = writeln!(
         out,
         "Smallest reduction over X, Y, Z, θx, θy ({}): {}; the paper: \"reduced more than {} times\" \
-         (θz left out: the base hardly turns about Z, and the paper's own θz factor is 0.67).\n",
+         (θz left out, as the paper's own θz factor is 0.67).\n",
         if report.reduction_after.is_some() {
             format!("t ≥ {} s", seconds(report.after))
         } else {
@@ -289,10 +290,7 @@ pub fn report_markdown(report: &RunReport, summary: Option<&Value>) -> String {
         legs_section(&mut out, e);
     }
     if let Some(w) = &report.wind {
-        let _ = writeln!(
-            out,
-            "## Wind on the base (SCENE.md: mean 15 000 N, σ 1 000 N per component)\n"
-        );
+        let _ = writeln!(out, "## Wind on the base (trajectory.csv)\n");
         let _ = writeln!(out, "| component | mean (N) | σ (N) |\n|---|---:|---:|");
         for (i, axis) in ["X", "Y", "Z"].iter().enumerate() {
             let _ = writeln!(

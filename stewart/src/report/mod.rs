@@ -1,4 +1,4 @@
-//! The report of a run (SCENE.md, Runs; the seed paper's Section 5): from a run's `trajectory.csv`
+//! The report of a run (docs/plant.md, Runs; the seed paper's Section 5): from a run's `trajectory.csv`
 //! (and `summary.json` when present) the RMS deviations of the base and the platform in the layout
 //! of the paper's Table 1, the reduction factors, the leg extremes against the stroke 7.1–8.6 m,
 //! the elongation 1.5 m and the sliding velocity 1 m/s, a verdict, SVG plots of the paper's
@@ -10,6 +10,7 @@
 mod divergence;
 mod markdown;
 mod plots;
+mod runs;
 mod stats;
 mod trajectory;
 
@@ -24,13 +25,14 @@ use crate::plot_style::PlotError;
 
 pub use divergence::{analyse_divergence, Growth};
 pub use markdown::{console_table, report_markdown};
+pub use runs::{runs_summary, RunLine};
 pub use stats::{
     deviations, extremes, rms, wind_stats, Extreme, Extremes, IdealPose, LegExtremes, LegLimits,
     RmsTable, StrokeExcursion, Verdict, WindStats, AXES, AXIS_UNITS,
 };
 pub use trajectory::{BodyPose, Trajectory};
 
-/// The seed paper's Table 1 (SCENE.md's reading): RMS deviations under wind with PD control.
+/// The seed paper's Table 1 (docs/plant.md's reading): RMS deviations under wind with PD control.
 pub const PAPER_TABLE_1: RmsTable = RmsTable {
     base: [0.094, 0.122, 0.279, 1.68, 1.32, 0.004],
     platform: [0.0064, 0.0067, 0.0035, 0.09, 0.08, 0.006],
@@ -39,7 +41,7 @@ pub const PAPER_TABLE_1: RmsTable = RmsTable {
 /// The paper's claim: "the amplitude of the vibration could be reduced more than 15 times".
 pub const PAPER_REDUCTION: f64 = 15.0;
 
-/// What the report measures against; [`Default`] gives the fast-cabin values of SCENE.md.
+/// What the report measures against; [`Default`] gives the fast-cabin values of docs/plant.md.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportOptions {
     /// Name of the moving base in the trajectory's columns; `None`: the base is the ground (it
@@ -50,7 +52,7 @@ pub struct ReportOptions {
     /// Start of the "after start-up" window of `rms_after`, s. Default 50 s (after the wind's
     /// start-up). Samples with `t ≥ after − 1e-9 s` count.
     pub after: f64,
-    /// Step of the platform's ideal position from its initial one, world frame, m (SCENE.md's
+    /// Step of the platform's ideal position from its initial one, world frame, m (docs/plant.md's
     /// `step-x`: `[0.5, 0, 0]`); its ideal orientation stays the initial one. `None` (default): the
     /// ideal pose is the initial pose. A step makes the run a step run: the report then plots step
     /// responses (Figs. 12–14) instead of Fig. 9.

@@ -1,4 +1,4 @@
-//! The numbers of a run's report (SCENE.md, Runs): RMS deviations of the base and the platform from
+//! The numbers of a run's report (docs/plant.md, Runs): RMS deviations of the base and the platform from
 //! their ideal poses, reduction factors, leg extremes against the stroke, wind statistics.
 
 use nalgebra::{Rotation3, Vector3};
@@ -280,9 +280,9 @@ pub fn extremes(
 /// Mean and standard deviation of each wind component, N.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WindStats {
-    /// Mean of X, Y, Z, N (SCENE.md: 15 000 each).
+    /// Mean of X, Y, Z, N (docs/plant.md: 15 000 each).
     pub mean: [f64; 3],
-    /// Standard deviation (population) of X, Y, Z, N (SCENE.md: 1 000 each).
+    /// Standard deviation (population) of X, Y, Z, N (docs/plant.md: 1 000 each).
     pub std: [f64; 3],
 }
 

@@ -416,3 +416,74 @@ fn a_summary_with_an_untyped_outcome_is_refused_naming_the_file() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A run whose legs oscillate at 0.7 Hz, leg 2 and the platform's Y with an amplitude that grows
+/// tenfold over the last 5 s: the analysis finds the frequency, the leg and the growing component,
+/// and its paragraph states nothing but what it computed (every number in it is one of the
+/// analysis' own, formatted).
+#[test]
+fn a_divergence_is_described_by_what_its_trajectory_shows() {
+    let (f, t_stop) = (0.7, 30.0);
+    let t: Vec<f64> = (0..=(t_stop / DT).round() as usize)
+        .map(|k| k as f64 * DT)
+        .collect();
+    let amplitude = |t: f64| 0.01 * 10f64.powf(((t - 25.0) / 5.0).max(0.0));
+    let steady = |t: f64, phase: f64| 0.01 * (2.0 * PI * f * t + phase).sin();
+    let growing = |t: f64, phase: f64| amplitude(t) * (2.0 * PI * f * t + phase).sin();
+    let column = |name: &str, value: &dyn Fn(f64) -> f64| {
+        (name.to_string(), t.iter().map(|&s| value(s)).collect())
+    };
+    let mut columns = vec![
+        column("t", &|s| s),
+        column("platform.x", &|_| 0.0),
+        column("platform.y", &|s| growing(s, 0.3)),
+        column("platform.z", &|_| -7.0),
+        column("platform.rx", &|_| 0.0),
+        column("platform.ry", &|_| 0.0),
+        column("platform.rz", &|_| 0.0),
+    ];
+    for leg in 1..=6 {
+        let name = format!("leg{leg}.length");
+        columns.push(match leg {
+            2 => column(&name, &|s| 7.8 + growing(s, 1.0)),
+            _ => column(&name, &|s| 7.8 + steady(s, leg as f64)),
+        });
+    }
+    let trajectory = Trajectory::from_columns("growing", columns).expect("valid");
+    let growth = analyse_divergence(&trajectory, &ReportOptions::default(), t_stop, Some(0.1))
+        .expect("enough samples");
+    assert_eq!(growth.leg.as_deref(), Some("leg2"));
+    let measured = growth.frequency_hz.expect("an oscillation");
+    assert!((measured - f).abs() < 0.05, "{measured} Hz");
+    let axes: Vec<&str> = growth.growing.iter().map(|g| g.0.as_str()).collect();
+    assert_eq!(axes, ["Y"]);
+
+    let mut computed = vec![
+        format!("{:.2}", growth.t),
+        format!("{:.1}", growth.window[1] - growth.window[0]),
+        format!("{:.1}", growth.window[0]),
+        format!("{:.1}", growth.window[1]),
+        format!("{measured:.2}"),
+        format!("{:.2}", measured * 0.1),
+        "0.1".to_string(),
+        format!("{:.1}", 0.5 / 0.1),
+    ];
+    computed.extend(growth.growing.iter().map(|g| format!("{:.1}", g.1)));
+    let text = growth.describe().replace("leg2", "the leg");
+    for number in text
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map(|w| w.trim_matches('.'))
+        .filter(|w| w.chars().any(|c| c.is_ascii_digit()))
+    {
+        assert!(
+            computed.iter().any(|c| c == number),
+            "{number} in {text:?} is none of the analysis' numbers {computed:?}"
+        );
+    }
+    // without a controller there is no sampling to compare with
+    let free = Growth {
+        period: None,
+        ..growth
+    };
+    assert!(!free.describe().contains("sampling"), "{}", free.describe());
+}

@@ -29,4 +29,4 @@ pub use runner::{
     leg_jacobian_condition, run_case, run_stress_case, run_suite, settings, CaseReport,
     StressReport, StressResult, SuiteProgress,
 };
-pub use suite::{expectation, CaseTime, StressCase, StressOptions};
+pub use suite::{expectation, CaseTime, Expectation, StressCase, StressOptions};

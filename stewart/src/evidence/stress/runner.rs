@@ -7,7 +7,9 @@ use serde::Serialize;
 
 use super::super::precision::Setting;
 use super::super::{pose_errors, tracked_bodies, EvidenceError, PoseError, PoseRecorder};
-use super::suite::{expectation, StressCase, StressOptions};
+use super::suite::{expectation, Expectation, StressCase, StressOptions};
+use crate::conditions::Conditions;
+use crate::output::failure_tag;
 use runtime::integrate::{Method, StepSettings};
 use runtime::model_choice::{GeneratedUnavailable, ModelKind, SceneModels};
 use runtime::sim::{simulate, Budget, Experiment};
@@ -24,11 +26,15 @@ pub struct StressResult {
     /// Its setting.
     pub setting: Setting,
     /// What the method is expected to do.
-    pub expected: &'static str,
+    pub expected: Expectation,
     /// Whether it reached the end time.
     pub completed: bool,
+    /// Whether it did what [`Self::expected`] says (completed or failed).
+    pub as_expected: bool,
     /// The error it stopped with (names the time and the reason).
     pub failure: Option<String>,
+    /// That error's kind, as summary.json's outcome names it (`non_finite`, `budget_exceeded`, …).
+    pub failure_kind: Option<String>,
     /// Time reached, s.
     pub t_reached: f64,
     /// Wall time, s.
@@ -83,6 +89,8 @@ pub struct StressReport {
     pub options: StressOptions,
     /// Per case.
     pub cases: Vec<CaseReport>,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
 }
 
 /// The condition number (σ_max / σ_min) of the hexapod's 6×6 leg Jacobian at `q`: row `i` is
@@ -136,19 +144,26 @@ pub fn run_case(
         &settings,
         &mut samples,
     );
-    let (d, failure) = match &result {
-        Ok(done) => (&done.diagnostics, None),
-        Err(f) => (&f.last_good.diagnostics, Some(f.to_string())),
+    let (d, failure, failure_kind) = match &result {
+        Ok(done) => (&done.diagnostics, None, None),
+        Err(f) => (
+            &f.last_good.diagnostics,
+            Some(f.to_string()),
+            Some(failure_tag(&f.error.kind())),
+        ),
     };
     let finite_output = samples.q.iter().flatten().all(|v| v.is_finite());
+    let expected = expectation(case.name, setting.method);
     (
         StressResult {
             case: case.name,
             method: setting.method.name(),
             setting,
-            expected: expectation(case.name, setting.method),
+            expected,
             completed: failure.is_none(),
+            as_expected: expected.completes == failure.is_none(),
             failure,
+            failure_kind,
             t_reached: d.t_final,
             wall_s: d.wall_time_s,
             steps: d.integrator.accepted,
@@ -213,6 +228,7 @@ pub fn run_suite(
             names.join(", ")
         )));
     }
+    let conditions = Conditions::start();
     let mut cases = Vec::new();
     for case in suite {
         if !options.cases.is_empty() && !options.cases.iter().any(|c| c == case.name) {
@@ -223,6 +239,7 @@ pub fn run_suite(
     Ok(StressReport {
         options: options.clone(),
         cases,
+        conditions: conditions.finish(),
     })
 }
 

@@ -45,54 +45,46 @@ pub struct StressCase {
     pub purpose: &'static str,
 }
 
-/// What each integrator is expected to do on a case (written next to its result).
-pub fn expectation(case: &str, method: Method) -> &'static str {
+/// What an integrator is expected to do on a case, written beside its result and checked against
+/// it ([`super::StressResult::as_expected`]): a prediction from what the method is and what the
+/// case changes, not a finding.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Expectation {
+    /// Whether the run should reach its end time.
+    pub completes: bool,
+    /// The property of the method and the case the prediction rests on.
+    pub because: &'static str,
+}
+
+/// What `method` is expected to do on the case `case`.
+pub fn expectation(case: &str, method: Method) -> Expectation {
+    let completes = |because| Expectation {
+        completes: true,
+        because,
+    };
+    let fails = |because| Expectation {
+        completes: false,
+        because,
+    };
+    let explicit = matches!(method, Method::Rk4 | Method::Dopri5 | Method::Adams);
     match (case, method) {
-        ("stiff-cables", Method::Rk4) => {
-            "fails: h = 0.01 s is far beyond the stability limit of ~200 Hz modes (h ω ≲ 2.8)"
+        ("stiff-cables" | "stiff-servo", Method::Rk4) => {
+            fails("its fixed step is beyond an explicit method's stability limit on the stiff modes")
         }
-        ("stiff-cables", Method::Dopri5 | Method::Adams) => {
-            "completes only with steps held to ~1 ms by stability (or runs out of budget)"
+        ("stiff-cables" | "stiff-servo", _) if explicit => completes(
+            "its error control holds the step within the stability limit, at the cost of many steps",
+        ),
+        ("stiff-cables" | "stiff-servo", _) => {
+            completes("L-stable: its step follows the slow motion, not the stiff modes")
         }
-        ("stiff-cables", Method::Radau5) => {
-            "completes with steps set by the slow motion (L-stable)"
-        }
-        ("stiff-servo", Method::Rk4) => {
-            "fails: h = 0.005 s (the period) is beyond the stability limit of the servo's damping \
-             (~3 000 /s: h ≲ 1 ms)"
-        }
-        ("stiff-servo", Method::Dopri5 | Method::Adams) => {
-            "completes with steps held below ~1 ms by stability, not accuracy"
-        }
-        ("stiff-servo", Method::Radau5) => {
-            "completes with steps up to the controller's 5 ms period (L-stable)"
-        }
-        ("light-legs", _) => {
-            "completes like fast-cabin: a light part's own freedom is its spin about the leg (no \
-             stiffness on it), so the scaling shows in the conditioning of the solve, not in the steps"
-        }
-        ("near-singular", _) => "completes; large leg forces, constraint Jacobian itself regular",
-        ("storm" | "long", Method::Adams) => {
-            "completes; restarted at every controller event (two per period), it runs on its starter \
-             (DOPRI5) nearly all the time"
-        }
-        ("long", _) => {
-            "completes; ‖Φ‖ and |pᵀp − 1| stay at round-off over the hour (the constraints are \
-             enforced at every step, so nothing drifts)"
-        }
-        ("storm", _) => {
-            "completes through the cables' slack/taut events; legs leave their stroke (reported)"
-        }
-        ("conservative", Method::Rk4) => "completes; energy drift of order h⁴",
-        ("conservative", Method::Radau5) => {
-            "completes; the largest energy drift of the four (L-stable: it damps what it does not \
-             resolve)"
-        }
-        ("conservative", _) => {
-            "completes; energy drift above the tolerance (a local error control does not bound \
-             the global drift) but far below 1e-4"
-        }
-        _ => "completes",
+        ("light-legs", _) => completes(
+            "a light part's own freedom is its spin about the leg, on which nothing acts",
+        ),
+        ("near-singular", _) => completes("the constraint Jacobian stays regular near the singularity"),
+        ("long", _) => completes("the constraints are enforced at every step, so nothing drifts"),
+        ("storm", _) => completes("the cables' slack/taut events are located and restarted from"),
+        ("conservative", _) => completes("no stiffness beyond fast-cabin's"),
+        _ => completes("nothing in the case is beyond the method"),
     }
 }
 
@@ -119,22 +111,22 @@ impl StressCase {
                 "stress/stiff-cables",
                 "held",
                 false,
-                "cable stiffness ×10⁶: base modes in the 100 Hz range, started at rest in equilibrium",
+                "cable stiffness ×10⁶ (rest lengths keeping the initial tensions), started at rest in \
+                 equilibrium",
             ),
             case(
                 "stiff-servo",
                 "fast-cabin",
                 "stiff-servo",
                 false,
-                "wind, PD gains ×100 at T = 0.005 s (at 0.02 s these gains make the sampled loop \
-                 diverge within 0.6 s)",
+                "wind, PD gains ×100 at T = 0.005 s",
             ),
             case(
                 "light-legs",
                 "stress/light-legs",
                 "held",
                 true,
-                "lower legs of 0.02 kg, inertias ×10⁻³: mass matrix over ~10⁹",
+                "lower legs of 0.02 kg, inertias ×10⁻³",
             ),
             case(
                 "near-singular",
@@ -152,8 +144,7 @@ impl StressCase {
                     "fast-cabin",
                     "long",
                     false,
-                    "wind-fast for one simulated hour (`wind` itself diverges at 57 s): drift of \
-                     ‖Φ‖ and |pᵀp − 1|",
+                    "wind-fast for one simulated hour: drift of ‖Φ‖ and |pᵀp − 1|",
                 )
             },
             StressCase {
@@ -163,8 +154,7 @@ impl StressCase {
                     "fast-cabin",
                     "storm",
                     false,
-                    "wind-fast with twenty times the wind: slack cables, stroke limits reached \
-                     (ten times leaves every cable taut for 200 s)",
+                    "wind-fast with twenty times the wind, to slacken cables",
                 )
             },
             case(

@@ -109,6 +109,8 @@ fn an_exceeded_budget_is_a_clean_error() {
         "{failure}"
     );
     assert!(result.t_reached < options.t_end && result.finite_output);
+    // the suite expects the case to complete: the table says this run did not do as expected
+    assert!(result.expected.completes && !result.as_expected);
 }
 
 /// Runs `method` on a case of fast-cabin (generated model when compiled in) over `t_end`.
@@ -143,6 +145,8 @@ fn stiff_servo_holds_the_explicit_methods_steps_but_not_radaus() {
         "{}",
         dopri.steps
     );
+    // each did what the suite expects of it
+    assert!(rk4.as_expected && radau.as_expected && dopri.as_expected);
 }
 
 /// Ten times the wind: the run completes through cable events and reports legs outside their
@@ -155,7 +159,7 @@ fn storm_completes_through_slack_cables_and_reports_the_stroke() {
     assert_eq!(result.stroke_excursion, Some(true));
 }
 
-/// Every row of the table has its 14 columns, whatever the texts in it (an expectation
+/// Every row of the table has its 15 columns, whatever the texts in it (an expectation
 /// quoting |pᵀp − 1| included).
 #[test]
 fn every_table_row_has_all_its_cells() {
@@ -166,8 +170,8 @@ fn every_table_row_has_all_its_cells() {
     };
     let mut report = run_suite(&options, &mut |_| {}).expect("suite");
     for result in &mut report.cases[0].results {
-        result.expected = expectation("long", Method::Rk4);
-        result.failure = Some("a | b".to_string());
+        result.expected.because = "‖Φ‖ and |pᵀp − 1| stay small";
+        result.failure_kind = Some("a | b".to_string());
     }
     let text = report.markdown();
     let rows: Vec<&str> = text
@@ -177,7 +181,7 @@ fn every_table_row_has_all_its_cells() {
     assert_eq!(rows.len(), 4);
     for row in rows {
         let cells = row.replace("\\|", "").matches('|').count() - 1;
-        assert_eq!(cells, 14, "{row}");
+        assert_eq!(cells, 15, "{row}");
     }
 }
 
@@ -240,6 +244,7 @@ fn a_case_on_a_scene_with_stale_kernels_runs_on_the_reference_with_the_note() {
     let table = StressReport {
         options,
         cases: vec![report],
+        conditions: crate::conditions::Conditions::start().finish(),
     }
     .markdown();
     assert!(table.contains(&note), "{table}");
