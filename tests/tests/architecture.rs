@@ -113,3 +113,37 @@ fn runtime_functions_and_files_are_short() {
     assert!(sources.files.len() > 10, "{} files", sources.files.len());
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+/// ARCHITECTURE.md describes every crate's modules: each top-level module of each library appears,
+/// as inline code, in its crate's section (`### \`runtime\``, …), so that a new module gets its
+/// line there.
+#[test]
+fn architecture_md_names_every_module() {
+    let text =
+        std::fs::read_to_string(workspace_root().join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    let mut missing = Vec::new();
+    for crate_name in ["model-spec", "codegen", "runtime", "stewart"] {
+        let heading = format!("### `{crate_name}`");
+        let start = text
+            .find(&heading)
+            .unwrap_or_else(|| panic!("ARCHITECTURE.md has no section {heading}"));
+        let section = &text[start + heading.len()..];
+        let section = &section[..section.find("\n#").unwrap_or(section.len())];
+        let sources = crate_sources(&workspace_root().join(crate_name));
+        for file in sources
+            .files
+            .iter()
+            .filter(|f| f.module.len() == 1 && !f.test_only)
+        {
+            let name = &file.module[0];
+            if !section.contains(&format!("`{name}`")) {
+                missing.push(format!("{crate_name}::{name}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "modules ARCHITECTURE.md does not describe: {}",
+        missing.join(", ")
+    );
+}

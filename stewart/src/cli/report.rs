@@ -17,7 +17,7 @@ pub struct Args {
     #[arg(long, default_value_t = 50.0)]
     after: f64,
     /// Take the base, the platform and the stroke from this scene's hexapod (file, or name in
-    /// model-spec/scenes/); default: fast-cabin's names and 7.1–8.6 m.
+    /// model-spec/scenes/); default: fast-cabin's names and stroke.
     #[arg(long)]
     scene: Option<String>,
     /// Name of the moving base in the trajectory's columns (`ground`: a fixed base).
@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long)]
     platform: Option<String>,
     /// A step run: the step of the platform's ideal position from its initial one, m, as X,Y,Z
-    /// (e.g. 0.5,0,0 for step-x).
+    /// (e.g. `0.5,0,0` for step-x).
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     step: Option<Vec<f64>>,
     /// The leg plotted alone (default: the first).

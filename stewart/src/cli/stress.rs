@@ -11,7 +11,7 @@ use crate::evidence::stress::{run_suite, StressOptions, SuiteProgress};
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Only these cases (stiff-cables, stiff-servo, light-legs, near-singular, long, storm,
-    /// conservative); all by default. The whole suite takes about 8 minutes, `long` 7 of them.
+    /// conservative); all by default.
     #[arg(long, value_delimiter = ',')]
     cases: Vec<String>,
     /// Simulated time per run, s, for the cases that set none (storm and long set theirs;
