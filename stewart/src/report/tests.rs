@@ -448,6 +448,9 @@ fn a_divergence_is_described_by_what_its_trajectory_shows() {
             2 => column(&name, &|s| 7.8 + growing(s, 1.0)),
             _ => column(&name, &|s| 7.8 + steady(s, leg as f64)),
         });
+        // a leg's columns come in threes (Trajectory::legs)
+        columns.push(column(&format!("leg{leg}.rate"), &|_| 0.0));
+        columns.push(column(&format!("leg{leg}.force"), &|_| -8_900.0));
     }
     let trajectory = Trajectory::from_columns("growing", columns).expect("valid");
     let growth = analyse_divergence(&trajectory, &ReportOptions::default(), t_stop, Some(0.1))
