@@ -17,8 +17,6 @@
 //!   closed-loop trim): from `A`, `B` and the controller's equations with matrix exponentials, and
 //!   by perturbing the nonlinear simulation over one period; the spectral radius against the
 //!   period and the critical period by bisection.
-//! - [`frequency`]: transmissibilities from the wind force to the base's and platform's
-//!   displacement, open loop (legs locked) and closed loop (continuous and sampled).
 //! - [`fit`]: damped sinusoids and growth rates fitted to sampled signals, to hold the linear
 //!   model against simulations.
 //! - [`eigen`]: the eigen-decomposition of a general real matrix (nalgebra's Schur form for the
