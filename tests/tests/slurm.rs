@@ -1,0 +1,125 @@
+//! Jobs on a real Slurm cluster: the single-node cluster of `scripts/slurm/up.sh`, named by
+//! `SLURM_CONF`. `.ci/run` installs and starts it and sets `STEWART_CI=1`, so that in CI a missing
+//! cluster fails these tests; on a developer machine without one they print a note and pass.
+//! To run them by hand:
+//!
+//! ```sh
+//! scripts/slurm/install.sh && export SLURM_CONF="$(scripts/slurm/up.sh)/slurm.conf"
+//! cargo test -p stewart-tests --test slurm
+//! scripts/slurm/down.sh "$(dirname "$SLURM_CONF")"
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// How long a test waits for its jobs before it cancels them and fails.
+const JOB_TIMEOUT: Duration = Duration::from_secs(180);
+
+/// The cluster's configuration file, or `None` (with a note) on a developer machine without one.
+/// Panics in CI (`STEWART_CI=1`), where `.ci/run` must have started the cluster.
+fn cluster() -> Option<PathBuf> {
+    let conf = std::env::var_os("SLURM_CONF").filter(|c| !c.is_empty());
+    let problem = match conf.map(PathBuf::from) {
+        None => "SLURM_CONF is not set".to_string(),
+        Some(conf) if !conf.is_file() => format!("SLURM_CONF {} is no file", conf.display()),
+        Some(conf) => match Command::new("sinfo").arg("--noheader").output() {
+            Ok(out) if out.status.success() => return Some(conf),
+            Ok(out) => format!(
+                "sinfo failed with {}: {}",
+                conf.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            ),
+            Err(e) => format!("sinfo cannot run: {e}"),
+        },
+    };
+    let advice = "start one with scripts/slurm/install.sh and \
+                  export SLURM_CONF=\"$(scripts/slurm/up.sh)/slurm.conf\"";
+    if std::env::var("STEWART_CI").is_ok_and(|v| v == "1") {
+        panic!("no Slurm cluster in CI ({problem}): .ci/run must {advice}");
+    }
+    eprintln!("note: Slurm test skipped, no cluster ({problem}); to run it, {advice}");
+    None
+}
+
+/// A fresh folder in the target directory, shared with the jobs (same machine).
+fn job_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("job folder");
+    dir
+}
+
+/// Submits `script` with `sbatch --wait` and the extra `args`, from `dir`, and returns once every
+/// job has ended; fails the test if that takes longer than [`JOB_TIMEOUT`] (after cancelling them)
+/// or if sbatch reports a failed job.
+fn sbatch_wait(dir: &Path, args: &[&str], script: &Path) {
+    let mut child = Command::new("sbatch")
+        .arg("--wait")
+        .arg("--parsable")
+        .args(args)
+        .arg(script)
+        .current_dir(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("sbatch runs");
+    let start = Instant::now();
+    while child.try_wait().expect("sbatch status").is_none() {
+        if start.elapsed() > JOB_TIMEOUT {
+            let _ = Command::new("scancel")
+                .args(["--name", "stewart-test"])
+                .status();
+            let _ = child.kill();
+            panic!(
+                "jobs of {} not done after {JOB_TIMEOUT:?}",
+                script.display()
+            );
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let out = child.wait_with_output().expect("sbatch output");
+    assert!(
+        out.status.success(),
+        "sbatch --wait {}: {}\n{}",
+        script.display(),
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A job array of 4 tasks: each task runs once and sees its own `SLURM_ARRAY_TASK_ID` and the
+/// array's `SLURM_ARRAY_TASK_COUNT`, the two variables a sweep shard is chosen by.
+#[test]
+fn an_array_of_four_runs_each_task_once_with_its_id() {
+    let Some(_conf) = cluster() else { return };
+    let dir = job_dir("slurm-array");
+    let script = dir.join("task.sh");
+    std::fs::write(
+        &script,
+        "#!/bin/sh\n\
+         echo \"$SLURM_ARRAY_TASK_ID $SLURM_ARRAY_TASK_COUNT\" >> \"task-$SLURM_ARRAY_TASK_ID.txt\"\n",
+    )
+    .expect("job script");
+    sbatch_wait(
+        &dir,
+        &[
+            "--job-name=stewart-test",
+            "--array=0-3",
+            "--output=slurm-%A_%a.out",
+        ],
+        &script,
+    );
+    for task in 0..4 {
+        let file = dir.join(format!("task-{task}.txt"));
+        let text = std::fs::read_to_string(&file)
+            .unwrap_or_else(|e| panic!("task {task} left no {}: {e}", file.display()));
+        assert_eq!(text, format!("{task} 4\n"), "task {task}");
+    }
+    let tasks = std::fs::read_dir(&dir)
+        .expect("job folder")
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with("task-"))
+        .count();
+    assert_eq!(tasks, 4, "one file per task");
+}
