@@ -7,6 +7,9 @@
 //! read the same [`Scene`] and must produce the same numbers. The file format is described in
 //! [`raw`]; the shipped scenes are in [`scenes_dir`].
 //!
+//! A sweep ([`sweep`]) is many runs of one scene: a base run with some of its settings varied
+//! ([`overrides`]), read from a TOML file of its own and validated like a scene.
+//!
 //! Conventions (Haug, Vol. 1; the seed paper's Appendix A): every body has the coordinates
 //! `x y z e0 e1 e2 e3` (centre of mass in the world frame, Euler parameters), in the order the bodies
 //! are listed; the fixed `ground` has none. `A = E Gᵀ` maps body-frame vectors to the world frame.
@@ -18,10 +21,12 @@ mod hexapod;
 mod joints;
 pub mod kinematics;
 pub mod model;
+pub mod overrides;
 pub mod raw;
 mod residuals;
 mod resolve;
 pub mod settings;
+pub mod sweep;
 pub mod validate;
 
 use std::path::{Path, PathBuf};

@@ -1,0 +1,195 @@
+//! Run overrides as values: one change each to a resolved [`Run`] — its end time, a controller
+//! setting or a wind setting. A sweep ([`crate::sweep`]) varies them; [`Run::with_overrides`]
+//! applies them with the same range checks a scene file's run gets.
+
+use std::fmt;
+
+use crate::settings::{Controller, Feedforward, Reference, Run, Servo};
+
+/// One change to a run, with its new value (units as in the scene file's `[[runs]]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Override {
+    /// End time, s (> 0).
+    TEnd(f64),
+    /// Controller: sampling period `T`, s (> 0).
+    Period(f64),
+    /// Controller: lag from a sample to its effect, s (≥ 0, at most the period).
+    Lag(f64),
+    /// Controller: position gain `Kp`, N/m (> 0).
+    Kp(f64),
+    /// Controller: velocity gain `Kv`, N s/m (> 0).
+    Kv(f64),
+    /// Controller: reference between updates.
+    Reference(Reference),
+    /// Controller: where the PD law is evaluated.
+    Servo(Servo),
+    /// Controller: feedforward force.
+    Feedforward(Feedforward),
+    /// Controller: standard deviation of the base-pose measurement noise, m (≥ 0).
+    MeasurementNoise(f64),
+    /// Wind: factor on the whole wind force (≥ 0).
+    WindScale(f64),
+    /// Wind: seed of the random phases.
+    Seed(u64),
+}
+
+impl Override {
+    /// The names of the overrides, as keys of a run and axes of a sweep, in the order in which a
+    /// sweep's grid varies them (the first slowest).
+    pub const NAMES: [&'static str; 11] = [
+        "t_end",
+        "period",
+        "lag",
+        "kp",
+        "kv",
+        "reference",
+        "servo",
+        "feedforward",
+        "measurement_noise",
+        "wind_scale",
+        "seed",
+    ];
+
+    /// The key of this override in a run (one of [`Override::NAMES`]).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Override::TEnd(_) => "t_end",
+            Override::Period(_) => "period",
+            Override::Lag(_) => "lag",
+            Override::Kp(_) => "kp",
+            Override::Kv(_) => "kv",
+            Override::Reference(_) => "reference",
+            Override::Servo(_) => "servo",
+            Override::Feedforward(_) => "feedforward",
+            Override::MeasurementNoise(_) => "measurement_noise",
+            Override::WindScale(_) => "wind_scale",
+            Override::Seed(_) => "seed",
+        }
+    }
+
+    /// Checks the value's range on its own (the lag against the period is checked by
+    /// [`Run::with_overrides`], which knows both).
+    pub fn check(&self) -> Result<(), String> {
+        let (value, positive) = match *self {
+            Override::TEnd(v) | Override::Period(v) | Override::Kp(v) | Override::Kv(v) => {
+                (v, true)
+            }
+            Override::Lag(v) | Override::MeasurementNoise(v) | Override::WindScale(v) => (v, false),
+            Override::Reference(_)
+            | Override::Servo(_)
+            | Override::Feedforward(_)
+            | Override::Seed(_) => return Ok(()),
+        };
+        let name = self.name();
+        match (positive, value.is_finite()) {
+            (true, true) if value > 0.0 => Ok(()),
+            (false, true) if value >= 0.0 => Ok(()),
+            (true, _) => Err(format!("{name} must be > 0, got {value}")),
+            (false, _) => Err(format!("{name} must be ≥ 0, got {value}")),
+        }
+    }
+
+    /// Sets the value in `run`; `Err` names the section the run lacks for it (`controller` or
+    /// `wind`).
+    pub(crate) fn set(&self, run: &mut Run) -> Result<(), &'static str> {
+        fn controller(run: &mut Run) -> Result<&mut Controller, &'static str> {
+            run.controller.as_mut().ok_or("controller")
+        }
+        match *self {
+            Override::TEnd(v) => run.t_end = v,
+            Override::Period(v) => controller(run)?.period = v,
+            Override::Lag(v) => controller(run)?.lag = v,
+            Override::Kp(v) => controller(run)?.kp = v,
+            Override::Kv(v) => controller(run)?.kv = v,
+            Override::Reference(v) => controller(run)?.reference = v,
+            Override::Servo(v) => controller(run)?.servo = v,
+            Override::Feedforward(v) => controller(run)?.feedforward = v,
+            Override::MeasurementNoise(v) => controller(run)?.measurement_noise = v,
+            Override::WindScale(v) => match run.wind {
+                Some(_) => run.wind_scale = v,
+                None => return Err("wind"),
+            },
+            Override::Seed(v) => run.wind.as_mut().ok_or("wind")?.seed = v,
+        }
+        Ok(())
+    }
+}
+
+/// `name=value`, the value as written in a scene file (floats in Rust's shortest form that reads
+/// back to the same number): the canonical text of case ids and labels.
+impl fmt::Display for Override {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let name = self.name();
+        match self {
+            Override::TEnd(v)
+            | Override::Period(v)
+            | Override::Lag(v)
+            | Override::Kp(v)
+            | Override::Kv(v)
+            | Override::MeasurementNoise(v)
+            | Override::WindScale(v) => write!(f, "{name}={v}"),
+            Override::Reference(r) => write!(f, "{name}={}", r.name()),
+            Override::Servo(s) => write!(f, "{name}={}", s.name()),
+            Override::Feedforward(ff) => write!(f, "{name}={}", ff.name()),
+            Override::Seed(s) => write!(f, "{name}={s}"),
+        }
+    }
+}
+
+impl Run {
+    /// This run with `overrides` applied in order. Errors name the run and the override: an
+    /// override the run has nothing for (a controller setting on a run without controller, a wind
+    /// setting without wind), a value out of range, or a lag longer than the period.
+    pub fn with_overrides(&self, overrides: &[Override]) -> Result<Run, String> {
+        let what = format!("run \"{}\"", self.name);
+        let mut run = self.clone();
+        for o in overrides {
+            o.check().map_err(|e| format!("{what}: {e}"))?;
+            o.set(&mut run).map_err(|section| {
+                format!(
+                    "{what}: {} needs {section} = true, and the run has none",
+                    o.name()
+                )
+            })?;
+        }
+        if let Some(c) = &run.controller {
+            if c.lag > c.period {
+                return Err(format!(
+                    "{what}: lag {} s must not exceed the period {} s",
+                    c.lag, c.period
+                ));
+            }
+        }
+        Ok(run)
+    }
+}
+
+impl Reference {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::Extrapolate => "extrapolate",
+            Reference::Hold => "hold",
+        }
+    }
+}
+
+impl Servo {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Servo::Continuous => "continuous",
+            Servo::Sampled => "sampled",
+        }
+    }
+}
+
+impl Feedforward {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feedforward::Static => "static",
+            Feedforward::Model => "model",
+        }
+    }
+}
