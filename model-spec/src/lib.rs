@@ -8,7 +8,8 @@
 //! [`raw`]; the shipped scenes are in [`scenes_dir`].
 //!
 //! A sweep ([`sweep`]) is many runs of one scene: a base run with some of its settings varied
-//! ([`overrides`]), read from a TOML file of its own and validated like a scene.
+//! ([`overrides`]), read from a TOML file of its own and validated like a scene. A load record
+//! ([`record`]) is a force on a body as a CSV time series, e.g. a measured wind to replay.
 //!
 //! Conventions (Haug, Vol. 1; the seed paper's Appendix A): every body has the coordinates
 //! `x y z e0 e1 e2 e3` (centre of mass in the world frame, Euler parameters), in the order the bodies
@@ -23,6 +24,7 @@ pub mod kinematics;
 pub mod model;
 pub mod overrides;
 pub mod raw;
+pub mod record;
 mod residuals;
 mod resolve;
 pub mod settings;
