@@ -1,6 +1,7 @@
 //! Run overrides as values: one change each to a resolved [`Run`] — its end time, a controller
-//! setting or a wind setting. A sweep ([`crate::sweep`]) varies them; [`Run::with_overrides`]
-//! applies them with the same range checks a scene file's run gets.
+//! setting or a wind setting — and the range rules of those values. A scene file's `[[runs]]` set
+//! them and a sweep ([`crate::sweep`]) varies them; both apply them with [`Override::set`] and
+//! check them with [`Override::check`] and [`Controller::check_lag`].
 
 use std::fmt;
 
@@ -31,6 +32,24 @@ pub enum Override {
     WindScale(f64),
     /// Wind: seed of the random phases.
     Seed(u64),
+}
+
+/// A section of a run that an override changes, which the run must have switched on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Section {
+    /// `controller = true`.
+    Controller,
+    /// `wind = true`.
+    Wind,
+}
+
+impl fmt::Display for Section {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Section::Controller => "controller",
+            Section::Wind => "wind",
+        })
+    }
 }
 
 impl Override {
@@ -89,11 +108,10 @@ impl Override {
         }
     }
 
-    /// Sets the value in `run`; `Err` names the section the run lacks for it (`controller` or
-    /// `wind`).
-    pub(crate) fn set(&self, run: &mut Run) -> Result<(), &'static str> {
-        fn controller(run: &mut Run) -> Result<&mut Controller, &'static str> {
-            run.controller.as_mut().ok_or("controller")
+    /// Sets the value in `run`; `Err` names the section the run lacks for it.
+    pub fn set(&self, run: &mut Run) -> Result<(), Section> {
+        fn controller(run: &mut Run) -> Result<&mut Controller, Section> {
+            run.controller.as_mut().ok_or(Section::Controller)
         }
         match *self {
             Override::TEnd(v) => run.t_end = v,
@@ -107,9 +125,9 @@ impl Override {
             Override::MeasurementNoise(v) => controller(run)?.measurement_noise = v,
             Override::WindScale(v) => match run.wind {
                 Some(_) => run.wind_scale = v,
-                None => return Err("wind"),
+                None => return Err(Section::Wind),
             },
-            Override::Seed(v) => run.wind.as_mut().ok_or("wind")?.seed = v,
+            Override::Seed(v) => run.wind.as_mut().ok_or(Section::Wind)?.seed = v,
         }
         Ok(())
     }
@@ -153,43 +171,39 @@ impl Run {
             })?;
         }
         if let Some(c) = &run.controller {
-            if c.lag > c.period {
-                return Err(format!(
-                    "{what}: lag {} s must not exceed the period {} s",
-                    c.lag, c.period
-                ));
-            }
+            c.check_lag().map_err(|e| format!("{what}: {e}"))?;
         }
         Ok(run)
     }
 }
 
-impl Reference {
-    /// The name in a scene file.
-    pub fn name(self) -> &'static str {
-        match self {
-            Reference::Extrapolate => "extrapolate",
-            Reference::Hold => "hold",
-        }
+/// The range rules of a controller's numbers, those of its overrides.
+impl Controller {
+    /// Every range problem of the controller's numbers, as messages naming the key: each value as
+    /// [`Override::check`] says, then [`Controller::check_lag`].
+    pub fn problems(&self) -> Vec<String> {
+        [
+            Override::Period(self.period),
+            Override::Kp(self.kp),
+            Override::Kv(self.kv),
+            Override::Lag(self.lag),
+            Override::MeasurementNoise(self.measurement_noise),
+        ]
+        .iter()
+        .filter_map(|o| o.check().err())
+        .chain(self.check_lag().err())
+        .collect()
     }
-}
 
-impl Servo {
-    /// The name in a scene file.
-    pub fn name(self) -> &'static str {
-        match self {
-            Servo::Continuous => "continuous",
-            Servo::Sampled => "sampled",
-        }
-    }
-}
-
-impl Feedforward {
-    /// The name in a scene file.
-    pub fn name(self) -> &'static str {
-        match self {
-            Feedforward::Static => "static",
-            Feedforward::Model => "model",
+    /// The lag must not exceed the period (a sample's result takes effect before the next).
+    pub fn check_lag(&self) -> Result<(), String> {
+        if self.lag > self.period && self.period > 0.0 {
+            Err(format!(
+                "lag {} s must not exceed the period {} s",
+                self.lag, self.period
+            ))
+        } else {
+            Ok(())
         }
     }
 }

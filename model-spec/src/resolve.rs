@@ -15,9 +15,10 @@ use crate::hexapod::{expand, Attachment};
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{from_axis_angle, rotation, z_onto};
 use crate::mechanism::{Actuator, Body, BodyRef, Joint, Load, Spring};
+use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
-use crate::settings::{ActuatorMode, Controller, InitialVelocity, Run, Settings, Wind};
+use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, Wind};
 use crate::validate::{body_properties, initial_pose};
 use toml::Spanned;
 
@@ -215,7 +216,9 @@ impl Resolver<'_, '_> {
             }
         }
         if let Some(ctl) = &raw.controller {
-            self.controller_ranges("controller", ctl);
+            for problem in ctl.problems() {
+                self.c.error(format!("controller: {problem}"));
+            }
             settings.controller = Some(ctl.clone());
         }
         for run in &raw.runs {
@@ -226,38 +229,11 @@ impl Resolver<'_, '_> {
         settings
     }
 
-    /// Range checks of a controller's numbers (`what` names the section or run in messages).
-    fn controller_ranges(&mut self, what: &str, ctl: &Controller) {
-        let positive = [("period", ctl.period), ("kp", ctl.kp), ("kv", ctl.kv)];
-        for (key, value) in positive {
-            if !(value > 0.0 && value.is_finite()) {
-                self.c
-                    .error(format!("{what}: {key} must be > 0, got {value}"));
-            }
-        }
-        for (key, value) in [
-            ("lag", ctl.lag),
-            ("measurement_noise", ctl.measurement_noise),
-        ] {
-            if !(value >= 0.0 && value.is_finite()) {
-                self.c
-                    .error(format!("{what}: {key} must be ≥ 0, got {value}"));
-            }
-        }
-        if ctl.lag > ctl.period && ctl.period > 0.0 {
-            self.c.error(format!(
-                "{what}: lag {} s must not exceed the period {} s",
-                ctl.lag, ctl.period
-            ));
-        }
-    }
-
     /// One `[[runs]]` entry, with the scene's resolved wind and controller sections.
     fn run(&mut self, run: &RawRun, scene: &Settings) -> Run {
         let what = format!("run \"{}\"", run.name.get_ref());
-        if !(run.t_end > 0.0 && run.t_end.is_finite()) {
-            self.c
-                .error(format!("{what}: t_end must be > 0, got {}", run.t_end));
+        if let Err(e) = Override::TEnd(run.t_end).check() {
+            self.c.error(format!("{what}: {e}"));
         }
         let mut initial_velocity = Vec::new();
         for v in &run.initial_velocity {
@@ -271,90 +247,33 @@ impl Resolver<'_, '_> {
             }
         }
         let loads = self.loads(&run.loads, &format!("{what}: load"));
-
-        // wind = true and its options
-        let mut wind = None;
-        if run.wind {
-            match &scene.wind {
-                Some(w) => {
-                    let mut w = w.clone();
-                    if let Some(seed) = &run.seed {
-                        w.seed = *seed.get_ref();
-                    }
-                    wind = Some(w);
-                }
-                None => self.c.error(format!(
+        let wind = match (run.wind, &scene.wind) {
+            (false, _) => None,
+            (true, Some(w)) => Some(w.clone()),
+            (true, None) => {
+                self.c.error(format!(
                     "{what}: wind = true, but the scene has no [wind] section"
-                )),
+                ));
+                None
             }
-        } else {
-            for (key, span) in [
-                ("wind_scale", run.wind_scale.as_ref().map(Spanned::span)),
-                ("seed", run.seed.as_ref().map(Spanned::span)),
-            ] {
-                if let Some(span) = span {
-                    self.c.at(span, format!("{what}: {key} needs wind = true"));
-                }
-            }
-        }
-        let wind_scale = run.wind_scale.as_ref().map_or(1.0, |s| *s.get_ref());
-        if !(wind_scale >= 0.0 && wind_scale.is_finite()) {
-            self.c
-                .error(format!("{what}: wind_scale must be ≥ 0, got {wind_scale}"));
-        }
-
-        // controller = true and its overrides
-        let mut controller = None;
-        let overrides = [
-            ("period", run.period.as_ref().map(Spanned::span)),
-            ("reference", run.reference.as_ref().map(Spanned::span)),
-            ("servo", run.servo.as_ref().map(Spanned::span)),
-            ("feedforward", run.feedforward.as_ref().map(Spanned::span)),
-            (
-                "measurement_noise",
-                run.measurement_noise.as_ref().map(Spanned::span),
-            ),
-            ("lag", run.lag.as_ref().map(Spanned::span)),
-            ("kp", run.kp.as_ref().map(Spanned::span)),
-            ("kv", run.kv.as_ref().map(Spanned::span)),
-            ("step", run.step.as_ref().map(Spanned::span)),
-        ];
-        if run.controller {
-            if let Some(actuators) = &run.actuators {
-                self.c.at(
-                    actuators.span(),
-                    format!("{what}: the controller drives the actuators; drop `actuators`"),
-                );
-            }
-            match &scene.controller {
-                Some(c) => {
-                    let mut c = c.clone();
-                    override_with(&mut c.period, &run.period);
-                    override_with(&mut c.lag, &run.lag);
-                    override_with(&mut c.kp, &run.kp);
-                    override_with(&mut c.kv, &run.kv);
-                    override_with(&mut c.reference, &run.reference);
-                    override_with(&mut c.servo, &run.servo);
-                    override_with(&mut c.feedforward, &run.feedforward);
-                    override_with(&mut c.measurement_noise, &run.measurement_noise);
-                    self.controller_ranges(&what, &c);
-                    controller = Some(c);
-                }
-                None => self.c.error(format!(
+        };
+        let controller = match (run.controller, &scene.controller) {
+            (false, _) => None,
+            (true, Some(c)) => Some(c.clone()),
+            (true, None) => {
+                self.c.error(format!(
                     "{what}: controller = true, but the scene has no [controller] section"
-                )),
+                ));
+                None
             }
-        } else {
-            for (key, span) in overrides.into_iter() {
-                if let Some(span) = span {
-                    self.c
-                        .at(span, format!("{what}: {key} needs controller = true"));
-                }
-            }
+        };
+        if let (true, Some(actuators)) = (run.controller, &run.actuators) {
+            self.c.at(
+                actuators.span(),
+                format!("{what}: the controller drives the actuators; drop `actuators`"),
+            );
         }
-        let step = vector(run.step.as_ref().map_or([0.0; 3], |s| *s.get_ref()));
-        self.finite(&what, step.as_slice());
-        Run {
+        let mut resolved = Run {
             name: run.name.get_ref().clone(),
             t_end: run.t_end,
             actuators: run
@@ -364,11 +283,66 @@ impl Resolver<'_, '_> {
             initial_velocity,
             loads,
             wind,
-            wind_scale,
+            wind_scale: 1.0,
             controller,
-            step,
+            step: Vector3::zeros(),
             scene: run.scene.clone(),
             default: run.default,
+        };
+        self.run_overrides(&what, run, &mut resolved);
+        if let Some(step) = &run.step {
+            if run.controller {
+                resolved.step = vector(*step.get_ref());
+                self.finite(&what, resolved.step.as_slice());
+            } else {
+                self.c
+                    .at(step.span(), format!("{what}: step needs controller = true"));
+            }
+        }
+        resolved
+    }
+
+    /// Applies a run's overrides of its wind and controller sections (`seed`, `period`, …), each
+    /// checked where it is written, then the resulting lag against the period.
+    fn run_overrides(&mut self, what: &str, raw: &RawRun, run: &mut Run) {
+        fn given<T: Copy>(
+            value: &Option<Spanned<T>>,
+            make: fn(T) -> Override,
+        ) -> Option<(Override, Span)> {
+            value.as_ref().map(|v| (make(*v.get_ref()), v.span()))
+        }
+        let overrides = [
+            given(&raw.period, Override::Period),
+            given(&raw.lag, Override::Lag),
+            given(&raw.kp, Override::Kp),
+            given(&raw.kv, Override::Kv),
+            given(&raw.reference, Override::Reference),
+            given(&raw.servo, Override::Servo),
+            given(&raw.feedforward, Override::Feedforward),
+            given(&raw.measurement_noise, Override::MeasurementNoise),
+            given(&raw.wind_scale, Override::WindScale),
+            given(&raw.seed, Override::Seed),
+        ];
+        for (o, span) in overrides.into_iter().flatten() {
+            if let Err(e) = o.check() {
+                self.c.at(span.clone(), format!("{what}: {e}"));
+            }
+            if let Err(section) = o.set(run) {
+                // a section switched on that the scene lacks is reported once, by `run`
+                let switched_on = match section {
+                    Section::Controller => raw.controller,
+                    Section::Wind => raw.wind,
+                };
+                if !switched_on {
+                    self.c
+                        .at(span, format!("{what}: {} needs {section} = true", o.name()));
+                }
+            }
+        }
+        if let Some(c) = &run.controller {
+            if let Err(e) = c.check_lag() {
+                self.c.error(format!("{what}: {e}"));
+            }
         }
     }
 
@@ -698,12 +672,5 @@ fn frame(bodies: &[Body], body: BodyRef) -> Frame {
             r: bodies[k].position,
             a: rotation(&bodies[k].orientation),
         },
-    }
-}
-
-/// A run's override of a section's value: `value` when the run gives one.
-fn override_with<T: Copy>(target: &mut T, value: &Option<Spanned<T>>) {
-    if let Some(v) = value {
-        *target = *v.get_ref();
     }
 }

@@ -134,6 +134,16 @@ pub enum Reference {
     Hold,
 }
 
+impl Reference {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reference::Extrapolate => "extrapolate",
+            Reference::Hold => "hold",
+        }
+    }
+}
+
 /// Where the PD part of the law is evaluated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -145,6 +155,16 @@ pub enum Servo {
     Sampled,
 }
 
+impl Servo {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Servo::Continuous => "continuous",
+            Servo::Sampled => "sampled",
+        }
+    }
+}
+
 /// The controller's feedforward force.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -154,4 +174,14 @@ pub enum Feedforward {
     Static,
     /// The static forces recomputed for the current reference.
     Model,
+}
+
+impl Feedforward {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feedforward::Static => "static",
+            Feedforward::Model => "model",
+        }
+    }
 }

@@ -391,7 +391,7 @@ fn controller_overrides_of_a_run_need_the_controller_and_stay_in_range() {
         .expect("controlled");
     assert_eq!((ctl.kp, ctl.kv, ctl.lag, ctl.period), (4e5, 1e3, 0.05, 0.1));
     let e = errors(&text.replace("kp = 4e5", "kp = -4e5"));
-    assert_eq!(e, ["t.toml: run \"go\": kp must be > 0, got -400000"]);
+    assert_eq!(e, ["t.toml:10:6: run \"go\": kp must be > 0, got -400000"]);
     let e = errors(&text.replace("lag = 0.05", "lag = 0.5"));
     assert_eq!(
         e,
@@ -402,5 +402,38 @@ fn controller_overrides_of_a_run_need_the_controller_and_stay_in_range() {
     assert!(
         e[0].starts_with("t.toml:") && e[0].contains("run \"go\": lag needs controller = true"),
         "{e:?}"
+    );
+}
+
+#[test]
+fn wind_overrides_of_a_run_need_the_wind_and_stay_in_range() {
+    let text = with_body(
+        "\n[[runs]]\nname = \"go\"\nt_end = 2.0\nwind = true\nseed = 7\nwind_scale = 2.0\n\n\
+         [wind]\nbody = \"b\"\nseed = 1\nmean = [1, 0, 0]\nstd = [0.1, 0, 0]\nu10 = 8.0\n\
+         frequencies = 8\nfrequency_range = [0.01, 1.0]\n",
+    );
+    let scene = ok(&text);
+    let run = &scene.settings.runs[0];
+    assert_eq!(run.wind.as_ref().map(|w| w.seed), Some(7));
+    assert_eq!(run.wind_scale, 2.0);
+    assert_eq!(scene.settings.wind.as_ref().map(|w| w.seed), Some(1));
+    let e = errors(&text.replace("wind_scale = 2.0", "wind_scale = -2.0"));
+    assert_eq!(
+        e,
+        ["t.toml:11:14: run \"go\": wind_scale must be ≥ 0, got -2"]
+    );
+    let e = errors(&text.replace("wind = true\n", ""));
+    assert_eq!(
+        e,
+        [
+            "t.toml:10:14: run \"go\": wind_scale needs wind = true",
+            "t.toml:9:8: run \"go\": seed needs wind = true",
+        ]
+    );
+    // a run that switches on a section the scene lacks: one error, not one per override
+    let without_section = &text[..text.find("[wind]").expect("wind section")];
+    assert_eq!(
+        errors(without_section),
+        ["t.toml: run \"go\": wind = true, but the scene has no [wind] section"]
     );
 }
