@@ -82,8 +82,9 @@ pub struct Sweep {
     pub keep: Vec<Keep>,
     /// The cases, in sweep order (module documentation).
     pub cases: Vec<Case>,
-    /// A hash of the scene as written, the settings, what is kept and every case's id: two files
-    /// with the same fingerprint give the same results (16 hex digits).
+    /// A hash of the resolved scene (every number of it, its runs included), the settings, what
+    /// is kept and every case's label: two sweeps with the same fingerprint run the same cases
+    /// the same way (16 hex digits). Not covered: a scene variant a run names (`scene = ..`).
     pub fingerprint: String,
 }
 
@@ -254,9 +255,19 @@ impl Sweep {
         if raw.cases.is_empty() {
             c.error("no [[cases]]: a sweep needs at least one block of cases");
         }
+        let base = match &raw.run {
+            None => Base::Missing,
+            Some(name) => match scene.run(name.get_ref()) {
+                Ok(run) => Base::Run(run),
+                Err(e) => {
+                    c.at(name.span(), e.to_string());
+                    Base::Unknown
+                }
+            },
+        };
         let mut first: HashMap<String, usize> = HashMap::new();
         for block in &raw.cases {
-            for mut case in block_cases(&mut c, block, raw.run.as_ref(), &scene) {
+            for mut case in block_cases(&mut c, block, base, &scene) {
                 case.index = cases.len();
                 if let Some(k) = first.insert(case.id.clone(), case.index) {
                     c.at(
@@ -271,12 +282,7 @@ impl Sweep {
                 cases.push(case);
             }
         }
-        let mut canonical = format!(
-            "scene={}\n{}\nkeep={:?}\n",
-            raw.scene.get_ref(),
-            settings.canonical(),
-            keep
-        );
+        let mut canonical = format!("{scene:?}\n{}\nkeep={keep:?}\n", settings.canonical());
         for case in &cases {
             canonical += &case.label();
             canonical.push('\n');
@@ -356,6 +362,17 @@ fn settings(c: &mut Collector, raw: &RawSettings, file: &str, source: &str) -> S
         step,
         output_interval,
     }
+}
+
+/// The top-level `run`, the base of blocks without a `run` axis.
+#[derive(Clone, Copy)]
+enum Base<'s> {
+    /// Not given.
+    Missing,
+    /// Given, but the scene has no such run (reported once).
+    Unknown,
+    /// The scene's run of that name.
+    Run(&'s Run),
 }
 
 /// One value of an axis.
@@ -516,7 +533,7 @@ struct Axis {
 fn block_cases(
     c: &mut Collector,
     block: &Spanned<RawBlock>,
-    base: Option<&Spanned<String>>,
+    base: Base,
     scene: &Scene,
 ) -> Vec<Case> {
     let mut axes = Vec::new();
@@ -567,17 +584,20 @@ fn block_cases(
 
     let mut cases = Vec::new();
     for combination in product(&dimensions) {
-        let mut base_run = base.map(|b| b.get_ref().as_str());
+        let mut base_run = match base {
+            Base::Run(run) => Some(run),
+            Base::Missing | Base::Unknown => None,
+        };
         let mut overrides = Vec::new();
         for value in combination {
             match value {
-                AxisValue::Run(name) => base_run = Some(name),
+                // an unknown run was reported by `base_runs`
+                AxisValue::Run(name) => base_run = scene.run(name).ok(),
                 AxisValue::Set(o) => overrides.push(*o),
             }
         }
         overrides.sort_by_key(|o| Override::NAMES.iter().position(|n| *n == o.name()));
-        // an unknown run was reported by `base_runs`
-        let Some(base_run) = base_run.and_then(|name| scene.run(name).ok()) else {
+        let Some(base_run) = base_run else {
             continue;
         };
         match base_run.with_overrides(&overrides) {
@@ -727,34 +747,29 @@ fn base_runs<'s>(
     c: &mut Collector,
     block: &Spanned<RawBlock>,
     axes: &[Axis],
-    base: Option<&Spanned<String>>,
+    base: Base<'s>,
     scene: &'s Scene,
 ) -> Vec<&'s Run> {
-    let named: Vec<(String, Range<usize>)> = match axes.iter().find(|a| a.name == RUN_AXIS) {
-        Some(axis) => axis
-            .values
-            .iter()
-            .filter_map(|v| match v {
-                AxisValue::Run(name) => Some((name.clone(), axis.span.clone())),
-                AxisValue::Set(_) => None,
-            })
-            .collect(),
-        None => match base {
-            Some(b) => vec![(b.get_ref().clone(), b.span())],
-            None => {
+    let Some(axis) = axes.iter().find(|a| a.name == RUN_AXIS) else {
+        return match base {
+            Base::Run(run) => vec![run],
+            Base::Unknown => Vec::new(),
+            Base::Missing => {
                 c.at(
                     block.span(),
                     "no run: give `run = \"NAME\"` at the top of the file or a `run` axis",
                 );
-                return Vec::new();
+                Vec::new()
             }
-        },
+        };
     };
     let mut runs = Vec::new();
-    for (name, span) in named {
-        match scene.run(&name) {
-            Ok(run) => runs.push(run),
-            Err(e) => c.at(span, e.to_string()),
+    for value in &axis.values {
+        if let AxisValue::Run(name) = value {
+            match scene.run(name) {
+                Ok(run) => runs.push(run),
+                Err(e) => c.at(axis.span.clone(), e.to_string()),
+            }
         }
     }
     runs

@@ -128,6 +128,25 @@ fn ids_depend_on_the_values_alone() {
     assert_ne!(sweep(&other).fingerprint, s.fingerprint);
     let looser = STUDY.replace("tol = 1e-6", "tol = 1e-5");
     assert_ne!(sweep(&looser).fingerprint, s.fingerprint);
+    // the same cases on a scene file beside the sweep, once as shipped, once with other gains
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-scene");
+    std::fs::create_dir_all(&dir).expect("folder");
+    let shipped = std::fs::read_to_string(model_spec::scenes_dir().join("fast-cabin.toml"))
+        .expect("fast-cabin.toml");
+    let beside = |scene: &str| {
+        std::fs::write(dir.join("my-cabin.toml"), scene).expect("scene file");
+        let text = STUDY.replace("\"fast-cabin\"", "\"my-cabin.toml\"");
+        Sweep::from_toml_str(&text, &dir.join("s.toml")).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let same = beside(&shipped);
+    assert_eq!(same.scene_file, dir.join("my-cabin.toml"));
+    assert_eq!(
+        same.fingerprint, s.fingerprint,
+        "the same scene, read from elsewhere"
+    );
+    let stiffer = beside(&shipped.replace("kp = 200000.0", "kp = 250000.0"));
+    assert_eq!(stiffer.cases.len(), s.cases.len());
+    assert_ne!(stiffer.fingerprint, s.fingerprint);
 }
 
 #[test]
@@ -244,7 +263,7 @@ fn zip_needs_axes_of_the_block_with_as_many_values() {
 #[test]
 fn cases_are_checked_against_the_scene() {
     assert_single(
-        "scene = \"fast-cabin\"\nrun = \"wnd\"\n[[cases]]\n",
+        "scene = \"fast-cabin\"\nrun = \"wnd\"\n[[cases]]\n[[cases]]\nkp = [1e5]\n",
         "s.toml:2:7: scene fast-cabin has no run \"wnd\" (runs: wind, wind-fast, \
          wind-model-ff, wind-locked, step-x, step-z, stiff-servo, storm, long, held, free)",
     );
