@@ -129,6 +129,76 @@ impl Case {
     }
 }
 
+/// One of `count` disjoint slices of a sweep's cases, for running a sweep on several machines (a
+/// Slurm job array): case `k` (its [`Case::index`]) belongs to slice `k mod count`, so that
+/// neighbouring cases, often of similar cost, are spread over the slices. Indices count from 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// Which slice, `0 ≤ index < count`.
+    pub index: usize,
+    /// How many slices.
+    pub count: usize,
+}
+
+impl Shard {
+    /// All cases in one slice.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// `I/N` (e.g. `0/4`: the first of four slices).
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let problem = || format!("shard `{text}`: expected I/N with 0 ≤ I < N, e.g. 0/4");
+        let (index, count) = text.split_once('/').ok_or_else(problem)?;
+        let index: usize = index.trim().parse().map_err(|_| problem())?;
+        let count: usize = count.trim().parse().map_err(|_| problem())?;
+        if index < count {
+            Ok(Shard { index, count })
+        } else {
+            Err(problem())
+        }
+    }
+
+    /// The slice of a Slurm job-array task, from its variables `SLURM_ARRAY_TASK_ID`, `…_MIN`,
+    /// `…_MAX`, `…_COUNT` and `…_STEP` (1 when not set): tasks `MIN, MIN + STEP, …, MAX` are
+    /// slices `0, 1, …` of `COUNT`. An array that is not evenly stepped (a list of ids such as
+    /// `--array=0,3,7`) is refused by every task, naming it.
+    pub fn from_slurm_array(
+        task_id: u64,
+        task_min: u64,
+        task_max: u64,
+        task_count: u64,
+        task_step: Option<u64>,
+    ) -> Result<Shard, String> {
+        let step = task_step.unwrap_or(1).max(1);
+        let evenly_stepped = task_count > 0
+            && task_min.checked_add((task_count - 1).saturating_mul(step)) == Some(task_max);
+        let offset = task_id.checked_sub(task_min).filter(|o| o % step == 0);
+        match (evenly_stepped, offset) {
+            (true, Some(offset)) if offset / step < task_count => Ok(Shard {
+                index: usize::try_from(offset / step).map_err(|e| e.to_string())?,
+                count: usize::try_from(task_count).map_err(|e| e.to_string())?,
+            }),
+            _ => Err(format!(
+                "Slurm array task {task_id}: the array's {task_count} tasks from {task_min} to \
+                 {task_max} are not evenly stepped by {step}; submit the sweep as e.g. \
+                 --array=0-{}",
+                task_count.saturating_sub(1)
+            )),
+        }
+    }
+
+    /// Whether `case` belongs to this slice.
+    pub fn contains(&self, case: &Case) -> bool {
+        case.index % self.count == self.index
+    }
+}
+
+/// `I/N`, as [`Shard::parse`] reads it.
+impl fmt::Display for Shard {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
 /// The `[settings]` section: the options of `stewart run` that apply to every case (`None`: the
 /// command's default). Names of integrators, constraint handlings and models are checked by the
 /// program that runs the sweep, which knows them; their locations are kept for its messages.

@@ -393,3 +393,56 @@ fn the_shipped_sweeps_load() {
         .count();
     assert_eq!(files, 3);
 }
+
+#[test]
+fn shards_split_the_cases_into_disjoint_slices() {
+    use model_spec::sweep::Shard;
+    let s = sweep(STUDY);
+    let shards: Vec<Shard> = (0..4)
+        .map(|i| Shard::parse(&format!("{i}/4")).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    for case in &s.cases {
+        let owners: Vec<&Shard> = shards.iter().filter(|sh| sh.contains(case)).collect();
+        assert_eq!(owners.len(), 1, "case {} in exactly one shard", case.index);
+    }
+    let sizes: Vec<usize> = shards
+        .iter()
+        .map(|sh| s.cases.iter().filter(|c| sh.contains(c)).count())
+        .collect();
+    assert_eq!(sizes, [9, 9, 9, 9]);
+    assert!(s.cases.iter().all(|c| Shard::WHOLE.contains(c)));
+    assert_eq!(shards[3].to_string(), "3/4");
+    assert_eq!(Shard::parse(" 1 / 2 "), Ok(Shard { index: 1, count: 2 }));
+    for bad in ["4/4", "1", "a/2", "-1/2", "0/0"] {
+        assert_eq!(
+            Shard::parse(bad),
+            Err(format!(
+                "shard `{bad}`: expected I/N with 0 ≤ I < N, e.g. 0/4"
+            ))
+        );
+    }
+    // Slurm arrays (the variables as Slurm sets them): --array=0-3, --array=1-4, --array=0-6:2
+    assert_eq!(
+        Shard::from_slurm_array(2, 0, 3, 4, None),
+        Ok(Shard { index: 2, count: 4 })
+    );
+    assert_eq!(
+        Shard::from_slurm_array(1, 1, 4, 4, Some(1)),
+        Ok(Shard { index: 0, count: 4 })
+    );
+    assert_eq!(
+        Shard::from_slurm_array(6, 0, 6, 4, Some(2)),
+        Ok(Shard { index: 3, count: 4 })
+    );
+    // --array=0,3,7: MIN 0, MAX 7, COUNT 3, STEP 1; refused by every task, the first too
+    for id in [0, 3, 7] {
+        assert_eq!(
+            Shard::from_slurm_array(id, 0, 7, 3, Some(1)),
+            Err(format!(
+                "Slurm array task {id}: the array's 3 tasks from 0 to 7 are not evenly stepped \
+                 by 1; submit the sweep as e.g. --array=0-2"
+            ))
+        );
+    }
+    assert!(Shard::from_slurm_array(3, 0, 6, 4, Some(2)).is_err());
+}

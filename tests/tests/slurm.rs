@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use model_spec::sweep::Shard;
+
 /// How long a test waits for its jobs before it cancels them and fails.
 const JOB_TIMEOUT: Duration = Duration::from_secs(180);
 
@@ -88,34 +90,48 @@ fn sbatch_wait(dir: &Path, args: &[&str], script: &Path) {
     );
 }
 
-/// A job array of 4 tasks: each task runs once and sees its own `SLURM_ARRAY_TASK_ID` and the
-/// array's `SLURM_ARRAY_TASK_COUNT`, the two variables a sweep shard is chosen by.
+/// A job array of 4 tasks: each task runs once, and its Slurm variables name a distinct slice of
+/// 4 ([`Shard::from_slurm_array`], which chooses a sweep shard's cases). The array starts at 2 and
+/// steps by 3 so that the mapping from task ids to slices is exercised.
 #[test]
-fn an_array_of_four_runs_each_task_once_with_its_id() {
+fn an_array_of_four_runs_each_task_once_as_its_own_shard() {
     let Some(_conf) = cluster() else { return };
     let dir = job_dir("slurm-array");
     let script = dir.join("task.sh");
     std::fs::write(
         &script,
         "#!/bin/sh\n\
-         echo \"$SLURM_ARRAY_TASK_ID $SLURM_ARRAY_TASK_COUNT\" >> \"task-$SLURM_ARRAY_TASK_ID.txt\"\n",
+         echo \"$SLURM_ARRAY_TASK_ID $SLURM_ARRAY_TASK_MIN $SLURM_ARRAY_TASK_MAX \
+         $SLURM_ARRAY_TASK_COUNT $SLURM_ARRAY_TASK_STEP\" >> \"task-$SLURM_ARRAY_TASK_ID.txt\"\n",
     )
     .expect("job script");
     sbatch_wait(
         &dir,
         &[
             "--job-name=stewart-test",
-            "--array=0-3",
+            "--array=2-11:3",
             "--output=slurm-%A_%a.out",
         ],
         &script,
     );
-    for task in 0..4 {
+    let mut shards = Vec::new();
+    for task in [2, 5, 8, 11] {
         let file = dir.join(format!("task-{task}.txt"));
         let text = std::fs::read_to_string(&file)
             .unwrap_or_else(|e| panic!("task {task} left no {}: {e}", file.display()));
-        assert_eq!(text, format!("{task} 4\n"), "task {task}");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 1, "task {task} ran once: {text}");
+        let v: Vec<u64> = lines[0]
+            .split_whitespace()
+            .map(|x| x.parse().expect("a number"))
+            .collect();
+        assert_eq!(v[..4], [task, 2, 11, 4], "task {task}: id, min, max, count");
+        let shard = Shard::from_slurm_array(v[0], v[1], v[2], v[3], v.get(4).copied())
+            .unwrap_or_else(|e| panic!("{e}"));
+        shards.push(shard);
     }
+    let expected: Vec<Shard> = (0..4).map(|index| Shard { index, count: 4 }).collect();
+    assert_eq!(shards, expected);
     let tasks = std::fs::read_dir(&dir)
         .expect("job folder")
         .flatten()
