@@ -38,7 +38,7 @@
 //! slowest and the last fastest (whatever the order in the file), a zipped group at the place of
 //! its first axis. A case's id is a hash of its run and override values alone (not of its place),
 //! so it stays the same when other cases are added, reordered or split into shards; a case given
-//! twice is an error.
+//! twice is an error. A [`Shard`] is one of N disjoint slices of the cases, for a job array.
 
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
