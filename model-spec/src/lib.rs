@@ -22,12 +22,14 @@
 //! names, run lookup); then `joints` (joint types → primitives), `residuals` (Φ at a state) and
 //! [`validate`] (plausibility, initial pose, rank), the file format [`raw`], the `hexapod` expansion,
 //! and `resolve` (file → [`Scene`]: [`Scene::from_toml_str`], [`Scene::load`]); `shipped` finds the
-//! shipped scene files. [`overrides`] (run overrides as values) uses [`settings`]; [`sweep`] (sweep
-//! file → cases) uses it, `scene`, `resolve` and `shipped`; [`record`] (load records) only `error`.
+//! shipped scene files; [`fingerprint`](mod@fingerprint) hashes what the kernel generator reads of
+//! a scene. [`overrides`] (run overrides as values) uses [`settings`]; [`sweep`] (sweep file → cases)
+//! uses it, `scene`, `resolve`, `shipped` and `fingerprint`; [`record`] (load records) only `error`.
 
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod fingerprint;
 mod hexapod;
 mod joints;
 pub mod kinematics;
@@ -44,6 +46,7 @@ pub mod sweep;
 pub mod validate;
 
 pub use error::{Location, SpecError, SpecErrors};
+pub use fingerprint::fingerprint;
 pub use mechanism::*;
 pub use residuals::constraint_residuals;
 pub use resolve::GROUND;

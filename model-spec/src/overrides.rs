@@ -1,11 +1,11 @@
 //! Run overrides as values: one change each to a resolved [`Run`] — its end time, a controller
 //! setting or a wind setting — and the range rules of those values. A scene file's `[[runs]]` set
 //! them and a sweep ([`crate::sweep`]) varies them; both apply them with [`Override::set`] and
-//! check them with [`Override::check`] and [`Controller::check_lag`].
+//! check them with [`Override::check`] and [`ControllerSpec::check_lag`].
 
 use std::fmt;
 
-use crate::settings::{Controller, Feedforward, Reference, Run, Servo};
+use crate::settings::{ControllerSpec, Feedforward, IdealMode, Run, Servo};
 
 /// One change to a run, with its new value (units as in the scene file's `[[runs]]`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,8 +20,8 @@ pub enum Override {
     Kp(f64),
     /// Controller: velocity gain `Kv`, N s/m (> 0).
     Kv(f64),
-    /// Controller: reference between updates.
-    Reference(Reference),
+    /// Controller: the ideal leg lengths between updates (key `reference`).
+    Ideal(IdealMode),
     /// Controller: where the PD law is evaluated.
     Servo(Servo),
     /// Controller: feedforward force.
@@ -77,7 +77,7 @@ impl Override {
             Override::Lag(_) => "lag",
             Override::Kp(_) => "kp",
             Override::Kv(_) => "kv",
-            Override::Reference(_) => "reference",
+            Override::Ideal(_) => "reference",
             Override::Servo(_) => "servo",
             Override::Feedforward(_) => "feedforward",
             Override::MeasurementNoise(_) => "measurement_noise",
@@ -94,7 +94,7 @@ impl Override {
                 (v, true)
             }
             Override::Lag(v) | Override::MeasurementNoise(v) | Override::WindScale(v) => (v, false),
-            Override::Reference(_)
+            Override::Ideal(_)
             | Override::Servo(_)
             | Override::Feedforward(_)
             | Override::Seed(_) => return Ok(()),
@@ -110,7 +110,7 @@ impl Override {
 
     /// Sets the value in `run`; `Err` names the section the run lacks for it.
     pub fn set(&self, run: &mut Run) -> Result<(), Section> {
-        fn controller(run: &mut Run) -> Result<&mut Controller, Section> {
+        fn controller(run: &mut Run) -> Result<&mut ControllerSpec, Section> {
             run.controller.as_mut().ok_or(Section::Controller)
         }
         match *self {
@@ -119,7 +119,7 @@ impl Override {
             Override::Lag(v) => controller(run)?.lag = v,
             Override::Kp(v) => controller(run)?.kp = v,
             Override::Kv(v) => controller(run)?.kv = v,
-            Override::Reference(v) => controller(run)?.reference = v,
+            Override::Ideal(v) => controller(run)?.ideal = v,
             Override::Servo(v) => controller(run)?.servo = v,
             Override::Feedforward(v) => controller(run)?.feedforward = v,
             Override::MeasurementNoise(v) => controller(run)?.measurement_noise = v,
@@ -146,7 +146,7 @@ impl fmt::Display for Override {
             | Override::Kv(v)
             | Override::MeasurementNoise(v)
             | Override::WindScale(v) => write!(f, "{name}={v}"),
-            Override::Reference(r) => write!(f, "{name}={}", r.name()),
+            Override::Ideal(r) => write!(f, "{name}={}", r.name()),
             Override::Servo(s) => write!(f, "{name}={}", s.name()),
             Override::Feedforward(ff) => write!(f, "{name}={}", ff.name()),
             Override::Seed(s) => write!(f, "{name}={s}"),
@@ -178,9 +178,9 @@ impl Run {
 }
 
 /// The range rules of a controller's numbers, those of its overrides.
-impl Controller {
+impl ControllerSpec {
     /// Every range problem of the controller's numbers, as messages naming the key: each value as
-    /// [`Override::check`] says, then [`Controller::check_lag`].
+    /// [`Override::check`] says, then [`ControllerSpec::check_lag`].
     pub fn problems(&self) -> Vec<String> {
         [
             Override::Period(self.period),

@@ -18,7 +18,7 @@ use crate::mechanism::{Actuator, Body, BodyRef, Joint, Load, Spring};
 use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
-use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, Wind};
+use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, WindSpec};
 use crate::validate::{body_properties, initial_pose};
 use toml::Spanned;
 
@@ -204,7 +204,7 @@ impl Resolver<'_, '_> {
                     .error(format!("wind: std must be ≥ 0, got {:?}", w.std));
             }
             if let Some(body) = self.moving_body("wind", &w.body) {
-                settings.wind = Some(Wind {
+                settings.wind = Some(WindSpec {
                     body,
                     seed: w.seed,
                     mean: vector(w.mean),
@@ -316,7 +316,7 @@ impl Resolver<'_, '_> {
             given(&raw.lag, Override::Lag),
             given(&raw.kp, Override::Kp),
             given(&raw.kv, Override::Kv),
-            given(&raw.reference, Override::Reference),
+            given(&raw.reference, Override::Ideal),
             given(&raw.servo, Override::Servo),
             given(&raw.feedforward, Override::Feedforward),
             given(&raw.measurement_noise, Override::MeasurementNoise),

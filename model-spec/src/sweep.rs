@@ -50,6 +50,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use crate::error::{Collector, Location, SpecError, SpecErrors};
+use crate::fingerprint::fnv1a;
 use crate::overrides::Override;
 use crate::settings::Run;
 use crate::Scene;
@@ -114,7 +115,7 @@ impl Case {
             overrides,
             run,
         };
-        case.id = format!("{:016x}", fnv1a(&case.label()));
+        case.id = format!("{:016x}", fnv1a(case.label().as_bytes()));
         case
     }
 
@@ -364,7 +365,7 @@ impl Sweep {
             settings,
             keep,
             cases,
-            fingerprint: format!("{:016x}", fnv1a(&canonical)),
+            fingerprint: format!("{:016x}", fnv1a(canonical.as_bytes())),
         })
     }
 }
@@ -475,7 +476,7 @@ fn axis_type(name: &str) -> Option<AxisType> {
         "lag" => AxisType::Number(Override::Lag),
         "kp" => AxisType::Number(Override::Kp),
         "kv" => AxisType::Number(Override::Kv),
-        "reference" => AxisType::Choice(|s| choice(s).map(Override::Reference)),
+        "reference" => AxisType::Choice(|s| choice(s).map(Override::Ideal)),
         "servo" => AxisType::Choice(|s| choice(s).map(Override::Servo)),
         "feedforward" => AxisType::Choice(|s| choice(s).map(Override::Feedforward)),
         "measurement_noise" => AxisType::Number(Override::MeasurementNoise),
@@ -869,13 +870,6 @@ fn check_sections(c: &mut Collector, axes: &[Axis], runs: &[&Run]) -> bool {
     ok
 }
 
-/// 64-bit FNV-1a of `text`: a small, fixed hash for ids that must not change between builds.
-fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 /// The whole file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -1088,13 +1082,5 @@ mod tests {
             },
         );
         assert_eq!(seeds, Ok((1..=4).map(Scalar::Integer).collect::<Vec<_>>()));
-    }
-
-    #[test]
-    fn the_hash_is_fnv1a() {
-        // published FNV-1a 64 test vectors
-        assert_eq!(fnv1a(""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a("a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a("foobar"), 0x8594_4171_f739_67e8);
     }
 }

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use model_spec::overrides::Override;
-use model_spec::settings::{Reference, Servo};
+use model_spec::settings::{IdealMode, Servo};
 use model_spec::sweep::{Keep, Sweep};
 
 fn sweep(text: &str) -> Sweep {
@@ -60,7 +60,7 @@ fn a_grid_varies_the_first_axis_slowest_and_zipped_axes_together() {
         [
             Override::Period(0.01),
             Override::Lag(0.01),
-            Override::Reference(Reference::Extrapolate),
+            Override::Ideal(IdealMode::Extrapolate),
             Override::Servo(Servo::Continuous),
         ]
     );
@@ -87,8 +87,8 @@ fn a_grid_varies_the_first_axis_slowest_and_zipped_axes_together() {
     let c = &s.cases[2].run;
     let controller = c.controller.as_ref().expect("wind has a controller");
     assert_eq!(
-        (controller.period, controller.lag, controller.reference),
-        (0.01, 0.01, Reference::Hold)
+        (controller.period, controller.lag, controller.ideal),
+        (0.01, 0.01, IdealMode::Hold)
     );
     let noisy = s.cases[33].run.controller.as_ref().expect("controller");
     assert_eq!((noisy.period, noisy.measurement_noise), (0.1, 0.003));

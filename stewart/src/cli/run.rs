@@ -1,0 +1,359 @@
+//! `stewart run SCENE`: simulate the scene's runs and write, per run, `trajectory.csv`,
+//! `summary.json`, `report.md` and the plots to its output directory (default
+//! `out/<scene>/<run>/`). Without `--run` or `--all`, the runs marked `default` (for fast-cabin
+//! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
+//! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
+//! non-zero only for bad input.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use model_spec::settings::Run;
+use model_spec::Scene;
+
+use super::{choose_model, load_scene, model_arg, CliError};
+use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
+use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
+use runtime::constraints::ConstraintHandling;
+use runtime::integrate::Method;
+use runtime::model_choice::{ModelKind, SceneModels};
+use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
+
+/// Arguments of `stewart run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
+    scene: String,
+    /// Which of the scene's runs (default: those marked `default`, else the first one listed).
+    #[arg(long, conflicts_with = "all")]
+    run: Option<String>,
+    /// All of the scene's runs, one after the other.
+    #[arg(long)]
+    all: bool,
+    /// Integrator: rk4, dopri5, adams (the seed paper's) or radau5 (implicit, for stiff cases).
+    /// The default, dopri5, restarts cheaply at the controller's events (two per period), where a
+    /// multistep method has to rebuild its history.
+    #[arg(long)]
+    integrator: Option<String>,
+    /// Constraint handling: partitioning (the paper's), projection, baumgarte or none. The default,
+    /// projection after each step, holds ‖Φ‖ as well as partitioning at a fraction of its cost
+    /// (partitioning solves for the dependent coordinates at every evaluation).
+    #[arg(long)]
+    constraints: Option<String>,
+    /// Relative and absolute tolerance of the adaptive integrators (default: the simulation
+    /// settings' default, chosen so that the wind runs' RMS agrees with a far tighter run's).
+    #[arg(long, conflicts_with = "step")]
+    tol: Option<f64>,
+    /// Fixed step, s (RK4's step; turns the error control of the others off).
+    #[arg(long)]
+    step: Option<f64>,
+    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
+    /// reference).
+    #[arg(long, value_parser = model_arg())]
+    model: Option<ModelKind>,
+    /// End time, s (default: the run's).
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Interval of the output samples, s (default: the simulation settings' default).
+    #[arg(long)]
+    output_interval: Option<f64>,
+    /// Output directory (default out/<scene>/<run>/; with several runs, DIR/<run>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar and no summary table.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Passes samples to the CSV and moves the progress bar.
+struct WithProgress<'a, O: Observer> {
+    inner: &'a mut O,
+    bar: Option<ProgressBar>,
+    t_start: f64,
+}
+
+impl<O: Observer> Observer for WithProgress<'_, O> {
+    fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+        if let Some(bar) = &self.bar {
+            bar.set_position(((sample.t - self.t_start) * 1000.0) as u64);
+        }
+        self.inner.sample(sample)
+    }
+}
+
+/// Selects the runs the arguments name.
+fn select_runs<'s>(scene: &'s Scene, args: &Args) -> Result<Vec<&'s Run>, CliError> {
+    let runs = &scene.settings.runs;
+    if runs.is_empty() {
+        return Err(CliError::Input(format!(
+            "scene {} defines no [[runs]]",
+            scene.name
+        )));
+    }
+    if args.all {
+        return Ok(runs.iter().collect());
+    }
+    match &args.run {
+        Some(name) => Ok(vec![scene.run(name)?]),
+        None => Ok(scene.default_runs()),
+    }
+}
+
+/// What one run gave, for the closing table.
+struct RunOutcome {
+    name: String,
+    report: Option<RunReport>,
+    verdict: String,
+}
+
+/// Runs `stewart run`.
+pub fn run(args: &Args) -> Result<ExitCode, CliError> {
+    let scene = load_scene(&args.scene)?;
+    let runs = select_runs(&scene, args)?;
+    let settings = settings_of(args)?;
+    let several = runs.len() > 1;
+    let mut outcomes = Vec::new();
+    for run in runs {
+        let dir = match &args.out {
+            Some(out) if several => out.join(&run.name),
+            Some(out) => out.clone(),
+            None => PathBuf::from("out").join(&scene.name).join(&run.name),
+        };
+        outcomes.push(run_one(&scene, run, args, &settings, &dir)?);
+    }
+    if several && !args.quiet {
+        println!("\nsummary (RMS over the whole run; platform, and the reduction base/platform):");
+        for o in &outcomes {
+            match &o.report {
+                Some(r) => {
+                    let cells: Vec<String> = (0..6)
+                        .map(|i| {
+                            let red =
+                                r.reduction[i].map_or("—".to_string(), |f| format!("{f:.1}×"));
+                            format!("{} {:.3e} ({red})", AXES[i], r.rms.platform[i])
+                        })
+                        .collect();
+                    println!("  {:<14} {}  {}", o.name, cells.join(", "), o.verdict);
+                }
+                None => println!("  {:<14} {}", o.name, o.verdict),
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The simulation settings of the arguments: [`SimulationSettings::default`] (the one default
+/// run configuration) with what they change.
+fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
+    let mut settings = SimulationSettings::default();
+    if let Some(name) = &args.integrator {
+        settings.method = Method::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+            CliError::Input(format!(
+                "unknown integrator {name:?} (one of {})",
+                known.join(", ")
+            ))
+        })?;
+    }
+    if let Some(name) = &args.constraints {
+        settings.handling = ConstraintHandling::from_name(name).ok_or_else(|| {
+            CliError::Input(format!(
+                "unknown constraint handling {name:?} (partitioning, projection, baumgarte, none)"
+            ))
+        })?;
+    }
+    if let Some(tol) = args.tol {
+        settings.step.rtol = tol;
+        settings.step.atol = tol;
+    }
+    if let Some(h) = args.step {
+        settings.step.fixed_step = Some(h);
+        settings.step.max_step = settings.step.max_step.max(h);
+    }
+    if let Some(interval) = args.output_interval {
+        settings.output_interval = interval;
+    }
+    Ok(settings)
+}
+
+/// Simulates one run into `dir` with `settings` (its end time the run's unless `--t-end` gives
+/// one) and reports on it.
+fn run_one(
+    scene_of_runs: &Scene,
+    run: &Run,
+    args: &Args,
+    settings: &SimulationSettings,
+    dir: &Path,
+) -> Result<RunOutcome, CliError> {
+    let variant;
+    let scene = match &run.scene {
+        Some(name) => {
+            variant = load_scene(name)?;
+            &variant
+        }
+        None => scene_of_runs,
+    };
+    let models = SceneModels::of(scene);
+    let (model, kind) = choose_model(&models, args.model)?;
+    let model_name = kind.name();
+    let mut experiment = prepare_experiment(model, scene, run)
+        .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
+    if run.controller.is_some() {
+        experiment.inputs.stop_outside_stroke(scene);
+    }
+    let settings = SimulationSettings {
+        t_end: args.t_end.unwrap_or(experiment.t_end),
+        ..*settings
+    };
+
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| CliError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let (csv_path, summary_path) = output_files(dir);
+    let mut csv =
+        TrajectoryCsv::create_with_wind(&csv_path, scene, experiment.inputs.wind().cloned())
+            .map_err(io(&csv_path))?;
+    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = ProgressBar::new(((settings.t_end - experiment.start.t) * 1000.0) as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {msg} simulated ms {pos}/{len} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(format!("{} {}", scene_of_runs.name, run.name));
+        bar
+    });
+    let mut observer = WithProgress {
+        inner: &mut csv,
+        bar,
+        t_start: experiment.start.t,
+    };
+    // a summary from the start, so that an interrupted run still says what it was
+    let nothing_yet = runtime::sim::Diagnostics::default();
+    let running = Summary {
+        scene: &scene_of_runs.name,
+        run: &run.name,
+        model: model_name,
+        crate_version: env!("CARGO_PKG_VERSION"),
+        settings: &settings,
+        outcome: Outcome::Running,
+        diagnostics: &nothing_yet,
+    };
+    write_summary(&summary_path, &running).map_err(io(&summary_path))?;
+    let start = experiment.start.clone();
+    let result = simulate(
+        model,
+        scene,
+        &mut experiment.inputs,
+        &start,
+        &settings,
+        &mut observer,
+    );
+    if let Some(bar) = &observer.bar {
+        bar.finish_and_clear();
+    }
+    drop(csv);
+    let (outcome, diagnostics) = match &result {
+        Ok(done) => (Outcome::Completed, &done.diagnostics),
+        Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
+    };
+    let summary = Summary {
+        outcome: outcome.clone(),
+        diagnostics,
+        ..running
+    };
+    write_summary(&summary_path, &summary).map_err(io(&summary_path))?;
+    if !args.quiet {
+        let d = diagnostics;
+        let s = &d.integrator;
+        println!(
+            "\n{} / {} ({} model) with {} and {}: reached t = {} s",
+            scene_of_runs.name,
+            run.name,
+            model_name,
+            settings.method.name(),
+            settings.handling.name(),
+            d.t_final
+        );
+        println!(
+            "  steps {} accepted, {} rejected; {} evaluations; step {:.3e} … {:.3e} s; {} time events; wall {:.2} s",
+            s.accepted, s.rejected, s.rhs_evaluations, s.min_step, s.max_step, d.time_events, d.wall_time_s
+        );
+        println!(
+            "  max |Φ| {:.2e}, max |Φq q̇| {:.2e}, max |pᵀp − 1| {:.2e}, {} state events, {} restarts",
+            d.max_constraint_residual,
+            d.max_velocity_residual,
+            d.max_norm_error,
+            d.state_events.len(),
+            d.restarts
+        );
+        if let Some(e) = &d.energy {
+            println!(
+                "  energy drift {:.3e} J ({:.2e} of the largest kinetic energy)",
+                e.max_drift, e.relative_drift
+            );
+        }
+    }
+    // the report: RMS table, reduction factors, verdict, plots, report.md
+    let mut options = ReportOptions::for_scene(scene);
+    options.platform_step = experiment.step;
+    let report = match report::write_run_report(dir, &options) {
+        Ok(report) => report,
+        Err(e) => {
+            // a run that stopped at once has too little to report on: say so and go on
+            let verdict = format!("no report: {e}; outcome {}", outcome.describe());
+            eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+            return Ok(RunOutcome {
+                name: run.name.clone(),
+                report: None,
+                verdict,
+            });
+        }
+    };
+    let mut verdict = match &report.verdict {
+        Verdict::Bounded => "bounded".to_string(),
+        Verdict::Diverged { t, reason } => format!("DIVERGED at t = {t:.2} s: {reason}"),
+    };
+    if let Verdict::Diverged { t, .. } = &report.verdict {
+        let trajectory = report::Trajectory::load(&csv_path)?;
+        let period = run.controller.as_ref().map(|c| c.period);
+        if let Some(growth) = analyse_divergence(&trajectory, &options, *t, period) {
+            let text = growth.describe();
+            verdict = format!("{verdict}; {text}");
+            append_divergence(dir, &text).map_err(io(&dir.join(report::REPORT_FILE)))?;
+        }
+    }
+    if matches!(report.verdict, Verdict::Diverged { .. }) {
+        eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+    }
+    if !args.quiet {
+        print!("{}", report::console_table(&report));
+        println!(
+            "  wrote {}, {}, {} and {} plots",
+            csv_path.display(),
+            summary_path.display(),
+            dir.join(report::REPORT_FILE).display(),
+            report.plots.len()
+        );
+    }
+    Ok(RunOutcome {
+        name: run.name.clone(),
+        report: Some(report),
+        verdict,
+    })
+}
+
+/// Appends the divergence analysis to the run's report.md.
+fn append_divergence(dir: &Path, text: &str) -> std::io::Result<()> {
+    use std::io::Write as _;
+    let mut file = std::fs::OpenOptions::new()
+        .append(true)
+        .open(dir.join(report::REPORT_FILE))?;
+    writeln!(file, "\n## Divergence\n\n{text}")
+}
