@@ -6,6 +6,8 @@
 //! scene = "fast-cabin"           # a shipped scene's name, or a file relative to this file
 //! run = "wind"                   # the run each case starts from (a block's `run` axis varies it)
 //! keep = ["rms", "verdict"]      # results kept per case (default: all of them, see `Keep`)
+//! deviation_bound = 0.25         # m (optional): a case whose platform's centre of mass gets
+//!                                # farther from its ideal position is classified diverged then
 //!
 //! [settings]                     # how every case is simulated: `stewart run`'s options, same
 //! integrator = "dopri5"          # names and defaults: integrator, constraints, model, tol or
@@ -81,6 +83,10 @@ pub struct Sweep {
     pub settings: SweepSettings,
     /// The results kept per case, in the order of [`Keep::ALL`].
     pub keep: Vec<Keep>,
+    /// `deviation_bound`, m: a case whose platform's centre of mass gets farther than this from
+    /// its ideal position is classified as diverged at the first output sample where it does
+    /// (the run itself goes on as `stewart run` runs it); `None`: no such classification.
+    pub deviation_bound: Option<f64>,
     /// The cases, in sweep order (module documentation).
     pub cases: Vec<Case>,
     /// A hash of the resolved scene (every number of it, its runs included), the settings, what
@@ -322,6 +328,16 @@ impl Sweep {
                 kept
             }
         };
+        let deviation_bound = raw.deviation_bound.as_ref().map(|bound| {
+            let value = *bound.get_ref();
+            if !(value > 0.0 && value.is_finite()) {
+                c.at(
+                    bound.span(),
+                    format!("deviation_bound must be > 0 (m), got {value}"),
+                );
+            }
+            value
+        });
         let mut cases = Vec::new();
         if raw.cases.is_empty() {
             c.error("no [[cases]]: a sweep needs at least one block of cases");
@@ -353,7 +369,10 @@ impl Sweep {
                 cases.push(case);
             }
         }
-        let mut canonical = format!("{scene:?}\n{}\nkeep={keep:?}\n", settings.canonical());
+        let mut canonical = format!(
+            "{scene:?}\n{}\nkeep={keep:?}\ndeviation_bound={deviation_bound:?}\n",
+            settings.canonical()
+        );
         for case in &cases {
             canonical += &case.label();
             canonical.push('\n');
@@ -364,6 +383,7 @@ impl Sweep {
             scene,
             settings,
             keep,
+            deviation_bound,
             cases,
             fingerprint: format!("{:016x}", fnv1a(canonical.as_bytes())),
         })
@@ -877,6 +897,7 @@ struct RawSweep {
     scene: Spanned<String>,
     run: Option<Spanned<String>>,
     keep: Option<Vec<Spanned<Keep>>>,
+    deviation_bound: Option<Spanned<f64>>,
     #[serde(default)]
     settings: RawSettings,
     #[serde(default)]

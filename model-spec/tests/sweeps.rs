@@ -49,6 +49,7 @@ fn a_grid_varies_the_first_axis_slowest_and_zipped_axes_together() {
     assert_eq!(s.cases.len(), 4 * 8 + 4);
     assert_eq!(s.scene.name, "fast-cabin");
     assert_eq!(s.keep, Keep::ALL);
+    assert_eq!(s.deviation_bound, None);
     assert_eq!(s.settings.tol, Some(1e-6));
     assert_eq!(
         s.settings.integrator.as_ref().map(|i| i.value.as_str()),
@@ -316,6 +317,10 @@ fn the_file_itself_is_checked_like_a_scene() {
         e[0]
     );
     assert_single(
+        "scene = \"fast-cabin\"\nrun = \"wind\"\ndeviation_bound = -1.0\n[[cases]]\nkp = 1e5\n",
+        "s.toml:3:19: deviation_bound must be > 0 (m), got -1",
+    );
+    assert_single(
         "scene = \"fast-cabin\"\nrun = \"wind\"\n[settings]\nstep = 0\n[[cases]]\n",
         "s.toml:4:8: settings: step must be > 0, got 0",
     );
@@ -374,6 +379,7 @@ fn the_shipped_sweeps_load() {
     };
     let study = load("study.toml");
     assert_eq!(study.cases.len(), 36);
+    assert_eq!(study.deviation_bound, Some(0.25));
     assert_eq!(
         study.cases[0].label(),
         "run=wind period=0.01 lag=0.01 reference=extrapolate servo=continuous"

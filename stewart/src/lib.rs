@@ -2,7 +2,7 @@
 //! run writes ([`output`]: the trajectory CSV and `summary.json`), the report of a run with its
 //! plots ([`report`], drawn in the style of [`plot_style`]), the evidence on the numerics
 //! ([`evidence`]: work–precision, the stress suite, scaling), the controller's stability study
-//! ([`study`]) and the timing of the generated kernels ([`bench`](mod@bench)). It is the only crate of the
+//! ([`study`]), sweeps' results and reports ([`sweep`]) and the timing of the generated kernels ([`bench`](mod@bench)). It is the only crate of the
 //! workspace that uses clap, indicatif and plotters.
 
 #![forbid(unsafe_code)]
@@ -14,3 +14,4 @@ pub mod output;
 pub mod plot_style;
 pub mod report;
 pub mod study;
+pub mod sweep;

@@ -1,40 +1,24 @@
 //! The stability study of the controller (SCENE.md, Controller: "which combinations are stable at
-//! T = 0.1 s, and from which period each becomes stable"): the scene's `wind` run for every
-//! reference (`extrapolate`, `hold`) × servo (`continuous`, `sampled`) and sampling period of
-//! [`PERIODS`], and the effect of measurement noise at the default combination.
+//! T = 0.1 s, and from which period each becomes stable"), read from the results of a sweep: the
+//! shipped `model-spec/sweeps/study.toml` runs the scene's `wind` run for every reference
+//! (`extrapolate`, `hold`) × servo (`continuous`, `sampled`) × sampling period, and the effect of
+//! measurement noise at the default combination, each case as `stewart run` runs it.
 //!
-//! A case is *bounded* when the run reaches its end without a solver failure, every leg stays in
-//! its stroke (a leg leaving it stops the run at once) and the platform's centre of mass stays
-//! within [`DEVIATION_BOUND`] of its ideal position. The lag is the scene's (0.02 s), capped at
-//! the period (for T = 0.01 s it is 0.01 s: the result takes effect at the next sample).
+//! A case is *bounded* when its verdict is: the run reaches its end without a solver failure,
+//! every leg stays in its stroke (a leg leaving it stops the run at once) and the platform's
+//! centre of mass stays within the sweep's `deviation_bound` of its ideal position (a case that
+//! leaves it is diverged from the first output sample beyond it; the run itself goes on).
 
 use std::path::Path;
 
-use model_spec::settings::{IdealMode, Run, Servo};
-use model_spec::{BodyRef, Scene};
+use model_spec::sweep::Sweep;
 use plotters::prelude::*;
 
 use crate::plot_style::{legend_background, line_color, PlotError, LEGEND_BORDER};
+use crate::sweep::{CaseResult, CaseVerdict};
 use serde::Serialize;
 
-use runtime::constraints::ConstraintHandling;
-use runtime::integrate::Method;
-use runtime::model::Model;
-use runtime::sim::{prepare_experiment, ExperimentError};
-use runtime::sim::{simulate, Observer, Sample, SimulationSettings};
-
-/// The sampling periods studied, s.
-pub const PERIODS: [f64; 8] = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
-/// The measurement noise levels studied, m (the paper's tracking accuracy).
-pub const NOISE_LEVELS: [f64; 2] = [0.001, 0.003];
-/// The periods of the noise study, s.
-pub const NOISE_PERIODS: [f64; 2] = [0.1, 0.02];
-/// Largest deviation of the platform's centre of mass from its ideal position for a bounded run, m.
-pub const DEVIATION_BOUND: f64 = 0.25;
-/// Tolerance of the study's runs (DOPRI5 with partitioning, the settings it was measured with).
-const TOLERANCE: f64 = 1e-6;
-
-/// One run of the study.
+/// One case of the study.
 #[derive(Clone, Debug, Serialize)]
 pub struct Case {
     /// The ideal's mode, `extrapolate` or `hold` (the scene's `reference`; the JSON keeps the key).
@@ -52,16 +36,16 @@ pub struct Case {
     pub bounded: bool,
     /// Why not, with the time.
     pub failure: Option<String>,
-    /// Time reached, s.
+    /// When it diverged, else the end of the run, s.
     pub t_final: f64,
-    /// Platform RMS deviation X, Y, Z over the samples reached, m.
+    /// Platform RMS deviation X, Y, Z over the whole run, m.
     pub platform_rms: [f64; 3],
     /// Base RMS deviation X, Y, Z, m.
     pub base_rms: [f64; 3],
-    /// Largest platform deviation (norm), m.
-    pub max_platform_deviation: f64,
-    /// Wall-clock time, s.
-    pub wall_s: f64,
+    /// Largest platform deviation (norm), m, when the sweep has a deviation bound.
+    pub max_platform_deviation: Option<f64>,
+    /// Wall-clock time, s, when the sweep keeps it.
+    pub wall_s: Option<f64>,
 }
 
 /// The whole study.
@@ -71,204 +55,163 @@ pub struct Study {
     pub scene: String,
     /// Run varied.
     pub run: String,
-    /// Every (reference, servo, period) case, without noise.
+    /// The sweep's simulation settings, in words.
+    pub settings: String,
+    /// The periods of the noise-free cases, ascending, s.
+    pub periods: Vec<f64>,
+    /// Every noise-free case, by combination (in sweep order) and period.
     pub cases: Vec<Case>,
-    /// Per combination `reference/servo`: the largest period of [`PERIODS`] up to which every
+    /// Per combination `reference/servo`: the largest of [`Study::periods`] up to which every
     /// period is bounded (`None`: not even the shortest).
     pub largest_stable_period: Vec<(String, Option<f64>)>,
-    /// The noise cases (default combination).
+    /// The cases with measurement noise, in sweep order.
     pub noise: Vec<Case>,
     /// The bound on the platform deviation, m.
-    pub deviation_bound: f64,
+    pub deviation_bound: Option<f64>,
 }
 
-/// RMS sums and the deviation bound, sample by sample.
-struct Tracker {
-    base: usize,
-    platform: usize,
-    base0: [f64; 3],
-    platform0: [f64; 3],
-    sums: [[f64; 3]; 2],
-    samples: usize,
-    max_deviation: f64,
-    exceeded: Option<f64>,
+/// Why a sweep's results do not make a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A case has no result yet.
+    #[error("case {index} ({label}) has no result: run the sweep to its end")]
+    Missing {
+        /// The case's place.
+        index: usize,
+        /// Its label.
+        label: String,
+    },
+    /// A case lacks what the study needs.
+    #[error("case {index} ({label}): {problem}")]
+    Unfit {
+        /// The case's place.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// What is missing.
+        problem: String,
+    },
 }
 
-impl Observer for Tracker {
-    fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
-        let mut norm = 0.0;
-        for a in 0..3 {
-            let db = s.q[7 * self.base + a] - self.base0[a];
-            let dp = s.q[7 * self.platform + a] - self.platform0[a];
-            self.sums[0][a] += db * db;
-            self.sums[1][a] += dp * dp;
-            norm += dp * dp;
-        }
-        let norm = norm.sqrt();
-        self.max_deviation = self.max_deviation.max(norm);
-        if norm > DEVIATION_BOUND && self.exceeded.is_none() {
-            self.exceeded = Some(s.t);
-        }
-        self.samples += 1;
-        if self.exceeded.is_some() {
-            // stop the run: it is not bounded
-            return Err(std::io::Error::other(format!(
-                "platform deviation {norm:.3} m beyond {DEVIATION_BOUND} m at t = {:.2} s",
-                s.t
-            )));
-        }
-        Ok(())
-    }
-}
-
-fn name_of_ideal(mode: IdealMode) -> &'static str {
-    match mode {
-        IdealMode::Extrapolate => "extrapolate",
-        IdealMode::Hold => "hold",
-    }
-}
-
-fn name_of_servo(s: Servo) -> &'static str {
-    match s {
-        Servo::Continuous => "continuous",
-        Servo::Sampled => "sampled",
-    }
-}
-
-/// Runs one case: `run` with the controller's ideal mode, servo, period and noise replaced.
-pub fn run_case(
-    model: &dyn Model,
-    scene: &Scene,
-    run: &Run,
-    (ideal, servo, period, noise): (IdealMode, Servo, f64, f64),
-) -> Result<Case, ExperimentError> {
-    let mut run = run.clone();
-    let misfit = |message: &str| ExperimentError::Scene {
-        run: run.name.clone(),
-        message: message.to_string(),
-    };
-    let controller = run
-        .controller
-        .as_mut()
-        .ok_or_else(|| misfit("the study needs a run with a controller"))?;
-    controller.ideal = ideal;
-    controller.servo = servo;
-    controller.period = period;
-    controller.lag = controller.lag.min(period);
-    controller.measurement_noise = noise;
-    let lag = controller.lag;
-    let hexapod = scene.hexapod.as_ref().ok_or_else(|| misfit("no hexapod"))?;
-    let BodyRef::Body(base) = hexapod.base else {
-        return Err(misfit("the study needs a moving base"));
-    };
-    let platform = hexapod.platform;
-    let mut experiment = prepare_experiment(model, scene, &run)?;
-    experiment.inputs.stop_outside_stroke(scene);
-    let q0 = &experiment.start.q;
-    let at = |k: usize| [q0[7 * k], q0[7 * k + 1], q0[7 * k + 2]];
-    let mut tracker = Tracker {
-        base,
-        platform,
-        base0: at(base),
-        platform0: at(platform),
-        sums: [[0.0; 3]; 2],
-        samples: 0,
-        max_deviation: 0.0,
-        exceeded: None,
-    };
-    let mut settings = SimulationSettings {
-        method: Method::Dopri5,
-        handling: ConstraintHandling::Partitioning,
-        t_end: run.t_end,
-        ..SimulationSettings::default()
-    };
-    settings.step.rtol = TOLERANCE;
-    settings.step.atol = TOLERANCE;
-    let start = experiment.start.clone();
-    let wall = std::time::Instant::now();
-    let result = simulate(
-        model,
-        scene,
-        &mut experiment.inputs,
-        &start,
-        &settings,
-        &mut tracker,
-    );
-    let (failure, t_final) = match &result {
-        Ok(done) => (None, done.state.t),
-        Err(f) => (Some(f.to_string()), f.last_good.state.t),
-    };
-    let n = tracker.samples.max(1) as f64;
-    let rms = |i: usize| std::array::from_fn(|a| (tracker.sums[i][a] / n).sqrt());
-    Ok(Case {
-        ideal: name_of_ideal(ideal).to_string(),
-        servo: name_of_servo(servo).to_string(),
-        period,
-        lag,
-        noise,
-        bounded: failure.is_none(),
-        failure,
-        t_final,
-        platform_rms: rms(1),
-        base_rms: rms(0),
-        max_platform_deviation: tracker.max_deviation,
-        wall_s: wall.elapsed().as_secs_f64(),
-    })
-}
-
-/// Runs the whole study on `run` of `scene`; `progress` hears of every case as it finishes.
-pub fn run_study(
-    model: &dyn Model,
-    scene: &Scene,
-    run: &Run,
-    mut progress: impl FnMut(&Case),
-) -> Result<Study, ExperimentError> {
-    let combinations = [
-        (IdealMode::Extrapolate, Servo::Continuous),
-        (IdealMode::Extrapolate, Servo::Sampled),
-        (IdealMode::Hold, Servo::Continuous),
-        (IdealMode::Hold, Servo::Sampled),
-    ];
-    let mut cases = Vec::new();
-    let mut largest = Vec::new();
-    for (ideal, servo) in combinations {
-        let mut stable_up_to = None;
-        let mut all_so_far = true;
-        for period in PERIODS {
-            let case = run_case(model, scene, run, (ideal, servo, period, 0.0))?;
-            progress(&case);
-            all_so_far &= case.bounded;
-            if all_so_far {
-                stable_up_to = Some(period);
+impl Study {
+    /// The study of `sweep`'s `results` (one per case, any order): its cases with a controller,
+    /// noise-free ones by `reference/servo` and period, the others as the noise cases.
+    pub fn from_results(sweep: &Sweep, results: &[CaseResult]) -> Result<Study, StudyError> {
+        let mut cases = Vec::new();
+        let mut noise = Vec::new();
+        let mut combinations: Vec<String> = Vec::new();
+        for case in &sweep.cases {
+            let unfit = |problem: &str| StudyError::Unfit {
+                index: case.index,
+                label: case.label(),
+                problem: problem.to_string(),
+            };
+            let result =
+                results
+                    .iter()
+                    .find(|r| r.id == case.id)
+                    .ok_or_else(|| StudyError::Missing {
+                        index: case.index,
+                        label: case.label(),
+                    })?;
+            if let Some(error) = &result.error {
+                return Err(unfit(&format!("failed: {error}")));
             }
-            cases.push(case);
+            let controller = case
+                .run
+                .controller
+                .as_ref()
+                .ok_or_else(|| unfit("no controller"))?;
+            let rms = result.rms.as_ref().ok_or_else(|| unfit("no rms kept"))?;
+            let verdict = result
+                .verdict
+                .as_ref()
+                .ok_or_else(|| unfit("no verdict kept"))?;
+            let (bounded, failure, t_final) = match verdict {
+                CaseVerdict::Bounded => (true, None, case.run.t_end),
+                CaseVerdict::Diverged { t, reason, .. } => (false, Some(reason.clone()), *t),
+            };
+            let study_case = Case {
+                ideal: controller.ideal.name().to_string(),
+                servo: controller.servo.name().to_string(),
+                period: controller.period,
+                lag: controller.lag,
+                noise: controller.measurement_noise,
+                bounded,
+                failure,
+                t_final,
+                platform_rms: std::array::from_fn(|a| rms.rms.platform[a]),
+                base_rms: std::array::from_fn(|a| rms.rms.base[a]),
+                max_platform_deviation: result.platform_deviation.as_ref().map(|d| d.max),
+                wall_s: result.wall_s,
+            };
+            if study_case.noise > 0.0 {
+                noise.push(study_case);
+            } else {
+                let combination = combination_of(&study_case);
+                if !combinations.contains(&combination) {
+                    combinations.push(combination);
+                }
+                cases.push(study_case);
+            }
         }
-        largest.push((
-            format!("{}/{}", name_of_ideal(ideal), name_of_servo(servo)),
-            stable_up_to,
-        ));
-    }
-    let mut noise = Vec::new();
-    for period in NOISE_PERIODS {
-        for sigma in NOISE_LEVELS {
-            let case = run_case(
-                model,
-                scene,
-                run,
-                (IdealMode::Extrapolate, Servo::Continuous, period, sigma),
-            )?;
-            progress(&case);
-            noise.push(case);
+        let mut periods: Vec<f64> = Vec::new();
+        for c in &cases {
+            if !periods.contains(&c.period) {
+                periods.push(c.period);
+            }
         }
+        periods.sort_by(f64::total_cmp);
+        cases.sort_by(|a, b| {
+            let place = |c: &Case| combinations.iter().position(|k| *k == combination_of(c));
+            place(a).cmp(&place(b)).then(a.period.total_cmp(&b.period))
+        });
+        let largest_stable_period = combinations
+            .iter()
+            .map(|k| {
+                let mut stable_up_to = None;
+                for p in &periods {
+                    let all_bounded = cases
+                        .iter()
+                        .filter(|c| combination_of(c) == *k && c.period == *p)
+                        .all(|c| c.bounded);
+                    if !all_bounded {
+                        break;
+                    }
+                    stable_up_to = Some(*p);
+                }
+                (k.clone(), stable_up_to)
+            })
+            .collect();
+        let s = &sweep.settings;
+        let name = |v: &Option<model_spec::sweep::Located<String>>, default: &str| {
+            v.as_ref().map_or(default.to_string(), |v| v.value.clone())
+        };
+        let settings = format!(
+            "integrator {}, constraints {}, tolerance {}",
+            name(&s.integrator, "default"),
+            name(&s.constraints, "default"),
+            s.tol.map_or("default".to_string(), |t| format!("{t:e}"))
+        );
+        Ok(Study {
+            scene: sweep.scene.name.clone(),
+            run: sweep
+                .cases
+                .first()
+                .map_or(String::new(), |c| c.base.clone()),
+            settings,
+            periods,
+            cases,
+            largest_stable_period,
+            noise,
+            deviation_bound: sweep.deviation_bound,
+        })
     }
-    Ok(Study {
-        scene: scene.name.clone(),
-        run: run.name.clone(),
-        cases,
-        largest_stable_period: largest,
-        noise,
-        deviation_bound: DEVIATION_BOUND,
-    })
+}
+
+/// `reference/servo` of a case.
+fn combination_of(case: &Case) -> String {
+    format!("{}/{}", case.ideal, case.servo)
 }
 
 fn cell(case: &Case) -> String {
@@ -284,24 +227,28 @@ impl Study {
     /// The study as markdown: the stability table, the largest stable periods, the noise table.
     pub fn markdown(&self) -> String {
         let mut out = format!(
-            "# Stability study: {} / {}\n\nEach cell: the 200 s run bounded (no solver failure, \
+            "# Stability study: {} / {}\n\nEach cell: the run bounded (no solver failure, \
              legs within the stroke, platform within {} m of its ideal position) with the \
-             platform's RMS deviation X / Y / Z in mm, or the time it diverged. Dopri5 at \
-             tolerance {TOLERANCE:e}; lag min(0.02 s, T).\n\n| reference / servo |",
-            self.scene, self.run, self.deviation_bound
+             platform's RMS deviation X / Y / Z in mm, or the time it diverged. Settings: {}; \
+             each case's lag is in study.json.\n\n| reference / servo |",
+            self.scene,
+            self.run,
+            self.deviation_bound
+                .map_or("no bound".to_string(), |b| b.to_string()),
+            self.settings
         );
-        for p in PERIODS {
+        for p in &self.periods {
             out += &format!(" T = {p} s |");
         }
         out += "\n|---|";
-        out += &"---|".repeat(PERIODS.len());
+        out += &"---|".repeat(self.periods.len());
         out += "\n";
         for (combination, _) in &self.largest_stable_period {
             out += &format!("| {combination} |");
             for case in self
                 .cases
                 .iter()
-                .filter(|c| &format!("{}/{}", c.ideal, c.servo) == combination)
+                .filter(|c| &combination_of(c) == combination)
             {
                 out += &format!(" {} |", cell(case));
             }
@@ -313,7 +260,7 @@ impl Study {
                 Some(p) => format!("- {combination}: T = {p} s\n"),
                 None => format!(
                     "- {combination}: none (unstable already at T = {} s)\n",
-                    PERIODS[0]
+                    self.periods.first().copied().unwrap_or(f64::NAN)
                 ),
             };
         }
@@ -331,7 +278,13 @@ impl Study {
                 .iter()
                 .find(|c| c.ideal == "extrapolate" && c.servo == "continuous" && c.period == period)
         };
-        for period in NOISE_PERIODS {
+        let mut noise_periods: Vec<f64> = Vec::new();
+        for c in &self.noise {
+            if !noise_periods.contains(&c.period) {
+                noise_periods.push(c.period);
+            }
+        }
+        for period in noise_periods {
             if let Some(case) = noise_free(period) {
                 out += &format!("| {period} | 0 | {} |\n", cell(case));
             }
@@ -381,7 +334,10 @@ impl Study {
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(60)
-            .build_cartesian_2d(0.0..0.21, (lo..hi).log_scale())
+            .build_cartesian_2d(
+                0.0..self.periods.last().copied().unwrap_or(0.2) * 1.05,
+                (lo..hi).log_scale(),
+            )
             .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
@@ -394,7 +350,7 @@ impl Study {
             let cases: Vec<&Case> = self
                 .cases
                 .iter()
-                .filter(|c| &format!("{}/{}", c.ideal, c.servo) == combination)
+                .filter(|c| &combination_of(c) == combination)
                 .collect();
             let points: Vec<(f64, f64)> = cases
                 .iter()

@@ -10,6 +10,7 @@ mod run;
 mod scaling;
 mod stress;
 mod study;
+mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -24,6 +25,7 @@ use runtime::sim::ExperimentError;
 use crate::evidence::EvidenceError;
 use crate::plot_style::PlotError;
 use crate::report::ReportError;
+use crate::sweep::SweepError;
 
 /// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
 #[derive(Debug, Parser)]
@@ -45,6 +47,8 @@ enum Command {
     Report(report::Args),
     /// The controller's stability study: reference × servo × sampling period, and measurement noise.
     Study(study::Args),
+    /// Run a sweep file's cases in parallel (resumable, shardable); merge and report on results.
+    Sweep(sweep::Args),
     /// Time the generated kernels of a compiled scene against the reference assembler.
     Bench(bench::Args),
     /// Work–precision data: error against median wall time per integrator, tolerance and model.
@@ -82,6 +86,9 @@ pub enum CliError {
     /// A plot could not be drawn.
     #[error(transparent)]
     Plot(#[from] PlotError),
+    /// Sweep results could not be read, written or merged.
+    #[error(transparent)]
+    Sweep(#[from] SweepError),
     /// JSON could not be written.
     #[error("writing JSON: {0}")]
     JsonOutput(serde_json::Error),
@@ -171,6 +178,7 @@ pub fn main() -> ExitCode {
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Study(args) => study::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::Precision(args) => precision::run(&args),
         Command::Stress(args) => stress::run(&args),
         Command::Scaling(args) => scaling::run(&args),

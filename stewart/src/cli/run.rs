@@ -19,8 +19,12 @@ use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv
 use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
+use runtime::model::Model;
 use runtime::model_choice::{ModelKind, SceneModels};
-use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
+use runtime::sim::{
+    prepare_experiment, simulate, Experiment, Observer, RunState, Sample, SimulationFailure,
+    SimulationSettings,
+};
 
 /// Arguments of `stewart run`.
 #[derive(Debug, clap::Args)]
@@ -150,33 +154,120 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
 fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
     let mut settings = SimulationSettings::default();
     if let Some(name) = &args.integrator {
-        settings.method = Method::from_name(name).ok_or_else(|| {
-            let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-            CliError::Input(format!(
-                "unknown integrator {name:?} (one of {})",
-                known.join(", ")
-            ))
-        })?;
+        settings.method = method_named(name).map_err(CliError::Input)?;
     }
     if let Some(name) = &args.constraints {
-        settings.handling = ConstraintHandling::from_name(name).ok_or_else(|| {
-            CliError::Input(format!(
-                "unknown constraint handling {name:?} (partitioning, projection, baumgarte, none)"
-            ))
-        })?;
+        settings.handling = handling_named(name).map_err(CliError::Input)?;
     }
-    if let Some(tol) = args.tol {
+    set_numbers(&mut settings, args.tol, args.step, args.output_interval);
+    Ok(settings)
+}
+
+/// The integrator of `--integrator NAME` (and of a sweep's `integrator`).
+pub(crate) fn method_named(name: &str) -> Result<Method, String> {
+    Method::from_name(name).ok_or_else(|| {
+        let known: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        format!("unknown integrator {name:?} (one of {})", known.join(", "))
+    })
+}
+
+/// The constraint handling of `--constraints NAME` (and of a sweep's `constraints`).
+pub(crate) fn handling_named(name: &str) -> Result<ConstraintHandling, String> {
+    ConstraintHandling::from_name(name).ok_or_else(|| {
+        format!("unknown constraint handling {name:?} (partitioning, projection, baumgarte, none)")
+    })
+}
+
+/// Applies `--tol`, `--step` and `--output-interval` (and a sweep's `tol`, `step`,
+/// `output_interval`) to `settings`.
+pub(crate) fn set_numbers(
+    settings: &mut SimulationSettings,
+    tol: Option<f64>,
+    step: Option<f64>,
+    output_interval: Option<f64>,
+) {
+    if let Some(tol) = tol {
         settings.step.rtol = tol;
         settings.step.atol = tol;
     }
-    if let Some(h) = args.step {
+    if let Some(h) = step {
         settings.step.fixed_step = Some(h);
         settings.step.max_step = settings.step.max_step.max(h);
     }
-    if let Some(interval) = args.output_interval {
+    if let Some(interval) = output_interval {
         settings.output_interval = interval;
     }
-    Ok(settings)
+}
+
+/// A run set up as `stewart run` simulates it: on the scene variant the run names (else the
+/// scene that defines it), with the model asked for (else the fastest), a controlled run stopped
+/// when a leg leaves its stroke, and the settings' end time the run's unless one is given.
+pub(crate) struct Prepared<'a> {
+    /// The scene simulated on.
+    pub scene: &'a Scene,
+    /// The model of Eq. (3).
+    pub model: &'a dyn Model,
+    /// Which model that is.
+    pub kind: ModelKind,
+    /// Start, inputs and events.
+    pub experiment: Experiment<'a>,
+    /// The settings, with the end time.
+    pub settings: SimulationSettings,
+}
+
+impl Prepared<'_> {
+    /// Simulates the run from its start, passing every output sample to `observer`.
+    pub fn simulate(
+        &mut self,
+        observer: &mut dyn Observer,
+    ) -> Result<RunState, Box<SimulationFailure>> {
+        let start = self.experiment.start.clone();
+        simulate(
+            self.model,
+            self.scene,
+            &mut self.experiment.inputs,
+            &start,
+            &self.settings,
+            observer,
+        )
+    }
+}
+
+/// Sets up `run` of `scene_of_runs` ([`Prepared`]) and hands it to `body`.
+pub(crate) fn with_prepared<T>(
+    scene_of_runs: &Scene,
+    run: &Run,
+    asked: Option<ModelKind>,
+    settings: &SimulationSettings,
+    t_end: Option<f64>,
+    body: impl FnOnce(Prepared<'_>) -> Result<T, CliError>,
+) -> Result<T, CliError> {
+    let variant;
+    let scene = match &run.scene {
+        Some(name) => {
+            variant = load_scene(name)?;
+            &variant
+        }
+        None => scene_of_runs,
+    };
+    let models = SceneModels::of(scene);
+    let (model, kind) = choose_model(&models, asked)?;
+    let mut experiment = prepare_experiment(model, scene, run)
+        .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
+    if run.controller.is_some() {
+        experiment.inputs.stop_outside_stroke(scene);
+    }
+    let settings = SimulationSettings {
+        t_end: t_end.unwrap_or(experiment.t_end),
+        ..*settings
+    };
+    body(Prepared {
+        scene,
+        model,
+        kind,
+        experiment,
+        settings,
+    })
 }
 
 /// Simulates one run into `dir` with `settings` (its end time the run's unless `--t-end` gives
@@ -188,38 +279,39 @@ fn run_one(
     settings: &SimulationSettings,
     dir: &Path,
 ) -> Result<RunOutcome, CliError> {
-    let variant;
-    let scene = match &run.scene {
-        Some(name) => {
-            variant = load_scene(name)?;
-            &variant
-        }
-        None => scene_of_runs,
-    };
-    let models = SceneModels::of(scene);
-    let (model, kind) = choose_model(&models, args.model)?;
-    let model_name = kind.name();
-    let mut experiment = prepare_experiment(model, scene, run)
-        .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
-    if run.controller.is_some() {
-        experiment.inputs.stop_outside_stroke(scene);
-    }
-    let settings = SimulationSettings {
-        t_end: args.t_end.unwrap_or(experiment.t_end),
-        ..*settings
-    };
+    with_prepared(
+        scene_of_runs,
+        run,
+        args.model,
+        settings,
+        args.t_end,
+        |prepared| write_run(scene_of_runs, run, args, prepared, dir),
+    )
+}
 
+/// Simulates the prepared run into `dir` and reports on it.
+fn write_run(
+    scene_of_runs: &Scene,
+    run: &Run,
+    args: &Args,
+    mut prepared: Prepared<'_>,
+    dir: &Path,
+) -> Result<RunOutcome, CliError> {
+    let model_name = prepared.kind.name();
+    let scene = prepared.scene;
+    let settings = prepared.settings;
+    let wind = prepared.experiment.inputs.wind().cloned();
+    let t_start = prepared.experiment.start.t;
+    let platform_step = prepared.experiment.step;
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| CliError::Io { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let (csv_path, summary_path) = output_files(dir);
-    let mut csv =
-        TrajectoryCsv::create_with_wind(&csv_path, scene, experiment.inputs.wind().cloned())
-            .map_err(io(&csv_path))?;
+    let mut csv = TrajectoryCsv::create_with_wind(&csv_path, scene, wind).map_err(io(&csv_path))?;
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
-        let bar = ProgressBar::new(((settings.t_end - experiment.start.t) * 1000.0) as u64);
+        let bar = ProgressBar::new(((settings.t_end - t_start) * 1000.0) as u64);
         bar.set_style(
             ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {msg} simulated ms {pos}/{len} (eta {eta})",
@@ -232,7 +324,7 @@ fn run_one(
     let mut observer = WithProgress {
         inner: &mut csv,
         bar,
-        t_start: experiment.start.t,
+        t_start,
     };
     // a summary from the start, so that an interrupted run still says what it was
     let nothing_yet = runtime::sim::Diagnostics::default();
@@ -246,15 +338,7 @@ fn run_one(
         diagnostics: &nothing_yet,
     };
     write_summary(&summary_path, &running).map_err(io(&summary_path))?;
-    let start = experiment.start.clone();
-    let result = simulate(
-        model,
-        scene,
-        &mut experiment.inputs,
-        &start,
-        &settings,
-        &mut observer,
-    );
+    let result = prepared.simulate(&mut observer);
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
     }
@@ -302,7 +386,7 @@ fn run_one(
     }
     // the report: RMS table, reduction factors, verdict, plots, report.md
     let mut options = ReportOptions::for_scene(scene);
-    options.platform_step = experiment.step;
+    options.platform_step = platform_step;
     let report = match report::write_run_report(dir, &options) {
         Ok(report) => report,
         Err(e) => {

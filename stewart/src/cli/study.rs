@@ -1,28 +1,30 @@
-//! `stewart study SCENE`: the controller's stability study ([`crate::study`]) on the scene's `wind`
-//! run; writes `study.md`, `study.svg` and `study.json` to the output directory (default
-//! `out/<scene>/study/`) and prints the markdown (or, with `--json`, the JSON).
+//! `stewart study [SWEEP]`: the controller's stability study ([`crate::study`]): runs the sweep
+//! (default the shipped `model-spec/sweeps/study.toml`) as `stewart sweep` does, into the output
+//! directory (default `out/<scene>/study/`, where a rerun resumes), then writes `study.md`,
+//! `study.svg` and `study.json` there and prints the markdown (or, with `--json`, the JSON).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{choose_model, load_scene, model_arg, print_json, CliError};
-use crate::study::run_study;
-use runtime::model_choice::{ModelKind, SceneModels};
+use model_spec::sweep::Shard;
+
+use super::sweep::{load_sweep, run_sweep};
+use super::{print_json, CliError};
+use crate::study::Study;
+use crate::sweep::merge;
 
 /// Arguments of `stewart study`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
-    scene: String,
-    /// The run to vary (default `wind`).
-    #[arg(long, default_value = "wind")]
-    run: String,
-    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in).
-    #[arg(long, value_parser = model_arg())]
-    model: Option<ModelKind>,
+    /// The study's sweep file, or the name of a sweep in model-spec/sweeps/.
+    #[arg(default_value = "study")]
+    sweep: String,
     /// Output directory (default out/<scene>/study/).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Cases run at once (default: every core).
+    #[arg(long)]
+    jobs: Option<usize>,
     /// Print the study as JSON instead of markdown.
     #[arg(long)]
     json: bool,
@@ -30,37 +32,22 @@ pub struct Args {
 
 /// Runs `stewart study`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
-    let scene = load_scene(&args.scene)?;
-    let run = scene.run(&args.run)?;
-    if run.controller.is_none() {
-        return Err(CliError::Input(format!(
-            "run {} has no controller to study",
-            run.name
-        )));
-    }
-    let models = SceneModels::of(&scene);
-    let (model, _) = choose_model(&models, args.model)?;
-    let quiet = args.json;
-    let study = run_study(model, &scene, run, |case| {
-        if !quiet {
-            eprintln!(
-                "  {}/{} T = {} s noise {} mm: {} (t = {:.1} s, wall {:.2} s)",
-                case.ideal,
-                case.servo,
-                case.period,
-                case.noise * 1e3,
-                if case.bounded { "bounded" } else { "diverged" },
-                case.t_final,
-                case.wall_s
-            );
-        }
-    })?;
+    let sweep = load_sweep(&args.sweep)?;
     let dir = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("study"));
+        .unwrap_or_else(|| PathBuf::from("out").join(&sweep.scene.name).join("study"));
+    run_sweep(
+        &sweep,
+        &dir,
+        Shard::WHOLE,
+        args.jobs.unwrap_or(0),
+        args.json,
+    )?;
+    let merged = merge(&dir)?;
+    let study = Study::from_results(&sweep, &merged.results)
+        .map_err(|e| CliError::Input(format!("{}: {e}", sweep.file.display())))?;
     let io = |path: PathBuf| move |source| CliError::Io { path, source };
-    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
     let markdown = study.markdown();
     std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
     let json = serde_json::to_string_pretty(&study).map_err(CliError::JsonOutput)?;

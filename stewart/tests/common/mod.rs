@@ -2,7 +2,7 @@
 //! output folder. Each test binary uses part of it.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use serde_json::Value;
@@ -31,4 +31,39 @@ pub fn out_dir(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     dir
+}
+
+/// The lines of a results file (`stewart sweep`).
+pub fn lines(path: &Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+/// A result line without its wall time, the one value that may differ between runs.
+pub fn without_wall(line: &str) -> String {
+    let mut value: Value = serde_json::from_str(line).expect("a JSON line");
+    value
+        .as_object_mut()
+        .expect("an object")
+        .remove("wall_s")
+        .expect("the sweep keeps wall times");
+    value.to_string()
+}
+
+/// The lines of a results file in sweep order, without wall times.
+pub fn canonical(path: &Path) -> Vec<String> {
+    let mut lines: Vec<(u64, String)> = lines(path)
+        .iter()
+        .map(|l| {
+            let index = serde_json::from_str::<Value>(l).expect("JSON")["index"]
+                .as_u64()
+                .expect("an index");
+            (index, without_wall(l))
+        })
+        .collect();
+    lines.sort();
+    lines.into_iter().map(|(_, l)| l).collect()
 }

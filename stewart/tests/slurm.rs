@@ -5,7 +5,7 @@
 //!
 //! ```sh
 //! scripts/slurm/install.sh && export SLURM_CONF="$(scripts/slurm/up.sh)/slurm.conf"
-//! cargo test -p stewart-tests --test slurm
+//! cargo test -p stewart --test slurm
 //! scripts/slurm/down.sh "$(dirname "$SLURM_CONF")"
 //! ```
 
@@ -14,6 +14,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use model_spec::sweep::Shard;
+
+mod common;
+use common::canonical;
 
 /// How long a test waits for its jobs before it cancels them and fails.
 const JOB_TIMEOUT: Duration = Duration::from_secs(180);
@@ -52,15 +55,16 @@ fn job_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Submits `script` with `sbatch --wait` and the extra `args`, from `dir`, and returns once every
-/// job has ended; fails the test if that takes longer than [`JOB_TIMEOUT`] (after cancelling them)
-/// or if sbatch reports a failed job.
-fn sbatch_wait(dir: &Path, args: &[&str], script: &Path) {
+/// Submits `script` with its `script_args` by `sbatch --wait` and the extra `args`, from `dir`,
+/// and returns once every job has ended; fails the test if that takes longer than
+/// [`JOB_TIMEOUT`] (after cancelling them) or if sbatch reports a failed job.
+fn sbatch_wait(dir: &Path, args: &[&str], script: &Path, script_args: &[&str]) {
     let mut child = Command::new("sbatch")
         .arg("--wait")
         .arg("--parsable")
         .args(args)
         .arg(script)
+        .args(script_args)
         .current_dir(dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -113,6 +117,7 @@ fn an_array_of_four_runs_each_task_once_as_its_own_shard() {
             "--output=slurm-%A_%a.out",
         ],
         &script,
+        &[],
     );
     let mut shards = Vec::new();
     for task in [2, 5, 8, 11] {
@@ -138,4 +143,56 @@ fn an_array_of_four_runs_each_task_once_as_its_own_shard() {
         .filter(|e| e.file_name().to_string_lossy().starts_with("task-"))
         .count();
     assert_eq!(tasks, 4, "one file per task");
+}
+
+/// The shipped job-array script runs a sweep as an array of 4 tasks, each its own shard into its
+/// own results file; merged, they equal a local run of the same sweep file with `--jobs 2`.
+#[test]
+fn a_sweep_as_an_array_of_four_equals_a_local_run_with_two_jobs() {
+    let Some(_conf) = cluster() else { return };
+    let dir = job_dir("slurm-sweep");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sweep = root.join("tests/sweeps/short.toml");
+    let script = root.join("../scripts/slurm/sweep.sbatch");
+    let binary = env!("CARGO_BIN_EXE_stewart");
+    let (array, local) = (dir.join("array"), dir.join("local"));
+    let path = |p: &Path| p.to_str().expect("a UTF-8 path").to_string();
+    sbatch_wait(
+        &dir,
+        &[
+            "--job-name=stewart-test",
+            "--array=0-3",
+            &format!("--export=ALL,STEWART={binary}"),
+        ],
+        &script,
+        &[&path(&sweep), &path(&array)],
+    );
+    for task in 0..4 {
+        let file = array.join(format!("results.shard-{task}-of-4.jsonl"));
+        assert!(file.is_file(), "task {task} wrote {}", file.display());
+    }
+    let run = |args: &[&str]| {
+        let out = Command::new(binary)
+            .args(args)
+            .output()
+            .expect("stewart runs");
+        assert!(
+            out.status.success(),
+            "stewart {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&["sweep", "merge", &path(&array)]);
+    run(&[
+        "sweep",
+        &path(&sweep),
+        "--jobs",
+        "2",
+        "--quiet",
+        "--out",
+        &path(&local),
+    ]);
+    let merged = canonical(&array.join("merged.jsonl"));
+    assert_eq!(merged.len(), 8, "every case of the sweep");
+    assert_eq!(merged, canonical(&local.join("results.jsonl")));
 }
