@@ -202,6 +202,23 @@ fn a_sweep_killed_with_sigkill_resumes_with_exactly_the_missing_cases() {
         l
     };
     assert_eq!(sorted(&results), sorted(&whole.join("results.jsonl")));
+
+    // the report on a seed axis: the distribution of each reduction factor, and its plot
+    let report_dir = out_dir("sweep-report");
+    let printed = ok(&[
+        "sweep",
+        "report",
+        whole.to_str().expect("path"),
+        "--out",
+        report_dir.to_str().expect("path"),
+    ]);
+    assert!(printed.contains("reductions.svg"), "{printed}");
+    let section = std::fs::read_to_string(report_dir.join("seed-distributions.md")).expect("md");
+    assert!(section.contains("| all | 6 / 6 | X |"), "{section}");
+    let md = std::fs::read_to_string(report_dir.join("sweep.md")).expect("sweep.md");
+    assert!(md.contains(&section) && md.contains("## Cases"), "{md}");
+    let svg = std::fs::read_to_string(report_dir.join("reductions.svg")).expect("svg");
+    assert!(svg.contains("reduction X"));
 }
 
 #[test]

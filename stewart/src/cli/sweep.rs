@@ -2,8 +2,8 @@
 //! each exactly as `stewart run` runs it with the sweep's `[settings]`, and appends one JSON line
 //! per finished case to `DIR/results.jsonl` ([`crate::sweep`]); run again, it runs only the cases
 //! that file lacks. `stewart sweep merge DIR` unions a folder's results files (the shards' of a
-//! job array) into `DIR/merged.jsonl`; `stewart sweep report DIR` writes `DIR/sweep.md` and its
-//! plots.
+//! job array) into `DIR/merged.jsonl`; `stewart sweep report DIR [--out OUT]` writes
+//! `sweep.md` and its plots (in DIR, or OUT).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -65,6 +65,9 @@ enum Action {
     Report {
         /// The output folder.
         dir: PathBuf,
+        /// Where to write the report (default: the output folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -72,10 +75,11 @@ enum Action {
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     match &args.action {
         Some(Action::Merge { dir }) => merge_command(dir),
-        Some(Action::Report { dir }) => {
+        Some(Action::Report { dir, out }) => {
             let merged = merge(dir)?;
-            let written = report::write_report(dir, &merged)?;
-            println!("wrote {}", written.join(", "));
+            let out = out.as_ref().unwrap_or(dir);
+            let written = report::write_report(out, &merged)?;
+            println!("wrote {} in {}", written.join(", "), out.display());
             Ok(ExitCode::SUCCESS)
         }
         None => run_command(&args.run),

@@ -4,7 +4,8 @@
 //! lists every case (verdict, platform RMS, reduction factors, wall time) and, when the wind's
 //! `seed` is an axis, gives per group of the other axes' values the distribution of each
 //! reduction factor over the seeds (whole run): mean, standard deviation, the 5–95 % range and
-//! where the paper's "more than 15" lies against it, drawn as box plots in `reductions.svg`.
+//! where the paper's "more than 15" lies against it, drawn as box plots in `reductions.svg`; that
+//! section is also written alone to `seed-distributions.md` (a fragment for a README).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -21,6 +22,8 @@ use crate::report::{AXES, PAPER_REDUCTION};
 pub const SWEEP_REPORT: &str = "sweep.md";
 /// The box plots of the reduction factors over the seeds.
 pub const REDUCTIONS_PLOT: &str = "reductions.svg";
+/// The seed section of the report alone.
+pub const SEED_SECTION: &str = "seed-distributions.md";
 
 /// The distribution of one reduction factor over a group's cases.
 #[derive(Clone, Debug, PartialEq)]
@@ -72,11 +75,11 @@ impl Distribution {
     /// Where `value` lies against the 5–95 % range.
     fn place_of(&self, value: f64) -> &'static str {
         if value < self.p5 {
-            "below"
+            "below the range"
         } else if value > self.p95 {
-            "above"
+            "above the range"
         } else {
-            "inside"
+            "inside the range"
         }
     }
 }
@@ -138,9 +141,17 @@ fn verdict_text(r: &CaseResult) -> String {
     }
 }
 
-/// Writes `dir/sweep.md` (and `reductions.svg` for a seed axis) from `merged`; returns the files
-/// written.
+/// Writes `dir/sweep.md` (and, for a seed axis, `seed-distributions.md` and `reductions.svg`)
+/// from `merged`; returns the files written.
 pub fn write_report(dir: &Path, merged: &Merged) -> Result<Vec<String>, SweepError> {
+    let write = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).map_err(|source| SweepError::Io { path, source })
+    };
+    std::fs::create_dir_all(dir).map_err(|source| SweepError::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     let results = &merged.results;
     let axes = axes(results);
     let mut md = format!(
@@ -174,12 +185,13 @@ pub fn write_report(dir: &Path, merged: &Merged) -> Result<Vec<String>, SweepErr
     }
     let mut written = vec![SWEEP_REPORT.to_string()];
     if axes.iter().any(|a| a == "seed") {
-        md += &seed_section(dir, results, &axes)?;
-        written.push(REDUCTIONS_PLOT.to_string());
+        let section = seed_section(dir, results, &axes)?;
+        write(SEED_SECTION, &section)?;
+        md += &section;
+        written.extend([SEED_SECTION.to_string(), REDUCTIONS_PLOT.to_string()]);
     }
     md += &case_table(results, &axes);
-    let path = dir.join(SWEEP_REPORT);
-    std::fs::write(&path, md).map_err(|source| SweepError::Io { path, source })?;
+    write(SWEEP_REPORT, &md)?;
     Ok(written)
 }
 
@@ -276,7 +288,7 @@ fn seed_section(dir: &Path, results: &[CaseResult], axes: &[String]) -> Result<S
          run, over the bounded cases of each group: mean ± standard deviation, the 5–95 % range, \
          and where the paper's \"more than {PAPER_REDUCTION}\" lies against that range.\n\n\
          ![reduction factors over the seeds]({REDUCTIONS_PLOT})\n\n\
-         | group | bounded / cases | axis | mean ± std | 5–95 % | {PAPER_REDUCTION} |\n|---|---|---|---|---|---|\n"
+         | group | bounded / cases | axis | mean ± std | 5–95 % | the paper's {PAPER_REDUCTION} |\n|---|---|---|---|---|---|\n"
     );
     for (name, cases, per_axis) in &groups {
         let n = per_axis.iter().flatten().map(|d| d.n).max().unwrap_or(0);
@@ -385,8 +397,9 @@ mod tests {
         assert_eq!(d.p5, 2.0);
         assert_eq!(d.p95, 20.0);
         assert!((d.std - (38.5f64).sqrt()).abs() < 1e-12);
-        assert_eq!(d.place_of(15.0), "inside");
-        assert_eq!(d.place_of(1.0), "below");
+        assert_eq!(d.place_of(15.0), "inside the range");
+        assert_eq!(d.place_of(1.0), "below the range");
+        assert_eq!(d.place_of(21.0), "above the range");
         assert_eq!(Distribution::of(&[]), None);
     }
 }
