@@ -383,3 +383,87 @@ impl Study {
         root.present().map_err(|e| fail(&e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::RmsTable;
+    use crate::sweep::{CaseStatus, RmsResults};
+
+    const SWEEP: &str = r#"
+scene = "fast-cabin"
+run = "wind"
+deviation_bound = 0.25
+[[cases]]
+reference = ["extrapolate", "hold"]
+period = [0.02, 0.05, 0.1]
+[[cases]]
+period = 0.02
+measurement_noise = 0.001
+"#;
+
+    /// A result for `case`: bounded with platform RMS `x` m in X, or diverged at `t`.
+    fn result(sweep: &Sweep, index: usize, diverged_at: Option<f64>, x: f64) -> CaseResult {
+        let mut r = CaseResult::failed(sweep, &sweep.cases[index], String::new());
+        r.status = CaseStatus::Done;
+        r.error = None;
+        let table = RmsTable {
+            base: [0.2; 6],
+            platform: [x, 0.02, 0.001, 0.0, 0.0, 0.0],
+        };
+        r.rms = Some(RmsResults {
+            rms: table,
+            rms_after: None,
+            reduction: table.reduction(),
+            reduction_after: None,
+        });
+        r.verdict = Some(match diverged_at {
+            None => CaseVerdict::Bounded,
+            Some(t) => CaseVerdict::Diverged {
+                t,
+                reason: format!("platform beyond 0.25 m at t = {t:.2} s"),
+                frequency_hz: Some(0.7),
+            },
+        });
+        r
+    }
+
+    #[test]
+    fn the_table_has_a_row_per_combination_and_the_largest_stable_periods() {
+        let sweep = Sweep::from_toml_str(SWEEP, Path::new("s.toml")).expect("a sweep");
+        // cases: period slowest, then reference; the noise case last
+        let outcomes = [None, None, None, Some(54.1), Some(57.0), Some(20.9), None];
+        let results: Vec<CaseResult> = outcomes
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(k, t)| result(&sweep, k, *t, 0.023))
+            .collect();
+        let study = Study::from_results(&sweep, &results).expect("a study");
+        assert_eq!(study.periods, [0.02, 0.05, 0.1]);
+        assert_eq!(
+            study.largest_stable_period,
+            [
+                ("extrapolate/continuous".to_string(), Some(0.05)),
+                ("hold/continuous".to_string(), Some(0.02)),
+            ]
+        );
+        assert_eq!(study.noise.len(), 1);
+        let md = study.markdown();
+        assert!(
+            md.contains("| extrapolate/continuous | 23.00 / 20.00 / 1.000 | 23.00 / 20.00 / 1.000 | diverged at 57.0 s |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| hold/continuous | 23.00 / 20.00 / 1.000 | diverged at 54.1 s | diverged at 20.9 s |"),
+            "{md}"
+        );
+        assert!(md.contains("| 0.02 | 1 | 23.00 / 20.00 / 1.000 |"), "{md}");
+
+        let missing = Study::from_results(&sweep, &results[1..]).map(|_| ());
+        assert!(
+            matches!(missing, Err(StudyError::Missing { index: 6, .. })),
+            "{missing:?}"
+        );
+    }
+}

@@ -187,7 +187,9 @@ pub fn write_report(dir: &Path, merged: &Merged) -> Result<Vec<String>, SweepErr
     if axes.iter().any(|a| a == "seed") {
         let section = seed_section(dir, results, &axes)?;
         write(SEED_SECTION, &section)?;
+        md += "## Reduction factors over the wind seeds\n\n";
         md += &section;
+        md += &format!("![reduction factors over the seeds]({REDUCTIONS_PLOT})\n\n");
         written.extend([SEED_SECTION.to_string(), REDUCTIONS_PLOT.to_string()]);
     }
     md += &case_table(results, &axes);
@@ -284,10 +286,9 @@ fn distributions(results: &[CaseResult], axes: &[String]) -> Distributions {
 fn seed_section(dir: &Path, results: &[CaseResult], axes: &[String]) -> Result<String, SweepError> {
     let groups = distributions(results, axes);
     let mut md = format!(
-        "## Reduction factors over the wind seeds\n\nBase RMS over platform RMS per axis, whole \
+        "Base RMS over platform RMS per axis, whole \
          run, over the bounded cases of each group: mean ± standard deviation, the 5–95 % range, \
          and where the paper's \"more than {PAPER_REDUCTION}\" lies against that range.\n\n\
-         ![reduction factors over the seeds]({REDUCTIONS_PLOT})\n\n\
          | group | bounded / cases | axis | mean ± std | 5–95 % | the paper's {PAPER_REDUCTION} |\n|---|---|---|---|---|---|\n"
     );
     for (name, cases, per_axis) in &groups {
