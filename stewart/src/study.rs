@@ -1,4 +1,4 @@
-//! The stability study of the controller (SCENE.md, Controller: "which combinations are stable at
+//! The stability study of the controller (docs/plant.md, Controller: "which combinations are stable at
 //! T = 0.1 s, and from which period each becomes stable"), read from the results of a sweep: the
 //! shipped `model-spec/sweeps/study.toml` runs the scene's `wind` run for every reference
 //! (`extrapolate`, `hold`) × servo (`continuous`, `sampled`) × sampling period, and the effect of
@@ -14,6 +14,7 @@ use std::path::Path;
 use model_spec::sweep::Sweep;
 use plotters::prelude::*;
 
+use crate::conditions::Conditions;
 use crate::plot_style::{legend_background, line_color, PlotError, LEGEND_BORDER};
 use crate::sweep::{CaseResult, CaseVerdict};
 use serde::Serialize;
@@ -55,6 +56,12 @@ pub struct Study {
     pub scene: String,
     /// Run varied.
     pub run: String,
+    /// Its end time, s.
+    pub t_end: f64,
+    /// Its controller's lag, s.
+    pub lag: f64,
+    /// Its own combination, `reference/servo`.
+    pub own_combination: String,
     /// The sweep's simulation settings, in words.
     pub settings: String,
     /// The periods of the noise-free cases, ascending, s.
@@ -68,6 +75,9 @@ pub struct Study {
     pub noise: Vec<Case>,
     /// The bound on the platform deviation, m.
     pub deviation_bound: Option<f64>,
+    /// Where and under what load the cases that the command ran were measured (`None` when the
+    /// results were all there from an earlier run).
+    pub conditions: Option<Conditions>,
 }
 
 /// Why a sweep's results do not make a study.
@@ -94,9 +104,14 @@ pub enum StudyError {
 }
 
 impl Study {
-    /// The study of `sweep`'s `results` (one per case, any order): its cases with a controller,
-    /// noise-free ones by `reference/servo` and period, the others as the noise cases.
-    pub fn from_results(sweep: &Sweep, results: &[CaseResult]) -> Result<Study, StudyError> {
+    /// The study of `sweep`'s `results` (one per case, any order), run under `conditions`: its
+    /// cases with a controller, noise-free ones by `reference/servo` and period, the others as
+    /// the noise cases.
+    pub fn from_results(
+        sweep: &Sweep,
+        results: &[CaseResult],
+        conditions: Option<Conditions>,
+    ) -> Result<Study, StudyError> {
         let mut cases = Vec::new();
         let mut noise = Vec::new();
         let mut combinations: Vec<String> = Vec::new();
@@ -193,18 +208,26 @@ impl Study {
             name(&s.constraints, "default"),
             s.tol.map_or("default".to_string(), |t| format!("{t:e}"))
         );
+        let base = sweep
+            .cases
+            .first()
+            .and_then(|c| sweep.scene.run(&c.base).ok());
+        let base_controller = base.and_then(|r| r.controller.as_ref());
         Ok(Study {
             scene: sweep.scene.name.clone(),
-            run: sweep
-                .cases
-                .first()
-                .map_or(String::new(), |c| c.base.clone()),
+            run: base.map_or(String::new(), |r| r.name.clone()),
+            t_end: base.map_or(0.0, |r| r.t_end),
+            lag: base_controller.map_or(0.0, |c| c.lag),
+            own_combination: base_controller.map_or(String::new(), |c| {
+                format!("{}/{}", c.ideal.name(), c.servo.name())
+            }),
             settings,
             periods,
             cases,
             largest_stable_period,
             noise,
             deviation_bound: sweep.deviation_bound,
+            conditions,
         })
     }
 }
@@ -230,12 +253,15 @@ impl Study {
             "# Stability study: {} / {}\n\nEach cell: the run bounded (no solver failure, \
              legs within the stroke, platform within {} m of its ideal position) with the \
              platform's RMS deviation X / Y / Z in mm, or the time it diverged. Settings: {}; \
-             each case's lag is in study.json.\n\n| reference / servo |",
+             each case's lag is in study.json. {}\n\n| reference / servo |",
             self.scene,
             self.run,
             self.deviation_bound
                 .map_or("no bound".to_string(), |b| b.to_string()),
-            self.settings
+            self.settings,
+            self.conditions
+                .as_ref()
+                .map_or(String::new(), Conditions::sentence)
         );
         for p in &self.periods {
             out += &format!(" T = {p} s |");
@@ -302,6 +328,91 @@ impl Study {
             }
         }
         out += "\n";
+        out
+    }
+
+    /// The summary the README embeds (`study-summary.md`): per combination the largest stable
+    /// period and the first unstable one with the time it diverged, the range of the bounded
+    /// cases' platform RMS, and the noise cases.
+    pub fn summary(&self) -> String {
+        let periods: Vec<String> = self.periods.iter().map(|p| p.to_string()).collect();
+        let mut out =
+            format!(
+            "`{}` run `{}` ({} s) for every reference × servo at the periods T = {} s, unstable \
+             from the first time a leg leaves its stroke (the run stops), the solver fails or the \
+             platform strays {} m from its ideal position ({}; lag min({} s, T)). {}\n\n\
+             | reference / servo | largest stable T (s) | first unstable T (s), diverged at |\n\
+             |---|---|---|\n",
+            self.scene,
+            self.run,
+            self.t_end,
+            periods.join(", "),
+            self.deviation_bound
+                .map_or("an unbounded distance".to_string(), |b| b.to_string()),
+            self.settings,
+            self.lag,
+            self.conditions.as_ref().map_or(String::new(), Conditions::sentence)
+        );
+        for (combination, largest) in &self.largest_stable_period {
+            let first_unstable = self
+                .cases
+                .iter()
+                .filter(|c| &combination_of(c) == combination)
+                .find(|c| !c.bounded);
+            out += &format!(
+                "| {}{} | {} | {} |\n",
+                combination.replace('/', " / "),
+                if *combination == self.own_combination {
+                    " (the run's own)"
+                } else {
+                    ""
+                },
+                largest.map_or("none".to_string(), |p| p.to_string()),
+                first_unstable.map_or("none".to_string(), |c| format!(
+                    "{} ({:.1} s)",
+                    c.period, c.t_final
+                ))
+            );
+        }
+        let bounded: Vec<&Case> = self.cases.iter().filter(|c| c.bounded).collect();
+        if !bounded.is_empty() {
+            let range = |a: usize| {
+                let values = bounded.iter().map(|c| c.platform_rms[a] * 1e3);
+                let lo = values.clone().fold(f64::INFINITY, f64::min);
+                let hi = values.fold(f64::NEG_INFINITY, f64::max);
+                format!("{lo:.3}–{hi:.3}")
+            };
+            out += &format!(
+                "\nThe {} bounded cases keep the platform's RMS deviation at X {} mm, Y {} mm, \
+                 Z {} mm.\n",
+                bounded.len(),
+                range(0),
+                range(1),
+                range(2)
+            );
+        }
+        out += "\nMeasurement noise on the base pose (extrapolate / continuous):\n\n\
+                | T (s) | noise σ (mm) | platform RMS X / Y / Z (mm), or when it diverged |\n\
+                |---|---|---|\n";
+        let noise_free = self
+            .cases
+            .iter()
+            .filter(|c| c.ideal == "extrapolate" && c.servo == "continuous")
+            .filter(|c| self.noise.iter().any(|n| n.period == c.period));
+        let mut rows: Vec<&Case> = noise_free.chain(&self.noise).collect();
+        rows.sort_by(|a, b| {
+            b.period
+                .total_cmp(&a.period)
+                .then(a.noise.total_cmp(&b.noise))
+        });
+        for case in rows {
+            out += &format!(
+                "| {} | {} | {} |\n",
+                case.period,
+                case.noise * 1e3,
+                cell(case)
+            );
+        }
         out
     }
 
@@ -439,7 +550,8 @@ measurement_noise = 0.001
             .rev()
             .map(|(k, t)| result(&sweep, k, *t, 0.023))
             .collect();
-        let study = Study::from_results(&sweep, &results).expect("a study");
+        let study = Study::from_results(&sweep, &results, Some(Conditions::start().finish()))
+            .expect("a study");
         assert_eq!(study.periods, [0.02, 0.05, 0.1]);
         assert_eq!(
             study.largest_stable_period,
@@ -460,10 +572,109 @@ measurement_noise = 0.001
         );
         assert!(md.contains("| 0.02 | 1 | 23.00 / 20.00 / 1.000 |"), "{md}");
 
-        let missing = Study::from_results(&sweep, &results[1..]).map(|_| ());
+        let missing =
+            Study::from_results(&sweep, &results[1..], Some(Conditions::start().finish()))
+                .map(|_| ());
         assert!(
             matches!(missing, Err(StudyError::Missing { index: 6, .. })),
             "{missing:?}"
+        );
+    }
+
+    /// A case of `combination` at `period`: bounded with the platform RMS `rms` mm, or diverged
+    /// at `t` s.
+    fn case(ideal: &str, servo: &str, period: f64, noise: f64, diverged_at: Option<f64>) -> Case {
+        let rms = [0.023 + period * 1e-3, 0.022, 0.001 + noise];
+        Case {
+            ideal: ideal.to_string(),
+            servo: servo.to_string(),
+            period,
+            lag: 0.02_f64.min(period),
+            noise,
+            bounded: diverged_at.is_none(),
+            failure: diverged_at.map(|t| format!("leg3 left the stroke at t = {t} s")),
+            t_final: diverged_at.unwrap_or(200.0),
+            platform_rms: rms,
+            base_rms: [0.2; 3],
+            max_platform_deviation: Some(0.05),
+            wall_s: Some(1.0),
+        }
+    }
+
+    /// extrapolate/continuous bounded up to 0.08 s and diverging at 0.1 s; hold/continuous
+    /// bounded at 0.01 s, diverging at 0.02 s and bounded again at 0.05 s (the largest stable
+    /// period is the last of an unbroken run from the shortest); sampled diverging at once.
+    fn study() -> Study {
+        let mut cases = Vec::new();
+        let periods = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
+        for p in periods {
+            cases.push(case(
+                "extrapolate",
+                "continuous",
+                p,
+                0.0,
+                (p > 0.09).then_some(57.0),
+            ));
+            cases.push(case(
+                "hold",
+                "continuous",
+                p,
+                0.0,
+                (p == 0.02 || p > 0.06).then_some(54.0),
+            ));
+            cases.push(case("extrapolate", "sampled", p, 0.0, Some(1.4)));
+        }
+        Study {
+            scene: "fast-cabin".to_string(),
+            run: "wind".to_string(),
+            t_end: 200.0,
+            lag: 0.02,
+            own_combination: "extrapolate/continuous".to_string(),
+            settings: "integrator dopri5, constraints partitioning, tolerance 1e-6".to_string(),
+            periods: periods.to_vec(),
+            cases,
+            largest_stable_period: vec![
+                ("extrapolate/continuous".to_string(), Some(0.08)),
+                ("hold/continuous".to_string(), Some(0.01)),
+                ("extrapolate/sampled".to_string(), None),
+            ],
+            noise: vec![
+                case("extrapolate", "continuous", 0.02, 0.001, None),
+                case("extrapolate", "continuous", 0.1, 0.003, Some(63.0)),
+            ],
+            deviation_bound: Some(0.25),
+            conditions: Some(Conditions::start().finish()),
+        }
+    }
+
+    #[test]
+    fn the_summary_gives_each_combinations_stable_and_first_unstable_period() {
+        let text = study().summary();
+        let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ")).collect();
+        assert_eq!(
+            rows[1],
+            "| extrapolate / continuous (the run's own) | 0.08 | 0.1 (57.0 s) |"
+        );
+        assert_eq!(rows[2], "| hold / continuous | 0.01 | 0.02 (54.0 s) |");
+        assert_eq!(rows[3], "| extrapolate / sampled | none | 0.01 (1.4 s) |");
+        // the bounded cases' platform RMS: X from the shortest to the longest bounded period
+        assert!(
+            text.contains(
+                "The 6 bounded cases keep the platform's RMS deviation at X 23.010–23.080 mm"
+            ),
+            "{text}"
+        );
+        // the noise table: the noise-free cases beside the noisy ones, longest period first
+        let noise: Vec<&str> = rows.iter().skip(5).copied().collect();
+        assert_eq!(
+            noise,
+            [
+                "| 0.1 | 0 | diverged at 57.0 s |",
+                "| 0.1 | 3 | diverged at 63.0 s |",
+                "| 0.02 | 0 | 23.02 / 22.00 / 1.000 |",
+                "| 0.02 | 1 | 23.02 / 22.00 / 2.000 |",
+            ],
+            "{text}"
         );
     }
 }

@@ -1,7 +1,8 @@
 //! `stewart study [SWEEP]`: the controller's stability study ([`crate::study`]): runs the sweep
 //! (default the shipped `model-spec/sweeps/study.toml`) as `stewart sweep` does, into the output
 //! directory (default `out/<scene>/study/`, where a rerun resumes), then writes `study.md`,
-//! `study.svg` and `study.json` there and prints the markdown (or, with `--json`, the JSON).
+//! `study-summary.md` (the README's fragment), `study.svg` and `study.json` there and prints the
+//! markdown (or, with `--json`, the JSON).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,6 +11,7 @@ use model_spec::sweep::Shard;
 
 use super::sweep::{load_sweep, run_sweep};
 use super::{print_json, CliError};
+use crate::conditions::Conditions;
 use crate::study::Study;
 use crate::sweep::merge;
 
@@ -37,19 +39,18 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&sweep.scene.name).join("study"));
-    run_sweep(
-        &sweep,
-        &dir,
-        Shard::WHOLE,
-        args.jobs.unwrap_or(0),
-        args.json,
-    )?;
+    let conditions = Conditions::start();
+    let jobs = args.jobs.unwrap_or(0);
+    let ran = run_sweep(&sweep, &dir, Shard::WHOLE, jobs, args.json)?.ran;
     let merged = merge(&dir)?;
-    let study = Study::from_results(&sweep, &merged.results)
+    let conditions = (ran > 0).then(|| conditions.finish());
+    let study = Study::from_results(&sweep, &merged.results, conditions)
         .map_err(|e| CliError::Input(format!("{}: {e}", sweep.file.display())))?;
     let io = |path: PathBuf| move |source| CliError::Io { path, source };
     let markdown = study.markdown();
     std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
+    let summary = dir.join("study-summary.md");
+    std::fs::write(&summary, study.summary()).map_err(io(summary.clone()))?;
     let json = serde_json::to_string_pretty(&study).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("study.json"), json + "\n").map_err(io(dir.join("study.json")))?;
     study.plot(&dir.join("study.svg"))?;
@@ -57,7 +58,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         print_json(&study)?;
     } else {
         println!("{markdown}");
-        println!("wrote {}/study.md, study.svg, study.json", dir.display());
+        println!(
+            "wrote {}/study.md, study-summary.md, study.svg, study.json",
+            dir.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
