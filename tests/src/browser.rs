@@ -32,8 +32,9 @@ pub fn chromium_available() -> bool {
         .is_ok_and(|s| s.success())
 }
 
-/// The flags of every launch: headless, software WebGL, nothing that reaches the network, a fresh
-/// profile (the `--user-data-dir` is added per launch).
+/// The flags of every launch: headless, software WebGL through ANGLE's SwiftShader, nothing that
+/// reaches the network, a fresh profile (the `--user-data-dir` is added per launch). No
+/// `--disable-gpu`: WebGL renders without it too, but through a path that logs GL stalls.
 pub const CHROMIUM_FLAGS: &[&str] = &[
     "--headless",
     "--no-sandbox",

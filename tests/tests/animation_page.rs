@@ -162,34 +162,35 @@ fn write_page(dir: &Path, data: &Value) -> PathBuf {
     path
 }
 
-/// Pixels of the 3D view's middle part that differ from the page's background colour (#f4f5f7).
-fn drawn_fraction(shot: &Screenshot) -> f64 {
-    let (x0, x1, y0, y1) = (
-        shot.width / 4,
-        3 * shot.width / 4,
-        shot.height / 4,
-        3 * shot.height / 4,
-    );
-    let mut drawn = 0;
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let p = shot.pixel(x, y);
-            let distance: i32 = p
-                .iter()
-                .zip([244, 245, 247])
-                .map(|(&a, b)| (a as i32 - b).abs())
-                .sum();
-            drawn += usize::from(distance > 12);
-        }
-    }
-    drawn as f64 / ((x1 - x0) * (y1 - y0)) as f64
+/// The middle half of a screenshot (in each direction): the 3D view, clear of the panels.
+fn middle(shot: &Screenshot) -> impl Iterator<Item = [u8; 3]> + '_ {
+    let (w, h) = (shot.width, shot.height);
+    (h / 4..3 * h / 4).flat_map(move |y| (w / 4..3 * w / 4).map(move |x| shot.pixel(x, y)))
 }
 
-/// Pixels that differ between two screenshots of the same size.
+/// The fraction of the middle's pixels that differ from the page's background colour (#f4f5f7).
+fn drawn_fraction(shot: &Screenshot) -> f64 {
+    let background = [244, 245, 247];
+    let (drawn, all) = middle(shot).fold((0, 0), |(drawn, all), p| {
+        let distance: i32 = p
+            .iter()
+            .zip(background)
+            .map(|(&a, b)| (i32::from(a) - b).abs())
+            .sum();
+        (drawn + usize::from(distance > 12), all + 1)
+    });
+    drawn as f64 / all as f64
+}
+
+/// The fraction of the middle's pixels that differ between two screenshots of the same size.
 fn differing_fraction(a: &Screenshot, b: &Screenshot) -> f64 {
     assert_eq!((a.width, a.height), (b.width, b.height));
-    let differ = a.rgb.iter().zip(&b.rgb).filter(|(p, q)| p != q).count();
-    differ as f64 / a.rgb.len() as f64
+    let (differ, all) = middle(a)
+        .zip(middle(b))
+        .fold((0, 0), |(differ, all), (p, q)| {
+            (differ + usize::from(p != q), all + 1)
+        });
+    differ as f64 / all as f64
 }
 
 fn rotation_of(v: &Value) -> UnitQuaternion<f64> {
@@ -275,8 +276,13 @@ fn the_animation_page_draws_the_run_in_a_browser() {
         100.0 * drawn
     );
     let differ = differing_fraction(&early, &late);
+    eprintln!(
+        "middle of the view: {:.1} % drawn, {:.1} % differ between t = 1 s and 5 s",
+        100.0 * drawn,
+        100.0 * differ
+    );
     assert!(
-        differ > 0.005,
+        differ > 0.01,
         "t = 1 s and t = 5 s look the same: {:.3} % of pixels differ",
         100.0 * differ
     );
