@@ -171,7 +171,7 @@ function buildView(data, frames) {
   const bodies = data.bodies.map((body, i) => {
     const group = new THREE.Group();
     group.name = body.name;
-    const colour = i === data.base ? "#c9d1dc" : data.ideal && i === data.ideal.body ? "#e0a458" : "#8fa3bf";
+    const colour = i === data.base ? "#c9d1dc" : data.ideal && i === data.ideal.body ? "#7f98b3" : "#a9b4c2";
     const material = new THREE.MeshLambertMaterial({ color: colour });
     group.add(outlinedShape(body.shape, material, "#4a5262"));
     scene.add(group);
@@ -438,6 +438,9 @@ function buildPlayer(data, frames, view) {
     setPlaying(!state.playing);
   });
 
+  // A link can open the page at a time: animation.html#t=56.9
+  const linked = /t=([0-9.]+)/.exec(location.hash);
+  if (linked) state.t = Math.min(Math.max(Number(linked[1]), t0), t1);
   show();
   requestAnimationFrame(tick);
 
