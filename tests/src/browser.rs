@@ -219,6 +219,18 @@ impl Browser {
         Ok(answer["result"]["value"].clone())
     }
 
+    /// Presses and releases a key, as typed on the page: `key` and `code` as in a DOM
+    /// `KeyboardEvent` (e.g. `" "` and `"Space"`), `key_code` its Windows virtual key code (32).
+    pub fn press(&mut self, key: &str, code: &str, key_code: u32) -> Result<(), BrowserError> {
+        for kind in ["keyDown", "keyUp"] {
+            self.call(
+                "Input.dispatchKeyEvent",
+                json!({"type": kind, "key": key, "code": code, "windowsVirtualKeyCode": key_code}),
+            )?;
+        }
+        Ok(())
+    }
+
     /// A screenshot of the page as the browser draws it.
     pub fn screenshot(&mut self) -> Result<Screenshot, BrowserError> {
         let answer = self.call("Page.captureScreenshot", json!({"format": "png"}))?;

@@ -1,7 +1,8 @@
 //! The animation page (`stewart/assets/`) in a real browser: headless Chromium opens it from
 //! `file://` with the network off and must show it without a console error, draw a canvas that is
-//! not blank, draw different pictures at different times, and draw each body where the trajectory
-//! puts it (`window.stewartAnimation.pose(t)`), at true scale and magnified.
+//! not blank, draw different pictures at different times, draw each body where the trajectory puts
+//! it (`window.stewartAnimation.pose(t)`), at true scale and magnified, and play and pause on the
+//! space bar.
 //!
 //! Needs Debian's `chromium` (`scripts/ci/install-chromium.sh`). Without it the test is skipped
 //! with a note, except under `STEWART_CI=1` (set by `.ci/run`), where it fails.
@@ -285,6 +286,30 @@ fn the_animation_page_draws_the_run_in_a_browser() {
         differ > 0.01,
         "t = 1 s and t = 5 s look the same: {:.3} % of pixels differ",
         100.0 * differ
+    );
+
+    // Space plays from the slider's time, space again pauses.
+    let play = "document.getElementById('play').textContent";
+    let slider = "Number(document.getElementById('time').value)";
+    browser.press(" ", "Space", 32).unwrap();
+    assert_eq!(
+        browser.evaluate(play).unwrap(),
+        json!("Pause"),
+        "space starts playing"
+    );
+    browser
+        .evaluate("new Promise((done) => setTimeout(done, 500))")
+        .unwrap();
+    browser.press(" ", "Space", 32).unwrap();
+    assert_eq!(
+        browser.evaluate(play).unwrap(),
+        json!("Play"),
+        "space pauses"
+    );
+    let t = browser.evaluate(slider).unwrap().as_f64().unwrap();
+    assert!(
+        t > 5.1,
+        "0.5 s of playing from t = 5 s reached only t = {t} s"
     );
 
     let problems = browser.problems();
