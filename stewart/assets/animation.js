@@ -432,11 +432,17 @@ function buildPlayer(data, frames, view) {
   });
   document.querySelectorAll("[data-view]").forEach((b) =>
     b.addEventListener("click", () => { view.look(b.dataset.view); redraw(); }));
+  // Space plays or pauses, but for typing in a field or pressing a focused button.
   window.addEventListener("keydown", (e) => {
-    if (e.code !== "Space" || e.target.tagName === "INPUT" || e.target.tagName === "SELECT") return;
-    e.preventDefault(); // not the button's own click nor a scroll
+    const target = e.target;
+    const own = target.tagName === "SELECT" || target.tagName === "BUTTON"
+      || (target.tagName === "INPUT" && target.type !== "range");
+    if (e.code !== "Space" || own) return;
+    e.preventDefault(); // no scrolling
     setPlaying(!state.playing);
   });
+  // A button clicked with the mouse gives the focus back, so that space then plays or pauses.
+  document.querySelectorAll("button").forEach((b) => b.addEventListener("click", () => b.blur()));
 
   // A link can open the page at a time: animation.html#t=56.9
   const linked = /t=([0-9.]+)/.exec(location.hash);
