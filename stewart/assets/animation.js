@@ -28,8 +28,9 @@
 function start(data) {
   if (data.format !== 1) throw new Error(`data format ${data.format}, this page reads format 1`);
   const frames = decodeFrames(data);
-  const view = buildView(data, frames);
-  const player = buildPlayer(data, frames, view);
+  const ranges = forceRanges(data, frames);
+  const view = buildView(data, frames, ranges);
+  const player = buildPlayer(data, frames, ranges, view);
   window.stewartAnimation = player.hook;
 }
 
@@ -75,6 +76,20 @@ function sampleAt(frames, t, out) {
   }
   out[0] = t;
   return out;
+}
+
+/**
+ * The run's force ranges, which the colour scales span: actuators {min, max}, cables and springs
+ * {min, max}, and the largest wind force.
+ */
+function forceRanges(data, frames) {
+  const columns = (actuators) => data.lines.flatMap((line, l) =>
+    (line.kind === "actuator") === actuators ? [frames.lineColumn + l] : []);
+  return {
+    actuator: columnRange(frames, columns(true)),
+    cable: columnRange(frames, columns(false)),
+    wind: data.wind ? maxNorm(frames, frames.windColumn) : 0,
+  };
 }
 
 /** The smallest and largest value of the given columns over all frames. */
@@ -150,12 +165,16 @@ function gradient(stops, s) {
   return new THREE.Color(stops[i]).lerp(new THREE.Color(stops[i + 1]), x - i);
 }
 
-const kN = (f) => (f / 1000).toFixed(Math.abs(f) < 10000 ? 2 : 1);
+/** The unit for forces up to `largest` (N): N, kN or MN, and a formatter with 3 significant digits. */
+function forceUnit(largest) {
+  const [unit, scale] = largest >= 1e6 ? ["MN", 1e6] : largest >= 1e3 ? ["kN", 1e3] : ["N", 1];
+  return { unit, format: (f) => Number((f / scale).toPrecision(3)).toString() };
+}
 
 // ---- the 3D view ----
 
 /** The three.js scene: meshes per body, joint markers, lines, the wind arrow and the ghost. */
-function buildView(data, frames) {
+function buildView(data, frames, ranges) {
   const container = document.getElementById("view");
   const renderer = new THREE.WebGLRenderer({ antialias: true });
   renderer.setPixelRatio(window.devicePixelRatio);
@@ -235,12 +254,6 @@ function buildView(data, frames) {
   const controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.target.copy(centre);
 
-  // The colour scales span the run's forces: one for actuators, one for cables and springs.
-  const forceColumns = (actuators) => data.lines.flatMap((line, l) =>
-    (line.kind === "actuator") === actuators ? [frames.lineColumn + l] : []);
-  const actuatorRange = columnRange(frames, forceColumns(true));
-  const cableRange = columnRange(frames, forceColumns(false));
-  const windRange = data.wind ? maxNorm(frames, frames.windColumn) : 0;
 
   function resize() {
     const w = container.clientWidth;
@@ -277,12 +290,13 @@ function buildView(data, frames) {
     data.lines.forEach((line, l) => {
       const force = row[frames.lineColumn + l];
       if (line.kind === "actuator") {
-        const s = (force - actuatorRange.min) / (actuatorRange.max - actuatorRange.min || 1);
+        const { min, max } = ranges.actuator;
+        const s = (force - min) / (max - min || 1);
         const colour = gradient(ACTUATOR_COLOURS, s);
         (line.bodies || []).forEach((b) => bodies[b].material.color.copy(colour));
         lines[l].solid.material.color.copy(colour);
       } else {
-        lines[l].solid.material.color.copy(gradient(CABLE_COLOURS, force / (cableRange.max || 1)));
+        lines[l].solid.material.color.copy(gradient(CABLE_COLOURS, force / (ranges.cable.max || 1)));
       }
       if (!lines[l].drawn) return;
       const a = worldPoint(line.a);
@@ -303,7 +317,7 @@ function buildView(data, frames) {
       if (length > 0) {
         wind.position.copy(bodies[data.wind.body].group.position);
         wind.setDirection(f.clone().divideScalar(length));
-        wind.setLength(0.35 * size * length / (windRange || 1), 0.06 * size, 0.03 * size);
+        wind.setLength(0.35 * size * length / (ranges.wind || 1), 0.06 * size, 0.03 * size);
       }
     }
     if (ghost) {
@@ -313,7 +327,7 @@ function buildView(data, frames) {
     renderer.render(scene, camera);
   }
 
-  return { draw, look, controls, bodies, cableRange, actuatorRange, windRange };
+  return { draw, look, controls, bodies };
 }
 
 /** The largest norm of the 3-vectors in columns c, c + 1, c + 2 over all frames. */
@@ -365,7 +379,7 @@ function setPose(object, pose) {
 
 // ---- playback, controls, readout ----
 
-function buildPlayer(data, frames, view) {
+function buildPlayer(data, frames, ranges, view) {
   const t0 = frames.times[0];
   const t1 = frames.times[frames.count - 1];
   const row = new Float64Array(frames.stride);
@@ -388,7 +402,7 @@ function buildPlayer(data, frames, view) {
     tick.title = `${event.t.toFixed(2)} s: ${event.label}`;
     $("events").appendChild(tick);
   }
-  $("legend").innerHTML = legendHtml(data, view);
+  $("legend").innerHTML = legendHtml(data, ranges);
 
   function show() {
     state.dirty = false;
@@ -396,7 +410,7 @@ function buildPlayer(data, frames, view) {
     view.draw(row, state.magnify);
     slider.value = state.t;
     $("clock").textContent = `${state.t.toFixed(2)} / ${t1.toFixed(2)} s`;
-    $("readout").innerHTML = readoutHtml(data, row, state.magnify, frames);
+    $("readout").innerHTML = readoutHtml(data, row, state.magnify, frames, ranges);
   }
 
   function setPlaying(playing) {
@@ -477,7 +491,7 @@ function buildPlayer(data, frames, view) {
 }
 
 /** The readout: time-independent labels with the true (unmagnified) values at `row`. */
-function readoutHtml(data, row, k, frames) {
+function readoutHtml(data, row, k, frames, ranges) {
   const items = [["magnification", k === 1 ? "true scale" : `× ${k}`]];
   const truePose = (i) => poseOf(data.bodies[i], i, row, 1);
   if (data.ideal) {
@@ -498,7 +512,8 @@ function readoutHtml(data, row, k, frames) {
   }
   if (data.wind) {
     const c = frames.windColumn;
-    items.push(["wind force", `${kN(Math.hypot(row[c], row[c + 1], row[c + 2]))} kN`]);
+    const { unit, format } = forceUnit(ranges.wind);
+    items.push(["wind force", `${format(Math.hypot(row[c], row[c + 1], row[c + 2]))} ${unit}`]);
   }
   const slack = data.lines.filter((l, i) => l.kind === "cable" && row[frames.lineColumn + i] <= 0);
   if (data.lines.some((l) => l.kind === "cable")) {
@@ -508,21 +523,26 @@ function readoutHtml(data, row, k, frames) {
 }
 
 /** The legend: colour scales with the run's ranges, and the symbols. */
-function legendHtml(data, view) {
+function legendHtml(data, ranges) {
   const bar = (stops) => `<div class="bar" style="background: linear-gradient(to right, ${stops.join(", ")})"></div>`;
   const ends = (a, b) => `<div class="ends"><span>${a}</span><span>${b}</span></div>`;
   const key = (style, label) => `<div class="key"><span class="swatch" style="${style}"></span>${label}</div>`;
   let html = "";
   if (data.lines.some((l) => l.kind === "actuator")) {
-    const r = view.actuatorRange;
-    html += `<div class="title">actuator force, kN (+ pushes apart)</div>${bar(ACTUATOR_COLOURS)}${ends(kN(r.min), kN(r.max))}`;
+    const r = ranges.actuator;
+    const { unit, format } = forceUnit(Math.max(-r.min, r.max));
+    html += `<div class="title">actuator force, ${unit} (+ pushes apart)</div>${bar(ACTUATOR_COLOURS)}${ends(format(r.min), format(r.max))}`;
   }
   if (data.lines.some((l) => l.kind !== "actuator")) {
-    html += `<div class="title">cable and spring tension, kN</div>${bar(CABLE_COLOURS)}${ends("0", kN(view.cableRange.max))}`;
+    const { unit, format } = forceUnit(ranges.cable.max);
+    html += `<div class="title">cable and spring tension, ${unit}</div>${bar(CABLE_COLOURS)}${ends("0", format(ranges.cable.max))}`;
   }
   if (data.lines.some((l) => l.kind === "cable")) html += key(`border-top: 3px dashed ${SLACK_COLOUR}`, "slack cable");
   if (data.ideal) html += key(`border-top: 3px solid ${GHOST_COLOUR}`, `ideal pose of ${escapeHtml(data.bodies[data.ideal.body].name)}`);
-  if (data.wind) html += key(`border-top: 3px solid ${WIND_COLOUR}`, `wind force (longest: ${kN(view.windRange)} kN)`);
+  if (data.wind) {
+    const { unit, format } = forceUnit(ranges.wind);
+    html += key(`border-top: 3px solid ${WIND_COLOUR}`, `wind force (longest: ${format(ranges.wind)} ${unit})`);
+  }
   return html;
 }
 
