@@ -24,37 +24,13 @@
 //! pivoting; a zero row or a pivot below `(n + m) ε` of the equilibrated matrix is reported as
 //! [`ModelError::Singular`] (fast-cabin's smallest pivot is about 2e-3).
 
-use model_spec::kinematics::{g_matrix, rotation, skew};
-use model_spec::{BodyRef, Joint, Load, Primitive, Scene};
-use nalgebra::{
-    DMatrix, DVector, Matrix3, Matrix3x4, Matrix4, RowSVector, SMatrix, Vector3, Vector4,
-};
+use model_spec::kinematics::{g_matrix, rotation};
+use model_spec::{BodyRef, Joint, Primitive, Scene};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, RowSVector, SMatrix, Vector3, Vector4};
 
-use crate::forces::{add_point_force, add_torque};
+use crate::forces::{add_point_force, apply_load};
 use crate::model::{Layout, Model, ModelError};
-
-/// `B(p, a′) = ∂(A(p) a′)/∂p` (3×4), Haug's closed form. Exact for any `p`, unit or not (`A = E Gᵀ`
-/// is a quadratic form in `p`); `B` is linear in `p`, so `B(ṗ, a′) ṗ` is the quadratic-velocity part
-/// of the acceleration of `A a′`.
-pub fn b_matrix(p: &Vector4<f64>, a: &Vector3<f64>) -> Matrix3x4<f64> {
-    let e = Vector3::new(p[1], p[2], p[3]);
-    let e0_plus_e = Matrix3::identity() * p[0] + skew(&e);
-    let mut b = Matrix3x4::zeros();
-    b.set_column(0, &(e0_plus_e * a));
-    b.fixed_view_mut::<3, 3>(0, 1)
-        .copy_from(&(e * a.transpose() - e0_plus_e * skew(a)));
-    2.0 * b
-}
-
-/// Position `r` of body `body`'s centre of mass in `q` (world, m).
-pub fn body_position(q: &[f64], body: usize) -> Vector3<f64> {
-    Vector3::from_column_slice(&q[7 * body..7 * body + 3])
-}
-
-/// Euler parameters `p` of body `body` in `q` (not normalized).
-pub fn body_parameters(q: &[f64], body: usize) -> Vector4<f64> {
-    Vector4::from_column_slice(&q[7 * body + 3..7 * body + 7])
-}
+use crate::state::{b_matrix, body_parameters, body_position};
 
 /// One side (body i or j) of a joint or force element at a state: ground, or a body's coordinates
 /// and velocities.
@@ -464,14 +440,7 @@ impl Model for ReferenceModel {
             add_point_force(q, actuator.body_j, &actuator.point_j, &-on_i, out);
         }
         for load in &self.scene.loads {
-            match load {
-                Load::Force {
-                    body, point, force, ..
-                } => add_point_force(q, BodyRef::Body(*body), point, force, out),
-                Load::Torque { body, torque, .. } => {
-                    add_torque(q, BodyRef::Body(*body), torque, out)
-                }
-            }
+            apply_load(q, load, out);
         }
     }
 
@@ -517,10 +486,12 @@ impl Model for ReferenceModel {
 mod tests {
     use super::*;
     use crate::test_scenes::TestJoint;
-    use crate::test_scenes::{body, chain_scene, joint, pendulum, random_state, scene, solve, Rng};
+    use crate::test_scenes::{
+        body, chain_scene, joint, pendulum, random_state, scene, solve, Draws,
+    };
     use crate::test_scenes::{local_point, ALL_JOINTS};
     use model_spec::kinematics::e_matrix;
-    use model_spec::{Actuator, JointKind, Spring};
+    use model_spec::{Actuator, JointKind, Load, Spring};
 
     /// Largest entry of `a − b` relative to the largest of `a` (at least 1).
     fn relative_error(a: &[f64], b: &[f64]) -> f64 {
@@ -553,7 +524,7 @@ mod tests {
 
     #[test]
     fn jacobian_matches_central_differences_of_constraints() {
-        let mut rng = Rng::new(1);
+        let mut rng = Draws::new(1);
         for what in ALL_JOINTS {
             let model = ReferenceModel::new(&chain_scene(what));
             for _ in 0..5 {
@@ -573,7 +544,7 @@ mod tests {
 
     #[test]
     fn gamma_matches_central_differences_of_jacobian_times_velocity() {
-        let mut rng = Rng::new(2);
+        let mut rng = Draws::new(2);
         for what in ALL_JOINTS {
             let model = ReferenceModel::new(&chain_scene(what));
             for _ in 0..5 {
@@ -590,23 +561,8 @@ mod tests {
     }
 
     #[test]
-    fn b_matrix_is_the_derivative_of_the_rotated_vector() {
-        let mut rng = Rng::new(3);
-        for _ in 0..10 {
-            let p = 1.3 * rng.unit_parameters();
-            let a = rng.vector3();
-            for c in 0..4 {
-                let mut e = Vector4::zeros();
-                e[c] = 1e-5;
-                let fd = (rotation(&(p + e)) * a - rotation(&(p - e)) * a) / 2e-5;
-                assert!((fd - b_matrix(&p, &a).column(c)).norm() < 1e-9);
-            }
-        }
-    }
-
-    #[test]
     fn kinetic_energy_of_mass_blocks_matches_rigid_body_energy() {
-        let mut rng = Rng::new(4);
+        let mut rng = Draws::new(4);
         let bodies = vec![
             body("a", 2.5, rng.vector3(), rng.unit_parameters()),
             body("b", 0.7, rng.vector3(), rng.unit_parameters()),
@@ -617,7 +573,7 @@ mod tests {
             let mut qd = Vec::new();
             for _ in 0..2 {
                 let p = rng.unit_parameters();
-                let pd = rng.vector3().push(rng.uniform());
+                let pd = rng.vector3().push(rng.symmetric());
                 let pd = pd - p * p.dot(&pd); // tangent to the unit sphere
                 q.extend(rng.vector3().iter().chain(p.iter()));
                 qd.extend(rng.vector3().iter().chain(pd.iter()));
@@ -667,7 +623,7 @@ mod tests {
     #[test]
     fn free_body_obeys_eulers_equations() {
         // Torque-free tumbling about a non-principal axis: J′ ω̇′ = −ω′ × J′ ω′, r̈ = g.
-        let mut rng = Rng::new(10);
+        let mut rng = Draws::new(10);
         for _ in 0..5 {
             let (s, q, qd) = two_free_bodies(&mut rng);
             let model = ReferenceModel::new(&s);
@@ -685,7 +641,7 @@ mod tests {
 
     #[test]
     fn slider_on_an_inclined_translational_joint_accelerates_with_gravity_along_it() {
-        let mut rng = Rng::new(5);
+        let mut rng = Draws::new(5);
         let bodies = vec![body("slider", 1.5, rng.vector3(), rng.unit_parameters())];
         let axis = Vector3::new(1.0, 0.5, 2.0).normalize();
         let rail = joint(
@@ -780,7 +736,7 @@ mod tests {
     }
 
     /// Two bodies, no gravity, unit Euler parameters and velocities tangent to the unit sphere.
-    fn two_free_bodies(rng: &mut Rng) -> (Scene, Vec<f64>, Vec<f64>) {
+    fn two_free_bodies(rng: &mut Draws) -> (Scene, Vec<f64>, Vec<f64>) {
         let mut s = scene(
             vec![
                 body("a", 2.0, rng.vector3(), rng.unit_parameters()),
@@ -813,7 +769,7 @@ mod tests {
 
     #[test]
     fn spring_power_is_minus_tension_times_lengthening_rate() {
-        let mut rng = Rng::new(6);
+        let mut rng = Draws::new(6);
         for (bi, bj) in [
             (BodyRef::Body(0), BodyRef::Body(1)),
             (BodyRef::Ground, BodyRef::Body(1)),
@@ -845,7 +801,7 @@ mod tests {
 
     #[test]
     fn slack_cable_pulls_nothing() {
-        let mut rng = Rng::new(7);
+        let mut rng = Draws::new(7);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         s.springs.push(Spring {
             name: "cable".to_string(),
@@ -865,7 +821,7 @@ mod tests {
 
     #[test]
     fn actuator_power_is_force_times_lengthening_rate() {
-        let mut rng = Rng::new(8);
+        let mut rng = Draws::new(8);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         let points = [rng.vector3(), rng.vector3()];
         let bodies = [BodyRef::Body(0), BodyRef::Body(1)];
@@ -888,7 +844,7 @@ mod tests {
 
     #[test]
     fn constant_loads_do_the_work_of_a_force_at_a_point_and_a_torque() {
-        let mut rng = Rng::new(9);
+        let mut rng = Draws::new(9);
         let (mut s, q, qd) = two_free_bodies(&mut rng);
         let (point, force, torque) = (rng.vector3(), rng.vector3(), rng.vector3());
         s.loads.push(Load::Force {

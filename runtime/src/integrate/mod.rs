@@ -10,7 +10,7 @@
 //! - [`Radau5`]: the 3-stage Radau IIA collocation method (order 5, L-stable) for stiff problems, with a
 //!   simplified Newton iteration and Hairer's embedded error estimate.
 //!
-//! A constrained mechanism becomes such a system through [`crate::constraint_handling`]: either the
+//! A constrained mechanism becomes such a system through [`crate::constraints`] and [`crate::sim::MechanismOde`]: either the
 //! independent coordinates of a partitioning, or the full `(q, q̇)` with a projection that the integrator
 //! calls after every accepted step ([`OdeSystem::project`]).
 //!
@@ -21,7 +21,6 @@
 
 mod adams;
 mod dopri5;
-pub mod linalg;
 mod radau5;
 mod rk4;
 
@@ -97,13 +96,12 @@ pub enum StepError {
         /// Consecutive failures.
         failures: usize,
     },
-    /// The run's inputs (actuator forces) could not be evaluated.
-    #[error("inputs failed at t = {t} s: {message}")]
+    /// The system's inputs (a run's actuator forces) could not be evaluated; the system keeps why
+    /// (`crate::sim::MechanismOde::take_input_error`).
+    #[error("the inputs failed at t = {t} s")]
     Inputs {
         /// Time, s.
         t: f64,
-        /// What the inputs reported.
-        message: String,
     },
     /// The state or its derivative became NaN or infinite.
     #[error("non-finite state or derivative at t = {t} s")]
@@ -116,9 +114,9 @@ pub enum StepError {
 /// Tolerances and step limits shared by all integrators.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StepSettings {
-    /// Relative tolerance of the local error test (adaptive methods). Default `1e-8`.
+    /// Relative tolerance of the local error test (adaptive methods). Default `1e-6`.
     pub rtol: f64,
-    /// Absolute tolerance (same units as `y`). Default `1e-10`.
+    /// Absolute tolerance (same units as `y`). Default `1e-6`.
     pub atol: f64,
     /// Fixed step size, s. RK4 always steps with it (default `1e-2` s when `None`); for the adaptive
     /// methods it switches the error control off (convergence studies). Default `None`.
@@ -134,8 +132,8 @@ pub struct StepSettings {
 impl Default for StepSettings {
     fn default() -> Self {
         StepSettings {
-            rtol: 1e-8,
-            atol: 1e-10,
+            rtol: 1e-6,
+            atol: 1e-6,
             fixed_step: None,
             initial_step: None,
             max_step: 0.1,
