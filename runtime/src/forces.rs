@@ -3,7 +3,7 @@
 //! How a world force at a body point, or a world torque, enters `Q` (the first row block `F` and
 //! the second `2 Gᵀ n′` of Eq. 3): every force element (gravity, springs, actuators, loads, wind)
 //! goes through [`add_point_force`] and [`add_torque`]; a constant load through [`apply_load`],
-//! its potential through [`load_potential`]. [`scene_energy`] is the total energy of the bodies and
+//! its potential through [`load_potential`]; a spring's tension is [`spring_tension`]. [`scene_energy`] is the total energy of the bodies and
 //! the scene's own force elements, [`actuator_potential`] that of constant actuator forces.
 //!
 //! For a body with Euler parameters `p` the helpers use the seed paper's formulas as written
@@ -14,7 +14,7 @@
 //! torque part scales with `(pᵀp)^{3/2}`; integrators keep `p` near unit length, where this is harmless.
 
 use model_spec::kinematics::{g_matrix, rotation, skew};
-use model_spec::{BodyRef, Load, Scene};
+use model_spec::{BodyRef, Load, Scene, Spring};
 use nalgebra::Vector3;
 
 use crate::model::Model;
@@ -93,6 +93,17 @@ pub fn actuator_potential(scene: &Scene, q: &[f64], u: &[f64]) -> f64 {
 pub fn scene_is_conservative(scene: &Scene) -> bool {
     scene.springs.iter().all(|s| s.damping == 0.0)
         && scene.loads.iter().all(|l| matches!(l, Load::Force { .. }))
+}
+
+/// The tension of `spring` (N, positive pulls its points together) at `length` (m) and lengthening
+/// `rate` (m/s): `k (l − l0) + c l̇`, and never below 0 for a cable (`tension_only`, slack).
+pub fn spring_tension(spring: &Spring, length: f64, rate: f64) -> f64 {
+    let tension = spring.stiffness * (length - spring.rest_length) + spring.damping * rate;
+    if spring.tension_only {
+        tension.max(0.0)
+    } else {
+        tension
+    }
 }
 
 /// Kinetic and total energy of the scene's force elements and the bodies, J: kinetic

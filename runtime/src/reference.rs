@@ -28,7 +28,7 @@ use model_spec::kinematics::{g_matrix, rotation};
 use model_spec::{BodyRef, Joint, Primitive, Scene};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, RowSVector, SMatrix, Vector3, Vector4};
 
-use crate::forces::{add_point_force, apply_load};
+use crate::forces::{add_point_force, apply_load, spring_tension};
 use crate::model::{Layout, Model, ModelError};
 use crate::state::{b_matrix, body_parameters, body_position};
 
@@ -418,11 +418,7 @@ impl Model for ReferenceModel {
             }
             // Eq. (11) with the sign restored: l̇ = (d/l)ᵀ (ṙ_j + Ȧ_j s_j − ṙ_i − Ȧ_i s_i).
             let rate = d.dot(&(pj.rate - pi.rate)) / length;
-            let mut tension =
-                spring.stiffness * (length - spring.rest_length) + spring.damping * rate;
-            if spring.tension_only {
-                tension = tension.max(0.0);
-            }
+            let tension = spring_tension(spring, length, rate);
             let on_i = d * (tension / length);
             add_point_force(q, spring.body_i, &spring.point_i, &on_i, out);
             add_point_force(q, spring.body_j, &spring.point_j, &-on_i, out);

@@ -6,21 +6,26 @@
 //! CSV columns: `t` (s); per body `NAME.x NAME.y NAME.z` (centre of mass, m) and
 //! `NAME.rx NAME.ry NAME.rz` (rotation vector of `A(t)`, rad, from the Euler parameters); for a scene
 //! with a hexapod per leg `legI.length` (m), `legI.rate` (m/s), `legI.force` (N, positive lengthens);
-//! for a run with wind `wind.x wind.y wind.z` (N, world); then `phi_max` (max-norm of Φ) and
-//! `energy` (J).
+//! for a run with wind `wind.x wind.y wind.z` (N, world); per spring or cable `NAME.tension` (N,
+//! positive pulls its points together, 0 for a slack cable); per actuator that is not a hexapod leg
+//! `NAME.force` (N, positive pushes its points apart); then `phi_max` (max-norm of Φ) and `energy`
+//! (J). Readers take columns by name: more may come.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use model_spec::{Hexapod, Scene};
+use model_spec::{Hexapod, Scene, Spring};
 use serde::{Deserialize, Serialize};
 
 use runtime::control::wind::Wind;
+use runtime::forces::spring_tension;
 use runtime::sim::{
     Diagnostics, FailureKind, Observer, Sample, SimulationFailure, SimulationSettings,
 };
-use runtime::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
+use runtime::state::{
+    body_parameters, body_position, leg_length_and_rate, line_length_and_rate, rotation_vector,
+};
 
 /// Writes the trajectory CSV (an [`Observer`]).
 pub struct TrajectoryCsv<W: Write> {
@@ -28,6 +33,9 @@ pub struct TrajectoryCsv<W: Write> {
     bodies: usize,
     hexapod: Option<Hexapod>,
     wind: Option<Wind>,
+    springs: Vec<Spring>,
+    /// The actuators that are not hexapod legs (index in the scene's actuators).
+    free_actuators: Vec<usize>,
     line: String,
 }
 
@@ -38,7 +46,7 @@ impl TrajectoryCsv<BufWriter<File>> {
     }
 
     /// Creates `path` and writes the header for `scene` with the columns `wind.x wind.y wind.z`
-    /// (N) of `wind` before `phi_max`.
+    /// (N) of `wind`.
     pub fn create_with_wind(
         path: &Path,
         scene: &Scene,
@@ -73,6 +81,16 @@ impl<W: Write> TrajectoryCsv<W> {
         if wind.is_some() {
             header.extend(["wind.x", "wind.y", "wind.z"].map(String::from));
         }
+        header.extend(scene.springs.iter().map(|s| format!("{}.tension", s.name)));
+        let legs = scene.hexapod.as_ref().map_or(&[][..], |h| &h.actuators[..]);
+        let free_actuators: Vec<usize> = (0..scene.actuators.len())
+            .filter(|a| !legs.contains(a))
+            .collect();
+        header.extend(
+            free_actuators
+                .iter()
+                .map(|&a| format!("{}.force", scene.actuators[a].name)),
+        );
         header.push("phi_max".to_string());
         header.push("energy".to_string());
         writeln!(out, "{}", header.join(","))?;
@@ -82,6 +100,8 @@ impl<W: Write> TrajectoryCsv<W> {
             bodies: scene.bodies.len(),
             hexapod: scene.hexapod.clone(),
             wind,
+            springs: scene.springs.clone(),
+            free_actuators,
             line: String::new(),
         })
     }
@@ -116,6 +136,18 @@ impl<W: Write> Observer for TrajectoryCsv<W> {
         }
         if let Some(wind) = &self.wind {
             wind.force(s.t).into_iter().for_each(&mut push);
+        }
+        for spring in &self.springs {
+            let (length, rate) = line_length_and_rate(
+                s.q,
+                s.qd,
+                (spring.body_i, &spring.point_i),
+                (spring.body_j, &spring.point_j),
+            );
+            push(spring_tension(spring, length, rate));
+        }
+        for &a in &self.free_actuators {
+            push(s.u[a]);
         }
         push(s.constraint_residual);
         push(s.energy);

@@ -54,6 +54,8 @@ fn run_writes_the_trajectory_and_the_summary() {
         "platform.rz",
         "leg1.length",
         "leg6.force",
+        "cable1.tension",
+        "cable12.tension",
         "phi_max",
         "energy",
     ] {
@@ -68,6 +70,13 @@ fn run_writes_the_trajectory_and_the_summary() {
     // held: the legs keep their nominal length (SCENE.md: 7.8085 m) and the static force
     let leg1 = header.iter().position(|h| h == "leg1.length").unwrap();
     assert!((rows[10][leg1] - 7.8085).abs() < 1e-3, "{}", rows[10][leg1]);
+    // at rest every cable is taut: its tension carries the cabin
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert!(column("cable12.tension") < column("phi_max"));
+    for i in 1..=12 {
+        let tension = rows[10][column(&format!("cable{i}.tension"))];
+        assert!(tension > 1e3, "cable{i} at rest: {tension} N");
+    }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("JSON");
