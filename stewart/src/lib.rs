@@ -1,12 +1,14 @@
 //! `stewart` is the application on the `runtime` library: the command-line tool ([`cli`]), what a
 //! run writes ([`output`]: the trajectory CSV and `summary.json`), the report of a run with its
-//! plots ([`report`], drawn in the style of [`plot_style`]), the evidence on the numerics
-//! ([`evidence`]: work–precision, the stress suite, scaling), the controller's stability study
-//! ([`study`]) and the timing of the generated kernels ([`bench`](mod@bench)). It is the only crate of the
-//! workspace that uses clap, indicatif and plotters.
+//! plots ([`report`], drawn in the style of [`plot_style`]), its 3D animation page
+//! ([`animation`]), the evidence on the numerics ([`evidence`]: work–precision, the stress suite,
+//! scaling), the controller's stability study ([`study`]) and the timing of the generated kernels
+//! ([`bench`](mod@bench)). It is the only crate of the workspace that uses clap, indicatif and
+//! plotters.
 
 #![forbid(unsafe_code)]
 
+pub mod animation;
 pub mod bench;
 pub mod cli;
 pub mod evidence;

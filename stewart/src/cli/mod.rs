@@ -1,6 +1,7 @@
 //! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
 //! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
 
+mod animate;
 mod bench;
 mod check;
 mod eval;
@@ -11,7 +12,7 @@ mod scaling;
 mod stress;
 mod study;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +22,7 @@ use runtime::model::{Model, ModelError};
 use runtime::model_choice::{GeneratedUnavailable, ModelKind, SceneModels};
 use runtime::sim::ExperimentError;
 
+use crate::animation::AnimationError;
 use crate::evidence::EvidenceError;
 use crate::plot_style::PlotError;
 use crate::report::ReportError;
@@ -39,8 +41,10 @@ enum Command {
     Check(check::Args),
     /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
     Eval(eval::Args),
-    /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
+    /// Simulate a scene's runs; write trajectory.csv, summary.json, the report and the animation.
     Run(run::Args),
+    /// Write the 3D animation of a run's output directory (animation.html, opens offline).
+    Animate(animate::Args),
     /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
     Report(report::Args),
     /// The controller's stability study: reference × servo × sampling period, and measurement noise.
@@ -76,6 +80,9 @@ pub enum CliError {
     /// A report could not be made.
     #[error(transparent)]
     Report(#[from] ReportError),
+    /// An animation could not be made.
+    #[error(transparent)]
+    Animation(#[from] AnimationError),
     /// An evidence command failed.
     #[error(transparent)]
     Evidence(#[from] EvidenceError),
@@ -141,6 +148,12 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
     Ok(Scene::load(&path)?)
 }
 
+/// The line that tells which file to open in a browser: its absolute path.
+pub(crate) fn open_hint(path: &Path) -> String {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    format!("open in a browser: {}", absolute.display())
+}
+
 /// Prints a value as pretty JSON on standard output.
 pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), CliError> {
     let text = serde_json::to_string_pretty(value).map_err(CliError::JsonOutput)?;
@@ -168,6 +181,7 @@ pub fn main() -> ExitCode {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Animate(args) => animate::run(&args),
         Command::Report(args) => report::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Study(args) => study::run(&args),

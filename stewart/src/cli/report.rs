@@ -1,12 +1,17 @@
 //! `stewart report DIR`: the report of a finished run: reads `DIR/trajectory.csv` (and
-//! `DIR/summary.json`), writes `DIR/report.md` and the SVG plots, stores the report in
-//! `summary.json` under `report`, and prints the RMS table (or, with `--json`, the report).
+//! `DIR/summary.json`), writes `DIR/report.md`, the SVG plots and `DIR/report.html` (linking to
+//! `DIR/animation.html` when there is one), stores the report in `summary.json` under `report`,
+//! and prints the RMS table (or, with `--json`, the report).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{load_scene, print_json, CliError};
-use crate::report::{console_table, write_run_report, ReportOptions, REPORT_FILE};
+use super::{load_scene, open_hint, print_json, CliError};
+use crate::animation::ANIMATION_FILE;
+use crate::report::{
+    console_table, write_report_html, write_run_report, ReportOptions, REPORT_FILE,
+    REPORT_HTML_FILE,
+};
 
 /// Arguments of `stewart report`.
 #[derive(Debug, clap::Args)]
@@ -60,11 +65,18 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         options.platform_step = Some(step);
     }
     let report = write_run_report(&args.dir, &options)?;
+    let animation = args
+        .dir
+        .join(ANIMATION_FILE)
+        .is_file()
+        .then_some(ANIMATION_FILE);
+    write_report_html(&args.dir, animation)?;
     if args.json {
         print_json(&report)?;
     } else {
         print!("{}", console_table(&report));
         println!("wrote {}", args.dir.join(REPORT_FILE).display());
+        println!("{}", open_hint(&args.dir.join(REPORT_HTML_FILE)));
     }
     Ok(ExitCode::SUCCESS)
 }

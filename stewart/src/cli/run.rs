@@ -1,6 +1,7 @@
 //! `stewart run SCENE`: simulate the scene's runs and write, per run, `trajectory.csv`,
-//! `summary.json`, `report.md` and the plots to its output directory (default
-//! `out/<scene>/<run>/`). Without `--run` or `--all`, the runs marked `default` (for fast-cabin
+//! `summary.json`, `report.md` and the plots, `animation.html` (unless `--no-animation`) and
+//! `report.html` to its output directory (default `out/<scene>/<run>/`), and print the page to
+//! open. Without `--run` or `--all`, the runs marked `default` (for fast-cabin
 //! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
 //! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
 //! non-zero only for bad input.
@@ -14,9 +15,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use model_spec::settings::Run;
 use model_spec::Scene;
 
-use super::{choose_model, load_scene, model_arg, CliError};
+use super::{choose_model, load_scene, model_arg, open_hint, CliError};
+use crate::animation::{write_animation, AnimationOptions};
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
-use crate::report::{self, analyse_divergence, ReportOptions, RunReport, Verdict, AXES};
+use crate::report::{
+    self, analyse_divergence, write_report_html, ReportOptions, RunReport, Verdict, AXES,
+    REPORT_HTML_FILE,
+};
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::model_choice::{ModelKind, SceneModels};
@@ -66,6 +71,10 @@ pub struct Args {
     /// No progress bar and no summary table.
     #[arg(long)]
     quiet: bool,
+    /// Do not write animation.html (the 3D animation of the run; `stewart animate DIR` writes it
+    /// later).
+    #[arg(long)]
+    no_animation: bool,
 }
 
 /// Passes samples to the CSV and moves the progress bar.
@@ -332,6 +341,20 @@ fn run_one(
     if matches!(report.verdict, Verdict::Diverged { .. }) {
         eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
     }
+    let animation = if args.no_animation {
+        None
+    } else {
+        Some(write_animation(
+            dir,
+            scene,
+            Some(run),
+            &AnimationOptions::default(),
+        )?)
+    };
+    let animation_file = animation
+        .as_ref()
+        .and_then(|path| path.file_name()?.to_str());
+    write_report_html(dir, animation_file)?;
     if !args.quiet {
         print!("{}", report::console_table(&report));
         println!(
@@ -341,6 +364,10 @@ fn run_one(
             dir.join(report::REPORT_FILE).display(),
             report.plots.len()
         );
+        if let Some(path) = &animation {
+            println!("  wrote {}", path.display());
+        }
+        println!("  {}", open_hint(&dir.join(REPORT_HTML_FILE)));
     }
     Ok(RunOutcome {
         name: run.name.clone(),

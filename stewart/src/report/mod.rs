@@ -2,12 +2,14 @@
 //! (and `summary.json` when present) the RMS deviations of the base and the platform in the layout
 //! of the paper's Table 1, the reduction factors, the leg extremes against the stroke 7.1–8.6 m,
 //! the elongation 1.5 m and the sliding velocity 1 m/s, a verdict, SVG plots of the paper's
-//! Figs. 8–14 and a `report.md` that puts it all beside the paper's numbers.
+//! Figs. 8–14 and a `report.md` that puts it all beside the paper's numbers, and the same as a
+//! page, `report.html` ([`write_report_html`]).
 //!
 //! Independent of how the trajectory was produced: [`write_run_report`] works on any output
 //! directory, [`RunReport::compute`] on a [`Trajectory`] in memory.
 
 mod divergence;
+mod html;
 mod markdown;
 mod plots;
 mod stats;
@@ -23,6 +25,7 @@ use crate::output::Outcome;
 use crate::plot_style::PlotError;
 
 pub use divergence::{analyse_divergence, Growth};
+pub use html::{report_html, write_report_html, REPORT_HTML_FILE};
 pub use markdown::{console_table, report_markdown};
 pub use stats::{
     deviations, extremes, rms, wind_stats, Extreme, Extremes, IdealPose, LegExtremes, LegLimits,
@@ -331,7 +334,7 @@ pub fn write_run_report(dir: &Path, options: &ReportOptions) -> Result<RunReport
 }
 
 /// The run's `summary.json`, `None` when there is none; an error when it is not a JSON object.
-fn read_summary(path: &Path) -> Result<Option<Value>, ReportError> {
+pub fn read_summary(path: &Path) -> Result<Option<Value>, ReportError> {
     let text = match std::fs::read_to_string(path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
