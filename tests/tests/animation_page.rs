@@ -1,166 +1,109 @@
-//! The animation page (`stewart/assets/`) in a real browser: headless Chromium opens it from
-//! `file://` with the network off and must show it without a console error, draw a canvas that is
-//! not blank, draw different pictures at different times, draw each body where the trajectory puts
-//! it (`window.stewartAnimation.pose(t)`), at true scale and magnified, and play and pause on the
-//! space bar.
+//! The animation page of a real run in a real browser: `stewart run fast-cabin --run wind-fast`
+//! (20 s) writes `animation.html`; headless Chromium opens it from `file://` with the network off
+//! and must show it without a console error or a request, draw a canvas that is not blank, draw
+//! different pictures at different times, draw each body where `trajectory.csv` puts it
+//! (`window.stewartAnimation.pose(t)`, at frame times and between frames, at true scale and
+//! magnified), and play and pause on the space bar.
 //!
 //! Needs Debian's `chromium` (`scripts/ci/install-chromium.sh`). Without it the test is skipped
-//! with a note, except under `STEWART_CI=1` (set by `.ci/run`), where it fails.
+//! with a note, except under `STEWART_CI=1` (set by `.ci/run`), where it fails. The ignored test
+//! `readme_screenshot` makes the README's picture from the full run of `stewart run fast-cabin`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
 
-use base64::Engine as _;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
+use stewart::report::Trajectory;
 use stewart_tests::browser::{chromium_available, Browser, Screenshot};
 
-const ASSETS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../stewart/assets");
-
-/// The synthetic run the page shows: a cabin (box) swinging in four cables, one of which goes
-/// slack from 4 s to 6 s, a platform (disc) below it with its ideal pose, one leg of two parts
-/// carried by an actuator, a free actuator drawn as a line, and a wind force on the cabin.
-struct Run {
-    /// Output times, s.
-    times: Vec<f64>,
-}
-
-const BODIES: [(&str, [f64; 3]); 4] = [
-    ("cabin", [0.0, 0.0, 0.0]),
-    ("platform", [0.0, 0.0, -7.0]),
-    ("upper1", [3.0, 0.0, -2.0]),
-    ("lower1", [1.5, 0.0, -5.5]),
-];
+/// The frame rate `stewart run` embeds (the page shows the samples at multiples of 1/25 s).
 const FPS: f64 = 25.0;
-const T_END: f64 = 10.0;
 
-impl Run {
-    fn new() -> Run {
-        let n = (T_END * FPS).round() as usize;
-        Run {
-            times: (0..=n).map(|k| k as f64 / FPS).collect(),
-        }
+/// Whether the browser is there; without it outside CI, prints a note and says no.
+fn browser_or_skip() -> bool {
+    if chromium_available() {
+        return true;
     }
-
-    /// Displacement (m) and rotation vector about the initial pose (rad) of body `i` at `t`.
-    fn motion(i: usize, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let scale = [1.0, 0.1, 0.6, 0.3][i];
-        let d = Vector3::new(
-            0.3 * (0.5 * t).sin(),
-            0.2 * (0.7 * t).sin(),
-            0.05 * (1.1 * t).sin(),
-        );
-        let w = Vector3::new(0.01 * (0.9 * t).sin(), 0.02 * (0.6 * t).sin(), 0.005 * t);
-        (scale * d, scale * w)
-    }
-
-    /// The forces of the lines (cable1..4, leg1, push) at `t`, N.
-    fn forces(t: f64) -> [f64; 6] {
-        let slack = (4.0..6.0).contains(&t);
-        [
-            150e3 + 20e3 * t.sin(),
-            150e3 - 20e3 * t.sin(),
-            if slack { 0.0 } else { 40e3 },
-            170e3,
-            -9e3 + 3e3 * (0.8 * t).sin(),
-            500.0 * t,
-        ]
-    }
-
-    fn wind(t: f64) -> [f64; 3] {
-        [15e3 + 1e3 * (2.0 * t).sin(), 15e3, 15e3 - 1e3 * t.cos()]
-    }
-
-    /// The page's data (format 1, see `stewart/assets/animation.js`).
-    fn data(&self) -> Value {
-        let mut rows = Vec::new();
-        for &t in &self.times {
-            rows.push(t);
-            for i in 0..BODIES.len() {
-                let (d, w) = Run::motion(i, t);
-                rows.extend(d.iter().chain(w.iter()));
-            }
-            rows.extend(Run::forces(t));
-            rows.extend(Run::wind(t));
-        }
-        let bytes: Vec<u8> = rows
-            .iter()
-            .flat_map(|&v| (v as f32).to_le_bytes())
-            .collect();
-        let leg =
-            |z: f64, r: f64| json!({"cylinder": {"from": [0, 0, 0], "to": [0, 0, z], "radius": r}});
-        let corner = |x: f64, y: f64| json!({"body": 0, "point": [x, y, 0]});
-        let anchor = |x: f64, y: f64, z: f64| json!({"body": null, "point": [x, y, z]});
-        json!({
-            "format": 1,
-            "title": "synthetic cabin · test",
-            "magnify": 5,
-            "bodies": BODIES.iter().enumerate().map(|(i, (name, position))| json!({
-                "name": name,
-                "position": position,
-                "rotation": [0, 0, 0],
-                "shape": match i {
-                    0 => json!({"box": {"min": [-7.5, -4, -0.75], "max": [7.5, 4, 0.75]}}),
-                    1 => json!({"cylinder": {"from": [0, 0, -0.1], "to": [0, 0, 0.1], "radius": 1.8}}),
-                    2 => leg(-2.0, 0.15),
-                    _ => leg(2.0, 0.1),
-                },
-            })).collect::<Vec<_>>(),
-            "joints": [
-                {"name": "U1", "body": 0, "point": [3, 0, 0]},
-                {"name": "S1", "body": 1, "point": [1.5, 0, 0]},
-            ],
-            "lines": [
-                {"name": "cable1", "kind": "cable", "a": corner(7.5, 4.0), "b": anchor(250.0, 100.0, 150.0)},
-                {"name": "cable2", "kind": "cable", "a": corner(-7.5, 4.0), "b": anchor(-250.0, 100.0, 150.0)},
-                {"name": "cable3", "kind": "cable", "a": corner(-7.5, -4.0), "b": anchor(-60.0, -57.0, -130.0)},
-                {"name": "cable4", "kind": "cable", "a": corner(7.5, -4.0), "b": anchor(250.0, -100.0, 150.0)},
-                {"name": "leg1", "kind": "actuator", "a": {"body": 0, "point": [3, 0, 0]},
-                 "b": {"body": 1, "point": [1.5, 0, 0]}, "bodies": [2, 3]},
-                {"name": "push", "kind": "actuator", "a": {"body": null, "point": [-8, 0, -7]},
-                 "b": {"body": 1, "point": [-1.8, 0, 0]}},
-            ],
-            "wind": {"body": 0},
-            "ideal": {"body": 1, "position": [0, 0, -7], "rotation": [0, 0, 0]},
-            "base": 0,
-            "frames": {
-                "count": self.times.len(),
-                "stride": rows.len() / self.times.len(),
-                "data": base64::engine::general_purpose::STANDARD.encode(bytes),
-            },
-            "events": [{"t": 4.0, "label": "cable3 slack"}, {"t": 6.0, "label": "cable3 taut"}],
-        })
-    }
-
-    /// Body `i`'s true pose at `t` as the page should draw it with magnification `k`: the frames'
-    /// values (rounded to f32) interpolated linearly between the two frames around `t`.
-    fn expected_pose(&self, i: usize, t: f64, k: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let hi = self
-            .times
-            .partition_point(|&s| s <= t)
-            .min(self.times.len() - 1);
-        let lo = hi.saturating_sub(1);
-        let s = (t - self.times[lo]) / (self.times[hi] - self.times[lo]);
-        let f32s = |v: Vector3<f64>| v.map(|x| x as f32 as f64);
-        let (d0, w0) = Run::motion(i, self.times[lo]);
-        let (d1, w1) = Run::motion(i, self.times[hi]);
-        let d = f32s(d0).lerp(&f32s(d1), s);
-        let w = f32s(w0).lerp(&f32s(w1), s);
-        (Vector3::from(BODIES[i].1) + k * d, k * w)
-    }
+    assert!(
+        std::env::var_os("STEWART_CI").is_none(),
+        "chromium is not installed: scripts/ci/install-chromium.sh installs it"
+    );
+    eprintln!("note: chromium is not installed, the browser test is skipped (scripts/ci/install-chromium.sh)");
+    false
 }
 
-/// The page with `data` filled in, as the app writes it.
-fn write_page(dir: &Path, data: &Value) -> PathBuf {
-    let read = |name: &str| fs::read_to_string(Path::new(ASSETS).join(name)).expect(name);
-    let json = serde_json::to_string(data).unwrap().replace('<', "\\u003c");
-    let page = read("animation.html")
-        .replacen("/*@three*/", &read("vendor/three.min.js"), 1)
-        .replacen("/*@animation*/", &read("animation.js"), 1)
-        .replacen("/*@data*/", &json, 1);
-    let path = dir.join("animation.html");
-    fs::write(&path, page).unwrap();
-    path
+/// Runs `stewart ARGS` in-process and asserts that it succeeded.
+fn stewart(args: &[&str]) {
+    let code = stewart::cli::main_with(std::iter::once("stewart").chain(args.iter().copied()));
+    assert_eq!(code, ExitCode::SUCCESS, "stewart {}", args.join(" "));
+}
+
+/// Body `body`'s pose at `t` as the page should draw it with magnification `k`: the displacement
+/// and the rotation vector of `A A₀ᵀ` of the samples on the frame grid (rounded to f32, as the
+/// page stores them), interpolated linearly between the two frames around `t`.
+fn expected_pose(
+    trajectory: &Trajectory,
+    body: &str,
+    t: f64,
+    k: f64,
+) -> (Vector3<f64>, Rotation3<f64>) {
+    let times = trajectory.time();
+    let poses = trajectory.poses(body).unwrap();
+    let on_grid = |i: &usize| {
+        let frames = (times[*i] - times[0]) * FPS;
+        (frames - frames.round()).abs() < 1e-6
+    };
+    let frames: Vec<usize> = (0..times.len()).filter(on_grid).collect();
+    let hi = frames
+        .partition_point(|&i| times[i] <= t)
+        .min(frames.len() - 1);
+    let (lo, hi) = (frames[hi.saturating_sub(1)], frames[hi]);
+    let s = if hi == lo {
+        0.0
+    } else {
+        (t - times[lo]) / (times[hi] - times[lo])
+    };
+    let f32s = |v: Vector3<f64>| v.map(|x| x as f32 as f64);
+    let start = &poses[0];
+    let motion = |i: usize| {
+        (
+            f32s(poses[i].position - start.position),
+            f32s((poses[i].orientation * start.orientation.inverse()).scaled_axis()),
+        )
+    };
+    let ((d0, w0), (d1, w1)) = (motion(lo), motion(hi));
+    let d = d0.lerp(&d1, s);
+    let w = w0.lerp(&w1, s);
+    (
+        start.position + k * d,
+        Rotation3::new(k * w) * start.orientation,
+    )
+}
+
+/// Asserts that every body of `trajectory` is drawn at `t` as [`expected_pose`] says.
+fn assert_poses(browser: &mut Browser, trajectory: &Trajectory, bodies: &[String], t: f64, k: f64) {
+    let drawn = browser
+        .evaluate(&format!("stewartAnimation.pose({t})"))
+        .unwrap();
+    assert_eq!(drawn["magnify"].as_f64(), Some(k));
+    for name in bodies {
+        let (position, rotation) = expected_pose(trajectory, name, t, k);
+        let body = &drawn["bodies"][name];
+        let position_error = (vector(&body["position"]) - position).norm();
+        let rotation_error = rotation_of(&body["rotation"])
+            .angle_to(&UnitQuaternion::from_rotation_matrix(&rotation));
+        assert!(
+            position_error < 1e-5,
+            "{name} at t = {t}, x{k}: position off by {position_error} m"
+        );
+        assert!(
+            rotation_error < 1e-5,
+            "{name} at t = {t}, x{k}: rotation off by {rotation_error} rad"
+        );
+    }
 }
 
 /// The middle half of a screenshot (in each direction): the 3D view, clear of the panels.
@@ -204,21 +147,35 @@ fn vector(v: &Value) -> Vector3<f64> {
 }
 
 #[test]
-fn the_animation_page_draws_the_run_in_a_browser() {
-    if !chromium_available() {
-        assert!(
-            std::env::var_os("STEWART_CI").is_none(),
-            "chromium is not installed: scripts/ci/install-chromium.sh installs it"
-        );
-        eprintln!("note: chromium is not installed, the browser test is skipped (scripts/ci/install-chromium.sh)");
+fn the_animation_of_a_fast_cabin_run_draws_it_in_a_browser() {
+    if !browser_or_skip() {
         return;
     }
-    // The page and its screenshots stay in the target folder, to look at.
+    // The run, its page and the screenshots stay in the target folder, to look at.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("animation-page");
-    fs::create_dir_all(&dir).unwrap();
-    let run = Run::new();
-    let page = write_page(&dir, &run.data());
+    let _ = fs::remove_dir_all(&dir);
+    stewart(&[
+        "run",
+        "fast-cabin",
+        "--run",
+        "wind-fast",
+        "--t-end",
+        "20",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let page = dir.join("animation.html");
+    let trajectory = Trajectory::load(&dir.join("trajectory.csv")).unwrap();
+    let bodies: Vec<String> = trajectory
+        .names()
+        .iter()
+        .filter_map(|n| n.strip_suffix(".rz"))
+        .map(str::to_string)
+        .collect();
+    assert_eq!(bodies.len(), 14, "{bodies:?}");
 
+    let started = Instant::now();
     let mut browser = Browser::launch(1280, 720).expect("chromium starts");
     browser.open(&page).expect("the page loads");
     let hook = browser.evaluate("typeof window.stewartAnimation").unwrap();
@@ -229,44 +186,25 @@ fn the_animation_page_draws_the_run_in_a_browser() {
         browser.problems()
     );
 
-    // The drawn pose of every body at three times, true scale, against the frames.
+    // The drawn pose of every body, true scale: at frame times and between two frames.
     browser.evaluate("stewartAnimation.setMagnify(1)").unwrap();
-    for t in [0.0, 2.51, 7.777] {
-        let drawn = browser
-            .evaluate(&format!("stewartAnimation.pose({t})"))
-            .unwrap();
-        for (i, (name, _)) in BODIES.iter().enumerate() {
-            let (position, rotation) = run.expected_pose(i, t, 1.0);
-            let body = &drawn["bodies"][name];
-            let position_error = (vector(&body["position"]) - position).norm();
-            let rotation_error = rotation_of(&body["rotation"])
-                .angle_to(&UnitQuaternion::from_scaled_axis(rotation));
-            assert!(
-                position_error < 1e-5,
-                "{name} at t = {t}: position off by {position_error} m"
-            );
-            assert!(
-                rotation_error < 1e-5,
-                "{name} at t = {t}: rotation off by {rotation_error} rad"
-            );
-        }
+    for t in [0.0, 7.52, 13.37] {
+        assert_poses(&mut browser, &trajectory, &bodies, t, 1.0);
     }
-
-    // Magnified ×5 (the run's default): displacements and rotations about the initial pose × 5.
+    // Magnified x5: displacements and rotations about the initial pose x5.
     browser.evaluate("stewartAnimation.setMagnify(5)").unwrap();
-    let drawn = browser.evaluate("stewartAnimation.pose(3.3)").unwrap();
-    let (position, rotation) = run.expected_pose(0, 3.3, 5.0);
-    assert!((vector(&drawn["bodies"]["cabin"]["position"]) - position).norm() < 1e-5);
-    assert!(
-        rotation_of(&drawn["bodies"]["cabin"]["rotation"])
-            .angle_to(&UnitQuaternion::from_scaled_axis(rotation))
-            < 1e-5
-    );
+    assert_poses(&mut browser, &trajectory, &bodies, 16.01, 5.0);
 
-    // Pictures: something is drawn, and two times give two different pictures.
-    browser.evaluate("stewartAnimation.pose(1.0)").unwrap();
+    // Pictures at the run's default magnification: something is drawn, and two times differ.
+    let default = browser
+        .evaluate("JSON.parse(document.getElementById('stewart-data').textContent).magnify")
+        .unwrap();
+    browser
+        .evaluate(&format!("stewartAnimation.setMagnify({default})"))
+        .unwrap();
+    browser.evaluate("stewartAnimation.pose(2.0)").unwrap();
     let early = browser.screenshot().unwrap();
-    browser.evaluate("stewartAnimation.pose(5.0)").unwrap();
+    browser.evaluate("stewartAnimation.pose(15.0)").unwrap();
     let late = browser.screenshot().unwrap();
     fs::write(dir.join("early.png"), &early.png).unwrap();
     fs::write(dir.join("late.png"), &late.png).unwrap();
@@ -278,13 +216,13 @@ fn the_animation_page_draws_the_run_in_a_browser() {
     );
     let differ = differing_fraction(&early, &late);
     eprintln!(
-        "middle of the view: {:.1} % drawn, {:.1} % differ between t = 1 s and 5 s",
+        "middle of the view: {:.1} % drawn, {:.1} % differ between t = 2 s and 15 s (x{default})",
         100.0 * drawn,
         100.0 * differ
     );
     assert!(
         differ > 0.01,
-        "t = 1 s and t = 5 s look the same: {:.3} % of pixels differ",
+        "t = 2 s and t = 15 s look the same: {:.3} % of pixels differ",
         100.0 * differ
     );
 
@@ -308,8 +246,8 @@ fn the_animation_page_draws_the_run_in_a_browser() {
     );
     let t = browser.evaluate(slider).unwrap().as_f64().unwrap();
     assert!(
-        t > 5.1,
-        "0.5 s of playing from t = 5 s reached only t = {t} s"
+        t > 15.1,
+        "0.5 s of playing from t = 15 s reached only t = {t} s"
     );
 
     let problems = browser.problems();
@@ -318,4 +256,36 @@ fn the_animation_page_draws_the_run_in_a_browser() {
         "the page reported problems:\n{}",
         problems.join("\n")
     );
+    eprintln!("browser part: {:.1} s", started.elapsed().as_secs_f64());
+}
+
+/// The README's picture, `docs/animation-wind-fast.png`: the page of the full `wind-fast` run that
+/// `cargo run --release -- run fast-cabin` writes, at t = 120 s. Run it with `cargo test -p
+/// stewart-tests --test animation_page -- --ignored` after that command.
+#[test]
+#[ignore = "needs the full run of `cargo run --release -- run fast-cabin`; writes docs/"]
+fn readme_screenshot() {
+    assert!(
+        chromium_available(),
+        "chromium is not installed: scripts/ci/install-chromium.sh installs it"
+    );
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    let page = root.join("out/fast-cabin/wind-fast/animation.html");
+    assert!(
+        page.is_file(),
+        "{} is missing: run `cargo run --release -- run fast-cabin` first",
+        page.display()
+    );
+    let mut browser = Browser::launch(1280, 720).expect("chromium starts");
+    browser.open(&page).expect("the page loads");
+    browser.evaluate("stewartAnimation.pose(120)").unwrap();
+    let shot = browser.screenshot().unwrap();
+    let problems = browser.problems();
+    assert!(
+        problems.is_empty(),
+        "the page reported problems:\n{}",
+        problems.join("\n")
+    );
+    assert!(drawn_fraction(&shot) > 0.05, "the 3D view is blank");
+    fs::write(root.join("docs/animation-wind-fast.png"), &shot.png).unwrap();
 }

@@ -176,7 +176,27 @@ pub(crate) fn print_text(text: &str) -> Result<(), CliError> {
 
 /// Runs the tool with the process arguments; the binary's whole `main`.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    run_command(Cli::parse())
+}
+
+/// Runs the tool with `args` (the first one the program's name), as the binary does with the
+/// process arguments: for a program or a test that runs a command in-process. Bad arguments print
+/// clap's message and give its exit code.
+pub fn main_with<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    match Cli::try_parse_from(args) {
+        Ok(cli) => run_command(cli),
+        Err(e) => {
+            let _ = e.print();
+            ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2))
+        }
+    }
+}
+
+fn run_command(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Check(args) => check::run(&args),
         Command::Eval(args) => eval::run(&args),
