@@ -252,3 +252,26 @@ fn run_writes_the_animation_and_the_report_page_and_prints_the_page_to_open() {
         plots
     );
 }
+
+#[test]
+fn run_animates_a_scene_that_the_report_does_not_apply_to() {
+    // the pendulum has no base and no platform: no report, but its animation
+    let dir = out_dir("run-pendulum-page");
+    let output = stewart(&[
+        "run",
+        "pendulum",
+        "--t-end",
+        "0.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(output.status.success());
+    assert!(!dir.join("report.md").exists());
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("open in a browser: ") && stdout.contains("animation.html"),
+        "{stdout}"
+    );
+    let scene = Scene::load(&model_spec::find_scene("pendulum").unwrap()).unwrap();
+    check_page(&dir, &scene);
+}

@@ -309,15 +309,26 @@ fn run_one(
             );
         }
     }
+    // the animation of any scene's run, also of one the report does not apply to
+    let animation = if args.no_animation {
+        None
+    } else {
+        let options = AnimationOptions::default();
+        Some(write_animation(dir, scene, Some(run), &options)?)
+    };
     // the report: RMS table, reduction factors, verdict, plots, report.md
     let mut options = ReportOptions::for_scene(scene);
     options.platform_step = experiment.step;
     let report = match report::write_run_report(dir, &options) {
         Ok(report) => report,
         Err(e) => {
-            // a run that stopped at once has too little to report on: say so and go on
+            // a run that stopped at once, or a scene without the report's base and platform:
+            // say so and go on
             let verdict = format!("no report: {e}; outcome {}", outcome.describe());
             eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+            if let (Some(path), false) = (&animation, args.quiet) {
+                println!("  wrote {}\n  {}", path.display(), open_hint(path));
+            }
             return Ok(RunOutcome {
                 name: run.name.clone(),
                 report: None,
@@ -341,16 +352,6 @@ fn run_one(
     if matches!(report.verdict, Verdict::Diverged { .. }) {
         eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
     }
-    let animation = if args.no_animation {
-        None
-    } else {
-        Some(write_animation(
-            dir,
-            scene,
-            Some(run),
-            &AnimationOptions::default(),
-        )?)
-    };
     let animation_file = animation
         .as_ref()
         .and_then(|path| path.file_name()?.to_str());
