@@ -4,7 +4,7 @@
 //! data format).
 //!
 //! Everything is drawn from the scene and from the run's `trajectory.csv` (columns by name): the
-//! bodies' shapes ([`shapes`]), the cables' tensions (`NAME.tension`) and the actuators' forces
+//! bodies' shapes ([`Shape`]), the cables' tensions (`NAME.tension`) and the actuators' forces
 //! (`NAME.force`), the wind (`wind.x …`), downsampled to a frame rate. `summary.json` adds the
 //! title and the events (cables going slack or taut, the end of a failed run).
 
@@ -49,7 +49,7 @@ pub enum AnimationError {
     },
     /// An option is out of range.
     #[error("{0}")]
-    Option(String),
+    InvalidOption(String),
 }
 
 /// How the trajectory is shown.
@@ -384,13 +384,13 @@ impl AnimationData {
         options: &AnimationOptions,
     ) -> Result<Self, AnimationError> {
         if !(options.fps > 0.0 && options.fps.is_finite()) {
-            return Err(AnimationError::Option(format!(
+            return Err(AnimationError::InvalidOption(format!(
                 "the frame rate must be positive, not {}",
                 options.fps
             )));
         }
         if let Some(k) = options.magnify.filter(|k| !(*k >= 1.0 && k.is_finite())) {
-            return Err(AnimationError::Option(format!(
+            return Err(AnimationError::InvalidOption(format!(
                 "the magnification must be at least 1 (1 = true scale), not {k}"
             )));
         }
