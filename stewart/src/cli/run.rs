@@ -1,8 +1,8 @@
 //! `stewart run SCENE`: simulate the scene's runs and write, per run, `trajectory.csv`,
 //! `summary.json`, `report.md` and the plots, `animation.html` (unless `--no-animation`) and
 //! `report.html` to its output directory (default `out/<scene>/<run>/`), and print the page to
-//! open. Without `--run` or `--all`, the runs marked `default` (for fast-cabin
-//! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
+//! open. Without `--run` or `--all`, the runs marked `default` (for fast-cabin `wind` and
+//! `wind-fast`: the paper's setting and the one that holds), else the first. A run that
 //! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
 //! non-zero only for bad input.
 
@@ -309,12 +309,18 @@ fn run_one(
             );
         }
     }
-    // the animation of any scene's run, also of one the report does not apply to
+    // the animation of any scene's run, also of one the report does not apply to; a run with
+    // too little to show (no sample) is said so, and the next run goes on
     let animation = if args.no_animation {
         None
     } else {
-        let options = AnimationOptions::default();
-        Some(write_animation(dir, scene, Some(run), &options)?)
+        match write_animation(dir, scene, Some(run), &AnimationOptions::default()) {
+            Ok(path) => Some(path),
+            Err(e) => {
+                eprintln!("{} / {}: no animation: {e}", scene_of_runs.name, run.name);
+                None
+            }
+        }
     };
     // the report: RMS table, reduction factors, verdict, plots, report.md
     let mut options = ReportOptions::for_scene(scene);
