@@ -137,6 +137,11 @@ fn report_of_a_run_directory_prints_the_rms_table_and_writes_report_md() {
         "a 0.02 s run has no t ≥ 50 s window"
     );
     assert!(dir.join("report.md").is_file() && dir.join("motion.svg").is_file());
+    // the same report as a page, the plots embedded; no animation in this folder, no link to one
+    let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+    assert!(html.contains("<h1>Run report: report-run</h1>"), "{html}");
+    assert!(html.contains("src=\"data:image/svg+xml;base64,"));
+    assert!(!html.contains("animation.html"));
 
     // a step run with a negative step: the platform's ideal X is −0.01 m, its deviations 0.01, 0.02
     let step = json_of(&stewart(&[
