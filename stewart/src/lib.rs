@@ -3,14 +3,15 @@
 //! plots ([`report`], drawn in the style of [`plot_style`]), its 3D animation page
 //! ([`animation`]), the evidence on the numerics ([`evidence`]: work–precision, the stress suite,
 //! scaling), the controller's stability study ([`study`]) and the timing of the generated kernels
-//! ([`bench`](mod@bench)). It is the only crate of the workspace that uses clap, indicatif and
-//! plotters.
+//! ([`bench`](mod@bench)); every command that times something records the [`conditions`] it ran
+//! under. It is the only crate of the workspace that uses clap, indicatif and plotters.
 
 #![forbid(unsafe_code)]
 
 pub mod animation;
 pub mod bench;
 pub mod cli;
+pub mod conditions;
 pub mod evidence;
 pub mod output;
 pub mod plot_style;
