@@ -8,7 +8,8 @@ if command -v slurmctld slurmd sbatch munged mungekey >/dev/null 2>&1 \
     exit 0
 fi
 export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
+# .ci/run updates the package lists once for every service it installs (APT_UPDATED=1).
+[ -n "${APT_UPDATED:-}" ] || apt-get update -qq
 # The packages' service scripts are not started (no systemd, and policy-rc.d may deny them):
 # scripts/slurm/up.sh starts the daemons itself.
 apt-get install -y -qq --no-install-recommends slurm-wlm munge >/dev/null

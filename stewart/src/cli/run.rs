@@ -1,7 +1,8 @@
 //! `stewart run SCENE`: simulate the scene's runs and write, per run, `trajectory.csv`,
-//! `summary.json`, `report.md` and the plots to its output directory (default
-//! `out/<scene>/<run>/`). Without `--run` or `--all`, the runs marked `default` (for fast-cabin
-//! `wind` and `wind-fast`: the paper's setting and the one that holds), else the first. A run that
+//! `summary.json`, `report.md` and the plots, `animation.html` (unless `--no-animation`) and
+//! `report.html` to its output directory (default `out/<scene>/<run>/`), and print the page to
+//! open. Without `--run` or `--all`, the runs marked `default` (for fast-cabin `wind` and
+//! `wind-fast`: the paper's setting and the one that holds), else the first. A run that
 //! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
 //! non-zero only for bad input. With `--summary FILE`, the overview of all the runs
 //! ([`crate::report::runs_summary`]) goes to that file too.
@@ -15,11 +16,13 @@ use indicatif::{ProgressBar, ProgressStyle};
 use model_spec::settings::Run;
 use model_spec::Scene;
 
-use super::{choose_model, load_scene, model_arg, CliError};
+use super::{choose_model, load_scene, model_arg, open_hint, CliError};
+use crate::animation::{write_animation, AnimationOptions};
 use crate::conditions::Conditions;
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use crate::report::{
-    self, analyse_divergence, runs_summary, ReportOptions, RunLine, Verdict, AXES,
+    self, analyse_divergence, runs_summary, write_report_html, ReportOptions, RunLine, Verdict,
+    AXES, REPORT_HTML_FILE,
 };
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
@@ -79,6 +82,10 @@ pub struct Args {
     /// No progress bar and no summary table.
     #[arg(long)]
     quiet: bool,
+    /// Do not write animation.html (the 3D animation of the run; `stewart animate DIR` writes it
+    /// later).
+    #[arg(long)]
+    no_animation: bool,
 }
 
 /// Passes samples to the CSV and moves the progress bar.
@@ -423,15 +430,32 @@ fn write_run(
             );
         }
     }
+    // the animation of any scene's run, also of one the report does not apply to; a run with
+    // too little to show (no sample) is said so, and the next run goes on
+    let animation = if args.no_animation {
+        None
+    } else {
+        match write_animation(dir, scene, Some(run), &AnimationOptions::default()) {
+            Ok(path) => Some(path),
+            Err(e) => {
+                eprintln!("{} / {}: no animation: {e}", scene_of_runs.name, run.name);
+                None
+            }
+        }
+    };
     // the report: RMS table, reduction factors, verdict, plots, report.md
     let mut options = ReportOptions::for_scene(scene);
     options.platform_step = platform_step;
     let report = match report::write_run_report(dir, &options) {
         Ok(report) => report,
         Err(e) => {
-            // a run that stopped at once has too little to report on: say so and go on
+            // a run that stopped at once, or a scene without the report's base and platform:
+            // say so and go on
             let verdict = format!("no report: {e}; outcome {}", outcome.describe());
             eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+            if let (Some(path), false) = (&animation, args.quiet) {
+                println!("  wrote {}\n  {}", path.display(), open_hint(path));
+            }
             return Ok(RunOutcome { verdict, line });
         }
     };
@@ -451,6 +475,10 @@ fn write_run(
     if matches!(report.verdict, Verdict::Diverged { .. }) {
         eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
     }
+    let animation_file = animation
+        .as_ref()
+        .and_then(|path| path.file_name()?.to_str());
+    write_report_html(dir, animation_file)?;
     if !args.quiet {
         print!("{}", report::console_table(&report));
         println!(
@@ -460,6 +488,10 @@ fn write_run(
             dir.join(report::REPORT_FILE).display(),
             report.plots.len()
         );
+        if let Some(path) = &animation {
+            println!("  wrote {}", path.display());
+        }
+        println!("  {}", open_hint(&dir.join(REPORT_HTML_FILE)));
     }
     line.report = Some(report);
     Ok(RunOutcome { verdict, line })
