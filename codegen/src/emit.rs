@@ -1,6 +1,16 @@
 //! Emission of straight-line Rust from a [`Graph`]: one function per [`Kernel`], written into
 //! caller-provided slices. Nodes used once are inlined where they are used; nodes used more than once
-//! become `let xN = …;` in dependency (arena) order, so each value is computed exactly once.
+//! become `let xN = …;` in dependency (arena) order, so each value is computed exactly once. The
+//! function takes only the inputs it reads (as fixed-size arrays, so that no index is checked) and
+//! names each output row beside its assignment.
+//!
+//! A kernel of more than [`MAX_LETS_PER_BLOCK`] `let`s is written as a sequence of blocks, one per
+//! [`Section`] (a long section in equal chunks), each passing on the values that later code reads as
+//! a tuple: `let (x12, x40) = { let x12 = …; …; (x12, x40) };`. The compiler sees one function of
+//! plain values (its register allocator decides what is spilled, no array is zero-filled or copied),
+//! and the `let`s nest at most one block deep.
+
+use std::collections::{BTreeSet, HashMap};
 
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{quote, ToTokens};
@@ -19,6 +29,29 @@ pub struct Guard {
     pub row: usize,
 }
 
+/// One output slice of a kernel: its parameter name, the value of each entry and each entry's name
+/// (written beside the assignment in the emitted code).
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// Parameter name.
+    pub name: String,
+    /// The value of each entry.
+    pub values: Vec<Node>,
+    /// The name of each entry (`base.x`, `U1.sph.x`, …).
+    pub labels: Vec<String>,
+}
+
+/// A stretch of a kernel's nodes that belongs together (the Schur complement, the factorization, …):
+/// the `let`s of nodes created before `end` (and after the previous section's end) form the section.
+/// The blocks of a long kernel never straddle two sections.
+#[derive(Clone, Debug)]
+pub struct Section {
+    /// What the section computes (a comment heading its first block).
+    pub doc: String,
+    /// Arena index one past the section's last node.
+    pub end: usize,
+}
+
 /// One function to emit.
 #[derive(Clone, Debug)]
 pub struct Kernel {
@@ -26,28 +59,32 @@ pub struct Kernel {
     pub name: String,
     /// Doc comment of the function.
     pub doc: String,
-    /// Input arguments in parameter order, with their lengths (1 for the scalar `t`).
+    /// Input slices in parameter order, with their lengths. Every kernel of a kind has the same
+    /// parameters; one this scene's kernel does not read is named `_q` (…).
     pub inputs: Vec<(Arg, usize)>,
-    /// Output slices in parameter order: name and the value of each entry.
-    pub outputs: Vec<(String, Vec<Node>)>,
+    /// Output slices in parameter order.
+    pub outputs: Vec<Output>,
     /// Checks; a kernel with guards returns `Result<(), Singular>`.
     pub guards: Vec<Guard>,
     /// Whether the function returns `Result<(), Singular>` (true for any kernel with guards).
     pub fallible: bool,
+    /// The steps of a long kernel, in arena order (none: blocks by size only).
+    pub sections: Vec<Section>,
 }
 
-/// Most `let`s in one emitted function. rustc nests a scope per `let` and recurses through them: a
-/// function of ~5 000 `let`s overflows its stack in debug builds. Longer kernels are split into
-/// parts that pass the values they share through a stack array.
-pub const MAX_LETS_PER_FUNCTION: usize = 400;
+/// Most `let`s in one block of an emitted function. rustc nests a scope per `let` until the end of
+/// its block, and LLVM's debug-information writer recurses once per nested scope: a function of
+/// ~5 000 `let`s in sequence overflows its stack in builds with debug information (even line
+/// tables). Blocks of at most this many keep the nesting shallow at no cost at run time.
+pub const MAX_LETS_PER_BLOCK: usize = 400;
 
-/// Emits `kernel` as a function (and, if it is long, the private parts it calls), and counts its
-/// operations.
-pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (TokenStream, OpCounts) {
+/// Emits `kernel` as formatted Rust (each output row followed by a comment with its name, each
+/// section of a long kernel headed by a comment with what it computes), and counts its operations.
+pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (String, OpCounts) {
     let roots: Vec<Node> = kernel
         .outputs
         .iter()
-        .flat_map(|(_, values)| values.iter().copied())
+        .flat_map(|output| output.values.iter().copied())
         .chain(kernel.guards.iter().flat_map(|g| [g.value, g.bound]))
         .collect();
     let plan = Plan::new(graph, &roots, &kernel.guards);
@@ -58,186 +95,290 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (TokenStream, OpCounts) {
     }
 
     let lets: Vec<Node> = plan.lets().collect();
-    let chunks: Vec<&[Node]> = if lets.len() > MAX_LETS_PER_FUNCTION {
-        lets.chunks(MAX_LETS_PER_FUNCTION).collect()
+    let blocks = if lets.len() > MAX_LETS_PER_BLOCK {
+        split(&kernel.sections, &lets)
     } else {
-        Vec::new()
+        vec![Block {
+            doc: None,
+            lets: lets.clone(),
+        }]
     };
 
-    // What each part and the final section (the output statements) read.
-    let mut part_refs = Vec::new();
-    for chunk in &chunks {
-        let mut refs = Refs::default();
-        for &node in *chunk {
-            plan.visit(graph, node, true, &mut refs);
-            for guard in kernel.guards.iter().filter(|g| g.value == node) {
-                plan.visit(graph, guard.bound, false, &mut refs);
-            }
-        }
-        part_refs.push(refs);
-    }
-    let mut final_refs = Refs::default();
-    if chunks.is_empty() {
-        for &node in &lets {
-            plan.visit(graph, node, true, &mut final_refs);
-            for guard in kernel.guards.iter().filter(|g| g.value == node) {
-                plan.visit(graph, guard.bound, false, &mut final_refs);
-            }
-        }
-    }
-    for (_, values) in &kernel.outputs {
-        for &value in values {
-            plan.visit(graph, value, false, &mut final_refs);
-        }
-    }
-
-    // Values a later part (or the final section) reads from an earlier part go through `scratch`.
-    let mut part_of = std::collections::HashMap::new();
-    for (k, chunk) in chunks.iter().enumerate() {
-        for &node in *chunk {
-            part_of.insert(node, k);
-        }
-    }
-    let mut slots = std::collections::BTreeMap::new();
-    for (k, refs) in part_refs
+    // what each block reads, and what the outputs read
+    let block_refs: Vec<Refs> = blocks
         .iter()
-        .enumerate()
-        .chain([(chunks.len(), &final_refs)])
-    {
-        for node in &refs.bound {
-            if part_of.get(node).is_some_and(|&p| p < k) {
-                let next = slots.len();
-                slots.entry(*node).or_insert(next);
+        .map(|block| {
+            let mut refs = Refs::default();
+            for &node in &block.lets {
+                plan.visit_definition(graph, node, &kernel.guards, &mut refs);
             }
-        }
-    }
-    let import = |refs: &Refs, k: usize| -> Vec<TokenStream> {
-        refs.bound
-            .iter()
-            .filter(|n| part_of.get(n).is_some_and(|&p| p < k))
-            .map(|n| {
-                let name = ident(&n.to_string());
-                let slot = index(slots[n]);
-                quote! { let #name = scratch[#slot]; }
-            })
-            .collect()
-    };
-
-    let reslice_inputs = |refs: &Refs| -> Vec<TokenStream> {
-        kernel
-            .inputs
-            .iter()
-            .filter(|(arg, _)| *arg != Arg::T && refs.args.contains(arg))
-            .map(|&(arg, len)| {
-                let name = ident(arg.name());
-                let len = index(len);
-                quote! { let #name = &#name[..#len]; }
-            })
-            .collect()
-    };
-    let input_params: Vec<TokenStream> = kernel
-        .inputs
-        .iter()
-        .map(|&(arg, _)| {
-            let name = ident(arg.name());
-            if arg == Arg::T {
-                quote! { #name: f64 }
-            } else {
-                quote! { #name: &[f64] }
-            }
+            refs
         })
         .collect();
-    let input_names: Vec<Ident> = kernel
+    let mut refs = Refs::default();
+    for output in &kernel.outputs {
+        for &value in &output.values {
+            plan.visit(graph, value, &mut refs);
+        }
+    }
+    // each block passes on the values that a later block or an output reads, in arena order
+    let block_of: HashMap<Node, usize> = blocks
+        .iter()
+        .enumerate()
+        .flat_map(|(k, block)| block.lets.iter().map(move |&n| (n, k)))
+        .collect();
+    let mut passed: Vec<BTreeSet<Node>> = vec![BTreeSet::new(); blocks.len()];
+    for (k, read) in block_refs.iter().enumerate().chain([(blocks.len(), &refs)]) {
+        for node in &read.bound {
+            if let Some(&b) = block_of.get(node).filter(|&&b| b < k) {
+                passed[b].insert(*node);
+            }
+        }
+    }
+    for read in &block_refs {
+        refs.args.extend(read.args.iter().copied());
+    }
+
+    let mut body = take_inputs(kernel, &refs);
+    body.extend(take_outputs(kernel));
+    if let [block] = &blocks[..] {
+        body.extend(plan.let_statements(graph, &block.lets, &kernel.guards));
+    } else {
+        for (block, passed) in blocks.iter().zip(&passed) {
+            let lets = plan.let_statements(graph, &block.lets, &kernel.guards);
+            let names: Vec<Ident> = passed.iter().map(|n| ident(&n.to_string())).collect();
+            body.push(match &names[..] {
+                [] => quote! { { #(#lets)* } },
+                [name] => quote! { let #name = { #(#lets)* #name }; },
+                _ => quote! { let (#(#names),*) = { #(#lets)* (#(#names),*) }; },
+            });
+        }
+    }
+    body.extend(write_outputs(graph, &plan, kernel));
+    let source = format_file(signature(kernel, &refs, body));
+    let headings: Vec<(Node, &str)> = blocks
+        .iter()
+        .filter_map(|block| Some((*block.lets.first()?, block.doc.as_deref()?)))
+        .collect();
+    let source = annotate(&source, &headings, &kernel.outputs);
+    (source, counts)
+}
+
+/// A block of a long kernel: its `let`s and, for the first block of a section, what it computes.
+struct Block {
+    doc: Option<String>,
+    lets: Vec<Node>,
+}
+
+/// The blocks of a kernel with `lets` in arena order: one per section, a section of more than
+/// [`MAX_LETS_PER_BLOCK`] `let`s in equal chunks.
+fn split(sections: &[Section], lets: &[Node]) -> Vec<Block> {
+    let mut blocks = Vec::new();
+    let mut rest = lets;
+    for (k, section) in sections.iter().enumerate() {
+        let count = if k + 1 == sections.len() {
+            rest.len()
+        } else {
+            rest.iter().take_while(|n| n.index() < section.end).count()
+        };
+        let (mine, later) = rest.split_at(count);
+        rest = later;
+        push_chunks(&mut blocks, Some(&section.doc), mine);
+    }
+    push_chunks(&mut blocks, None, rest);
+    blocks
+}
+
+/// `lets` as blocks of at most [`MAX_LETS_PER_BLOCK`], of equal size; the first one carries `doc`.
+fn push_chunks(blocks: &mut Vec<Block>, doc: Option<&str>, lets: &[Node]) {
+    if lets.is_empty() {
+        return;
+    }
+    let chunks = lets.len().div_ceil(MAX_LETS_PER_BLOCK);
+    for (c, chunk) in lets.chunks(lets.len().div_ceil(chunks)).enumerate() {
+        blocks.push(Block {
+            doc: doc.filter(|_| c == 0).map(str::to_string),
+            lets: chunk.to_vec(),
+        });
+    }
+}
+
+/// `let q: &[f64; 98] = …;` for every input the kernel reads (fixed-size arrays from here on, so that
+/// no index is checked again).
+fn take_inputs(kernel: &Kernel, refs: &Refs) -> Vec<TokenStream> {
+    kernel
         .inputs
         .iter()
-        .map(|(arg, _)| ident(arg.name()))
-        .collect();
-    let returns = if kernel.fallible {
-        quote! { -> Result<(), Singular> }
-    } else {
-        quote! {}
-    };
-    let ok = if kernel.fallible {
-        quote! { Ok(()) }
-    } else {
-        quote! {}
-    };
-    let call_suffix = if kernel.fallible {
-        quote! { ? }
-    } else {
-        quote! {}
-    };
-    let scratch_len = index(slots.len());
+        .filter(|(arg, _)| refs.args.contains(arg))
+        .map(|&(arg, len)| {
+            let name = ident(arg.name());
+            let message = format!("{} has at least {len} entries", arg.name());
+            let len = index(len);
+            quote! { let #name: &[f64; #len] = #name.first_chunk().expect(#message); }
+        })
+        .collect()
+}
 
-    let mut parts = Vec::new();
-    let mut calls = Vec::new();
-    for (k, chunk) in chunks.iter().enumerate() {
-        let part = ident(&format!("{}_part{}", kernel.name, k + 1));
-        let mut body = reslice_inputs(&part_refs[k]);
-        body.extend(import(&part_refs[k], k));
-        body.extend(plan.let_statements(graph, chunk, &kernel.guards));
-        for node in chunk.iter().filter(|n| slots.contains_key(n)) {
-            let name = ident(&node.to_string());
-            let slot = index(slots[node]);
-            body.push(quote! { scratch[#slot] = #name; });
-        }
-        let doc = format!(" Part {} of `{}`.", k + 1, kernel.name);
-        parts.push(quote! {
-            #[doc = #doc]
-            fn #part(#(#input_params,)* scratch: &mut [f64; #scratch_len]) #returns {
-                #(#body)*
-                #ok
-            }
-        });
-        calls.push(quote! { #part(#(#input_names,)* &mut scratch) #call_suffix; });
-    }
+/// `let out = &mut out[..len];` for every output.
+fn take_outputs(kernel: &Kernel) -> Vec<TokenStream> {
+    kernel
+        .outputs
+        .iter()
+        .map(|output| {
+            let name = ident(&output.name);
+            let len = index(output.values.len());
+            quote! { let #name = &mut #name[..#len]; }
+        })
+        .collect()
+}
 
-    let mut body = reslice_inputs(&final_refs);
-    for (name, values) in &kernel.outputs {
-        let name = ident(name);
-        let len = index(values.len());
-        body.push(quote! { let #name = &mut #name[..#len]; });
-    }
-    if chunks.is_empty() {
-        body.extend(plan.let_statements(graph, &lets, &kernel.guards));
-    } else {
-        body.push(quote! { let mut scratch = [0.0; #scratch_len]; });
-        body.extend(calls);
-        body.extend(import(&final_refs, chunks.len()));
-    }
-    for (name, values) in &kernel.outputs {
-        let name = ident(name);
-        for (i, &value) in values.iter().enumerate() {
+/// `out[i] = …;` for every output entry.
+fn write_outputs(graph: &Graph, plan: &Plan, kernel: &Kernel) -> Vec<TokenStream> {
+    let mut body = Vec::new();
+    for output in &kernel.outputs {
+        let name = ident(&output.name);
+        for (i, &value) in output.values.iter().enumerate() {
             let i = index(i);
             let value = plan.expr(graph, value, false).tokens;
             body.push(quote! { #name[#i] = #value; });
         }
     }
-    let params = input_params
-        .iter()
-        .cloned()
-        .chain(kernel.outputs.iter().map(|(name, _)| {
-            let name = ident(name);
-            quote! { #name: &mut [f64] }
-        }));
+    body
+}
+
+/// The public function around `body`: every input of the kernel's kind (those it does not read
+/// with a leading `_`), then the outputs.
+fn signature(kernel: &Kernel, refs: &Refs, body: Vec<TokenStream>) -> TokenStream {
+    let inputs = kernel.inputs.iter().map(|&(arg, _)| {
+        let name = if refs.args.contains(&arg) {
+            ident(arg.name())
+        } else {
+            ident(&format!("_{}", arg.name()))
+        };
+        quote! { #name: &[f64] }
+    });
+    let outputs = kernel.outputs.iter().map(|output| {
+        let name = ident(&output.name);
+        quote! { #name: &mut [f64] }
+    });
+    let (returns, ok) = if kernel.fallible {
+        (quote! { -> Result<(), Singular> }, quote! { Ok(()) })
+    } else {
+        (quote! {}, quote! {})
+    };
     let name = ident(&kernel.name);
     let doc = &kernel.doc;
-    let tokens = quote! {
+    quote! {
         #[doc = #doc]
-        pub fn #name(#(#params),*) #returns {
+        pub fn #name(#(#inputs,)* #(#outputs),*) #returns {
             #(#body)*
             #ok
         }
-        #(#parts)*
-    };
-    (tokens, counts)
+    }
+}
+
+/// Finishes a formatted kernel: `// doc` above the first `let` of each heading's block (`let xN =`
+/// indented by eight spaces: a block's own `let` of `xN`, which a function has once), ` // name`
+/// after each output assignment of the function's own body (`out[3] = …;`, indented by four spaces;
+/// it may continue over several lines), and the names a block passes on (which prettyplease puts one
+/// per line) filled into lines of at most [`LINE_WIDTH`] characters.
+fn annotate(source: &str, headings: &[(Node, &str)], outputs: &[Output]) -> String {
+    let headings: HashMap<String, &str> = headings
+        .iter()
+        .map(|&(node, doc)| (format!("        let {node} ="), doc))
+        .collect();
+    let labels: HashMap<String, &str> = outputs
+        .iter()
+        .flat_map(|output| {
+            output
+                .labels
+                .iter()
+                .enumerate()
+                .map(move |(i, label)| (format!("    {}[{i}] =", output.name), label.as_str()))
+        })
+        .collect();
+    let mut text = String::with_capacity(source.len() + 16 * labels.len());
+    let mut label: Option<&str> = None;
+    let mut names = NameFill::default();
+    for line in source.lines() {
+        if names.take(line, &mut text) {
+            continue;
+        }
+        let heading = line
+            .find(" =")
+            .and_then(|end| headings.get(&line[..end + 2]));
+        if let Some(doc) = heading {
+            text.push_str("        // ");
+            text.push_str(doc);
+            text.push('\n');
+        }
+        if label.is_none() {
+            label = line
+                .find("] =")
+                .and_then(|end| labels.get(&line[..end + 3]).copied());
+        }
+        text.push_str(line);
+        if let Some(name) = label.filter(|_| line.ends_with(';')) {
+            text.push_str(" // ");
+            text.push_str(name);
+            label = None;
+        }
+        text.push('\n');
+    }
+    text
+}
+
+/// Width to which [`annotate`] fills the lists of names, as prettyplease's own.
+const LINE_WIDTH: usize = 100;
+
+/// A list of names being filled into lines (`x12, x40, x41,`), each line at one indentation.
+#[derive(Default)]
+struct NameFill {
+    indent: usize,
+    line: String,
+}
+
+impl NameFill {
+    /// Takes `line` if it is a name of a list (`xN,` alone, indented as the list so far), writing a
+    /// full line to `text`; otherwise writes what it holds and leaves the line.
+    fn take(&mut self, line: &str, text: &mut String) -> bool {
+        let code = line.trim_start();
+        let indent = line.len() - code.len();
+        let is_name = code
+            .strip_prefix('x')
+            .and_then(|rest| rest.strip_suffix(','))
+            .is_some_and(|digits| !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()));
+        if is_name && (self.line.is_empty() || indent == self.indent) {
+            if !self.line.is_empty() && self.line.len() + 1 + code.len() > LINE_WIDTH {
+                self.flush(text);
+            }
+            if self.line.is_empty() {
+                self.indent = indent;
+                self.line.push_str(&line[..indent]);
+            } else {
+                self.line.push(' ');
+            }
+            self.line.push_str(code);
+            return true;
+        }
+        self.flush(text);
+        is_name && self.take(line, text)
+    }
+
+    fn flush(&mut self, text: &mut String) {
+        if !self.line.is_empty() {
+            text.push_str(&self.line);
+            text.push('\n');
+            self.line.clear();
+        }
+    }
 }
 
 /// What a piece of emitted code reads: `let`-bound nodes and arguments.
-#[derive(Default)]
+#[derive(Clone, Default)]
 struct Refs {
-    bound: std::collections::BTreeSet<Node>,
-    args: std::collections::BTreeSet<Arg>,
+    bound: BTreeSet<Node>,
+    args: BTreeSet<Arg>,
 }
 
 /// Which nodes a kernel needs and which of them are bound by `let`.
@@ -308,9 +449,19 @@ impl Plan {
             .map(Node::from_index)
     }
 
-    /// Records what the expression of `node` reads (its own definition if `define`).
-    fn visit(&self, graph: &Graph, node: Node, define: bool, refs: &mut Refs) {
-        if self.bound[node.index()] && !define {
+    /// Records what the `let` of `node` reads, with the bound of its guard.
+    fn visit_definition(&self, graph: &Graph, node: Node, guards: &[Guard], refs: &mut Refs) {
+        for child in graph.op(node).children() {
+            self.visit(graph, child, refs);
+        }
+        for guard in guards.iter().filter(|g| g.value == node) {
+            self.visit(graph, guard.bound, refs);
+        }
+    }
+
+    /// Records what the expression of `node` reads where it is used.
+    fn visit(&self, graph: &Graph, node: Node, refs: &mut Refs) {
+        if self.bound[node.index()] {
             refs.bound.insert(node);
             return;
         }
@@ -320,7 +471,7 @@ impl Plan {
             }
             op => {
                 for child in op.children() {
-                    self.visit(graph, child, false, refs);
+                    self.visit(graph, child, refs);
                 }
             }
         }
@@ -375,12 +526,8 @@ impl Plan {
             Op::Const(bits) => literal(f64::from_bits(bits)),
             Op::Var(var) => {
                 let name = ident(var.arg.name());
-                if var.arg == Arg::T {
-                    atom(name)
-                } else {
-                    let i = index(var.index as usize);
-                    atom(quote! { #name[#i] })
-                }
+                let i = index(var.index as usize);
+                atom(quote! { #name[#i] })
             }
             Op::Add(a, b) => binary(a, b, PREC_SUM, quote! { + }),
             Op::Sub(a, b) => binary(a, b, PREC_SUM, quote! { - }),
@@ -467,17 +614,28 @@ pub fn format_file(tokens: TokenStream) -> String {
 mod tests {
     use super::*;
 
-    fn emit(graph: &Graph, values: Vec<Node>) -> (String, OpCounts) {
-        let kernel = Kernel {
+    fn output(name: &str, values: Vec<Node>) -> Output {
+        Output {
+            name: name.into(),
+            labels: (0..values.len()).map(|i| format!("row {i}")).collect(),
+            values,
+        }
+    }
+
+    fn kernel(inputs: Vec<(Arg, usize)>, values: Vec<Node>) -> Kernel {
+        Kernel {
             name: "f".into(),
             doc: " test".into(),
-            inputs: vec![(Arg::Q, 2), (Arg::T, 1)],
-            outputs: vec![("out".into(), values)],
+            inputs,
+            outputs: vec![output("out", values)],
             guards: Vec::new(),
             fallible: false,
-        };
-        let (tokens, counts) = emit_kernel(graph, &kernel);
-        (format_file(tokens), counts)
+            sections: Vec::new(),
+        }
+    }
+
+    fn emit(graph: &Graph, values: Vec<Node>) -> (String, OpCounts) {
+        emit_kernel(graph, &kernel(vec![(Arg::Q, 3), (Arg::U, 1)], values))
     }
 
     #[test]
@@ -492,12 +650,12 @@ mod tests {
         let (src, counts) = emit(&g, vec![out0, s]);
         let expected = "\
 /// test
-pub fn f(q: &[f64], t: f64, out: &mut [f64]) {
-    let q = &q[..2];
+pub fn f(q: &[f64], _u: &[f64], out: &mut [f64]) {
+    let q: &[f64; 3] = q.first_chunk().expect(\"q has at least 3 entries\");
     let out = &mut out[..2];
     let x2 = q[0] + q[1];
-    out[0] = x2 * (x2 * 0.5);
-    out[1] = x2;
+    out[0] = x2 * (x2 * 0.5); // row 0
+    out[1] = x2; // row 1
 }
 ";
         assert_eq!(src, expected);
@@ -510,7 +668,7 @@ pub fn f(q: &[f64], t: f64, out: &mut [f64]) {
         let mut g = Graph::new();
         let a = g.var(Arg::Q, 0);
         let b = g.var(Arg::Q, 1);
-        let t = g.var(Arg::T, 0);
+        let t = g.var(Arg::Q, 2);
         let ab = g.sub(a, b);
         let left = g.sub(ab, t); // a - b - t
         let bt = g.sub(b, t);
@@ -518,8 +676,8 @@ pub fn f(q: &[f64], t: f64, out: &mut [f64]) {
         let n = g.neg(ab);
         let sq = g.sqrt(ab);
         let (src, _) = emit(&g, vec![left, right]);
-        assert!(src.contains("out[0] = q[0] - q[1] - t;"), "{src}");
-        assert!(src.contains("out[1] = q[0] - (q[1] - t);"), "{src}");
+        assert!(src.contains("out[0] = q[0] - q[1] - q[2];"), "{src}");
+        assert!(src.contains("out[1] = q[0] - (q[1] - q[2]);"), "{src}");
         let (src, _) = emit(&g, vec![n, sq]);
         assert!(src.contains("let x3 = q[0] - q[1];"), "{src}");
         assert!(src.contains("out[0] = -x3;"), "{src}");
@@ -551,33 +709,100 @@ pub fn f(q: &[f64], t: f64, out: &mut [f64]) {
         let tol = g.constant(1e-3);
         let bound = g.mul(b, tol);
         let r = g.recip(d);
-        let kernel = Kernel {
-            name: "g".into(),
-            doc: " test".into(),
-            inputs: vec![(Arg::Q, 2)],
-            outputs: vec![("out".into(), vec![r])],
-            guards: vec![Guard {
-                value: d,
-                bound,
-                row: 7,
-            }],
-            fallible: true,
-        };
-        let (tokens, _) = emit_kernel(&g, &kernel);
-        let src = format_file(tokens);
+        let mut kernel = kernel(vec![(Arg::Q, 2)], vec![r]);
+        kernel.name = "g".into();
+        kernel.guards = vec![Guard {
+            value: d,
+            bound,
+            row: 7,
+        }];
+        kernel.fallible = true;
+        let (src, _) = emit_kernel(&g, &kernel);
         let expected = "\
 /// test
 pub fn g(q: &[f64], out: &mut [f64]) -> Result<(), Singular> {
-    let q = &q[..2];
+    let q: &[f64; 2] = q.first_chunk().expect(\"q has at least 2 entries\");
     let out = &mut out[..1];
     let x2 = q[0] - q[1];
     if !(x2 > q[1] * 0.001) {
         return Err(Singular { row: 7 });
     }
-    out[0] = x2.recip();
+    out[0] = x2.recip(); // row 0
     Ok(())
 }
 ";
         assert_eq!(src, expected);
+    }
+
+    /// A kernel longer than a block: one block per section and equal chunks of a long one, each
+    /// passing on exactly the values read after it; the values and counts are those of one block.
+    #[test]
+    fn long_kernels_are_blocks_that_pass_on_what_is_read_later() {
+        let mut g = Graph::new();
+        let x = g.var(Arg::Q, 0);
+        let y = g.var(Arg::Q, 1);
+        // a chain of shared values: each used by the next and by one output
+        let mut chain = vec![g.mul(x, y)];
+        for _ in 0..MAX_LETS_PER_BLOCK + 10 {
+            let last = *chain.last().unwrap();
+            let next = g.add(last, y);
+            chain.push(g.mul(next, next));
+        }
+        let end = g.len();
+        let first = chain[0];
+        let shared = g.sub(first, x); // in the last section, read by two outputs
+        let outputs = vec![shared, g.mul(shared, y), *chain.last().unwrap()];
+        let mut long = kernel(vec![(Arg::Q, 2)], outputs);
+        long.sections = vec![
+            Section {
+                doc: "the chain".into(),
+                end,
+            },
+            Section {
+                doc: "the rest".into(),
+                end: g.len(),
+            },
+        ];
+        let (src, counts) = emit_kernel(&g, &long);
+        // the chain's section is two blocks of equal size, then one block for the rest
+        assert_eq!(src.matches(" = {").count(), 3, "{src}");
+        assert_eq!(src.matches("// the chain").count(), 1, "{src}");
+        assert_eq!(src.matches("// the rest").count(), 1, "{src}");
+        // the first block passes on its last link (read by the second) and the chain's first
+        // value (read by the last block); the second passes on the last link (an output)
+        let first_name = first.to_string();
+        let passed = src
+            .split(" = {")
+            .next()
+            .unwrap()
+            .rsplit("let (")
+            .next()
+            .unwrap()
+            .to_string();
+        assert!(passed.contains(&format!("{first_name},")), "{passed}");
+        assert_eq!(passed.matches('x').count(), 2, "{passed}");
+        let (whole, whole_counts) = {
+            let mut one = long.clone();
+            one.sections.clear();
+            emit_kernel(&g, &one)
+        };
+        assert_eq!(counts, whole_counts);
+        assert!(whole.matches(" = {").count() >= 2, "{whole}");
+    }
+
+    #[test]
+    fn multi_line_outputs_are_labelled_at_their_end() {
+        let text =
+            "pub fn f(out: &mut [f64]) {\n    out[0] = x1\n        + x2;\n    out[1] = x3;\n}\n";
+        let outputs = [Output {
+            name: "out".into(),
+            values: vec![Node::from_index(0); 2],
+            labels: vec!["a.x".into(), "a.y".into()],
+        }];
+        let labelled = annotate(text, &[], &outputs);
+        assert_eq!(
+            labelled,
+            "pub fn f(out: &mut [f64]) {\n    out[0] = x1\n        + x2; // a.x\n    out[1] = x3; // a.y\n}\n"
+        );
     }
 }

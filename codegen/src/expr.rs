@@ -37,24 +37,23 @@ impl fmt::Display for Node {
     }
 }
 
-/// An input variable: element `index` of the function argument `arg` (`q[3]`, `t`, …).
+/// An input variable: element `index` of the function argument `arg` (`q[3]`, `u[0]`, …).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Var {
     /// Which argument.
     pub arg: Arg,
-    /// Element of the argument (0 for the scalar `t`).
+    /// Element of the argument.
     pub index: u32,
 }
 
-/// The arguments of the generated kernels.
+/// The arguments of the generated kernels. Nothing a scene describes depends on time explicitly
+/// (no driving constraints, no time-varying loads), so time is not one of them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Arg {
     /// Generalized coordinates `q`.
     Q,
     /// Generalized velocities `q̇`.
     Qd,
-    /// Time `t`, s (scalar).
-    T,
     /// Actuator forces `u`, N.
     U,
     /// Generalized applied forces given to `accelerations`.
@@ -67,7 +66,6 @@ impl Arg {
         match self {
             Arg::Q => "q",
             Arg::Qd => "qd",
-            Arg::T => "t",
             Arg::U => "u",
             Arg::Forces => "forces",
         }
@@ -449,13 +447,13 @@ impl Graph {
         d
     }
 
-    /// The total time derivative of `node` along the motion, `Σₖ ∂node/∂qₖ q̇ₖ + ∂node/∂t`, with
-    /// `q̇`, `u` and `forces` held constant (so applied twice to Φ it gives `−γ`: the `q̈` term is left
+    /// The total time derivative of `node` along the motion, `Σₖ ∂node/∂qₖ q̇ₖ`, with `q̇`, `u` and
+    /// `forces` held constant (so applied twice to Φ it gives `−γ`: the `q̈` term is left
     /// out). Forward mode through the same table of local partials as [`Graph::derivative`],
     /// memoized per node.
     ///
     /// # Panics
-    /// On a `max` node that depends on `q` or `t`.
+    /// On a `max` node that depends on `q`.
     pub fn time_derivative(&mut self, node: Node) -> Node {
         if let Some(&d) = self.rates.get(&node) {
             return d;
@@ -464,7 +462,6 @@ impl Graph {
             Op::Const(_) => self.zero(),
             Op::Var(v) => match v.arg {
                 Arg::Q => self.var(Arg::Qd, v.index as usize),
-                Arg::T => self.constant(1.0),
                 Arg::Qd | Arg::U | Arg::Forces => self.zero(),
             },
             _ => {
@@ -697,24 +694,22 @@ mod tests {
         }
     }
 
-    /// The time derivative against a central difference along `q + τ q̇`, `t + τ` (relative 1e-7).
+    /// The time derivative against a central difference along `q + τ q̇` (relative 1e-7).
     #[test]
     fn time_derivative_matches_finite_differences() {
         let mut g = Graph::new();
         let a = g.var(Arg::Q, 0);
         let b = g.var(Arg::Q, 1);
-        let t = g.var(Arg::T, 0);
         let ab = g.mul(a, b);
         let s = g.sqrt(ab);
-        let st = g.div(s, t);
-        let f = g.sub(st, b);
+        let sb = g.div(s, b);
+        let f = g.sub(sb, b);
         let df = g.time_derivative(f);
-        let (q, qd, t0) = ([1.3, 0.7], [0.4, -0.9], 2.0);
+        let (q, qd) = ([1.3, 0.7], [0.4, -0.9]);
         let input = |tau: f64| {
             move |v: Var| match v.arg {
                 Arg::Q => q[v.index as usize] + tau * qd[v.index as usize],
-                Arg::Qd => qd[v.index as usize],
-                _ => t0 + tau,
+                _ => qd[v.index as usize],
             }
         };
         let exact = g.eval(&[df], input(0.0))[0];

@@ -7,8 +7,8 @@ use model_spec::{Scene, SpecErrors};
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use crate::emit::{emit_kernel, float_literal, format_file, index, Kernel};
-use crate::expr::{Arg, OpCounts};
+use crate::emit::{emit_kernel, float_literal, format_file, index, Kernel, Output};
+use crate::expr::{Arg, Node, OpCounts};
 use crate::mechanics::System;
 use crate::solve::Solve;
 
@@ -80,7 +80,7 @@ pub fn registry(scenes: &[Generated]) -> String {
         let doc = format!(" The kernels of scene `{}`.", g.scene);
         quote! {
             #[doc = #doc]
-            #[allow(unused_variables, clippy::all, clippy::pedantic)]
+            #[allow(clippy::all, clippy::pedantic)]
             pub mod #module {
                 include!(concat!(env!("OUT_DIR"), #file));
             }
@@ -108,62 +108,86 @@ pub fn generate(scene: &Scene, spec: &str) -> Generated {
     let mut system = System::new(scene);
     let solve = Solve::new(scene, &mut system);
     let n = scene.coordinates();
-    let (q, qd, t, u, forces) = (
+    let (q, qd, u, forces) = (
         (Arg::Q, n),
         (Arg::Qd, n),
-        (Arg::T, 1),
         (Arg::U, scene.actuators.len()),
         (Arg::Forces, n),
     );
-    let kernel =
-        |name: &str, doc: &str, inputs: Vec<(Arg, usize)>, outputs: Vec<(&str, Vec<_>)>| Kernel {
+    let coordinates = scene.coordinate_names();
+    let rows = scene.constraint_names();
+    let output = |name: &str, values: Vec<Node>, labels: Vec<String>| {
+        assert_eq!(values.len(), labels.len(), "one name per entry of {name}");
+        Output {
             name: name.into(),
-            doc: format!(" {doc}"),
-            inputs,
-            outputs: outputs
-                .into_iter()
-                .map(|(name, values)| (name.to_string(), values))
-                .collect(),
-            guards: Vec::new(),
-            fallible: false,
-        };
-    let jacobian_values: Vec<_> = system.jacobian.iter().map(|e| e.2).collect();
+            values,
+            labels,
+        }
+    };
+    let kernel = |name: &str, doc: &str, inputs: Vec<(Arg, usize)>, outputs: Vec<Output>| Kernel {
+        name: name.into(),
+        doc: format!(" {doc}"),
+        inputs,
+        outputs,
+        guards: Vec::new(),
+        fallible: false,
+        sections: Vec::new(),
+    };
+    let per_body = |names: &dyn Fn(&str) -> Vec<String>| -> Vec<String> {
+        scene.bodies.iter().flat_map(|b| names(&b.name)).collect()
+    };
+    let jacobian_values = system.jacobian.iter().map(|e| e.2).collect();
+    let jacobian_labels = system
+        .jacobian
+        .iter()
+        .map(|&(row, col, _)| format!("{} / {}", rows[row], coordinates[col]))
+        .collect();
+    let block_labels = per_body(&|body| {
+        (0..16)
+            .map(|k| format!("{body} ({}, {})", k / 4, k % 4))
+            .collect()
+    });
+    let rate_labels = per_body(&|body| (0..4).map(|k| format!("{body}.e{k}")).collect());
     let mut kernels = vec![
         kernel(
             "constraints",
-            "Φ(q, t): joint rows, then `pᵀp − 1` per body.",
-            vec![q, t],
-            vec![("out", system.phi.clone())],
+            "Φ(q): joint rows, then `pᵀp − 1` per body.",
+            vec![q],
+            vec![output("out", system.phi.clone(), rows.clone())],
         ),
         kernel(
             "jacobian",
-            "Φ_q(q, t) at the entries `(JACOBIAN_ROWS[k], JACOBIAN_COLS[k])`.",
-            vec![q, t],
-            vec![("values", jacobian_values)],
+            "Φ_q(q) at the entries `(JACOBIAN_ROWS[k], JACOBIAN_COLS[k])`.",
+            vec![q],
+            vec![output("values", jacobian_values, jacobian_labels)],
         ),
         kernel(
             "gamma",
-            "γ(q, q̇, t) = −(Φ_q q̇)_q q̇ − 2 Φ_qt q̇ − Φ_tt.",
-            vec![q, qd, t],
-            vec![("out", system.gamma.clone())],
+            "γ(q, q̇) = −(Φ_q q̇)_q q̇.",
+            vec![q, qd],
+            vec![output("out", system.gamma.clone(), rows.clone())],
         ),
         kernel(
             "mass_blocks",
             "`4 Gᵀ J′ G` per body, row-major 4×4.",
             vec![q],
-            vec![("out", system.mass_blocks.clone())],
+            vec![output("out", system.mass_blocks.clone(), block_labels)],
         ),
         kernel(
             "velocity_terms",
             "`8 Ġᵀ J′ Ġ p` per body.",
             vec![q, qd],
-            vec![("out", system.velocity_terms.clone())],
+            vec![output("out", system.velocity_terms.clone(), rate_labels)],
         ),
         kernel(
             "applied_forces",
             "Generalized applied forces: gravity, springs, actuator forces `u` (N), constant loads.",
-            vec![q, qd, t, u],
-            vec![("out", system.applied_forces.clone())],
+            vec![q, qd, u],
+            vec![output(
+                "out",
+                system.applied_forces.clone(),
+                coordinates.clone(),
+            )],
         ),
     ];
     let mut accelerations = kernel(
@@ -172,25 +196,30 @@ pub fn generate(scene: &Scene, spec: &str) -> Generated {
          added here). Structured: per-body elimination, then the sparse `L D Lᵀ` of the joint-row \
          Schur complement in the order `ELIMINATION_ORDER`. A pivot below its threshold returns the \
          constraint row.",
-        vec![q, qd, t, forces],
-        vec![("qdd", solve.qdd.clone()), ("lambda", solve.lambda.clone())],
+        vec![q, qd, forces],
+        vec![
+            output("qdd", solve.qdd.clone(), coordinates),
+            output("lambda", solve.lambda.clone(), rows),
+        ],
     );
     accelerations.guards = solve.guards.clone();
     accelerations.fallible = true;
+    accelerations.sections = solve.sections.clone();
     kernels.push(accelerations);
 
-    let mut functions = Vec::new();
+    let mut functions = String::new();
     let mut op_counts = Vec::new();
     for kernel in &kernels {
-        let (tokens, counts) = emit_kernel(&system.graph, kernel);
-        functions.push(tokens);
+        let (source, counts) = emit_kernel(&system.graph, kernel);
+        functions.push_str(&source);
         op_counts.push((kernel.name.clone(), counts));
     }
     let metadata = metadata(scene, &system, &solve, &op_counts);
-    let tokens = quote! {
+    let head = quote! {
         use super::{Kernels, OpCount, Singular};
         #metadata
-        #(#functions)*
+    };
+    let table = quote! {
         /// The kernels and metadata of this scene.
         pub static KERNELS: Kernels = Kernels {
             name: NAME,
@@ -217,11 +246,15 @@ pub fn generate(scene: &Scene, spec: &str) -> Generated {
             accelerations,
         };
     };
-    let header = format!("// @generated by codegen from {spec}\n\n");
+    let source = format!(
+        "// @generated by codegen from {spec}\n\n{}{functions}{}",
+        format_file(head),
+        format_file(table)
+    );
     Generated {
         scene: scene.name.clone(),
         module: module_name(&scene.name),
-        source: header + &format_file(tokens),
+        source,
         op_counts,
     }
 }

@@ -1,5 +1,5 @@
 //! `codegen` is the build-time generator of stewart-gen: from a resolved [`model_spec::Scene`] it
-//! builds the constraint equations Φ(q, t) of every joint symbolically, differentiates them to get
+//! builds the constraint equations Φ(q) of every joint symbolically, differentiates them to get
 //! Φ_q and γ, adds the mass blocks, velocity terms and applied forces, derives a solve of Eq. (3)
 //! specialised to the scene, and emits it all as straight-line Rust that the `generated` crate
 //! compiles (its `build.rs` calls [`generate_file`] on every scene and [`registry`] once).
@@ -10,13 +10,14 @@
 //!   memoized derivatives through one table of local partials, an interpreter for checks);
 //! - [`mechanics`]: the scene as expressions. Φ from Haug's four primitives and the normalizations;
 //!   Φ_q by partial derivatives, γ as minus the second time derivative of Φ along the motion with
-//!   `q̈ = 0`, which is `−(Φ_q q̇)_q q̇ − 2Φ_qt q̇ − Φ_tt` (forward mode: 2.8 k flops for fast-cabin
+//!   `q̈ = 0`, which is `−(Φ_q q̇)_q q̇` (forward mode: 2.8 k flops for fast-cabin
 //!   where the Hessian route took 7.6 k); mass blocks `4GᵀJ′G`, velocity terms `8ĠᵀJ′Ġp`, applied
 //!   forces;
 //! - [`solve`]: the structured solve of Eq. (3), as expressions in the same graph (per-body
 //!   elimination, then the joint-row Schur complement factored by a sparse `L D Lᵀ` in a
 //!   minimum-degree order chosen at generation time);
-//! - [`emit`]: straight-line Rust with `let`s for shared nodes, formatted with prettyplease;
+//! - [`emit`]: straight-line Rust with `let`s for shared nodes, formatted with prettyplease, each
+//!   output row named;
 //! - [`generate`](mod@generate): one scene's file (metadata constants, kernels, `KERNELS`).
 //!
 //! `cargo run -p codegen -- fast-cabin` prints a scene's generated source and its operation counts.
@@ -45,10 +46,11 @@
 //! rate (`stewart bench fast-cabin`, `cargo bench -p runtime --bench dynamics`).
 //!
 //! Compile time of the generated code: the `generated` crate with the four shipped scenes takes
-//! about 10 s (debug) and 24 s (release) from scratch, plus 2–5 s for the generator itself. Kernels
-//! longer than [`emit::MAX_LETS_PER_FUNCTION`] `let`s are split into parts, because LLVM's
-//! debug-info pass recurses once per nested `let` scope and overflowed rustc's stack on the
-//! 5 000-`let` solve of fast-cabin in debug builds.
+//! about 10 s (debug) and 24 s (release) from scratch, plus 2–5 s for the generator itself. A kernel
+//! is one function; one of more than [`emit::MAX_LETS_PER_BLOCK`] `let`s is written as a sequence of
+//! blocks that pass on the values later code reads, because rustc nests a scope per `let` and LLVM's
+//! debug-information writer, recursing once per nested scope, overflowed rustc's stack on the
+//! 15 000-`let` solve of fast-cabin in builds with debug information.
 
 #![forbid(unsafe_code)]
 

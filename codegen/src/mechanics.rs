@@ -1,4 +1,4 @@
-//! The multibody system of a scene as expressions: Φ(q, t) from the joints' primitives and the
+//! The multibody system of a scene as expressions: Φ(q) from the joints' primitives and the
 //! Euler-parameter normalizations, Φ_q and γ by differentiating Φ, the mass blocks, the velocity
 //! terms and the applied forces. Ground-fixed quantities are constants, so everything a scene does
 //! not need folds away as the expressions are built.
@@ -203,7 +203,7 @@ impl<'s> Builder<'s> {
         entries
     }
 
-    /// γ = −(Φ_q q̇)_q q̇ − 2 Φ_qt q̇ − Φ_tt, by differentiation: the second total time derivative
+    /// γ = −(Φ_q q̇)_q q̇, by differentiation: the second total time derivative
     /// of Φ along the motion with `q̈ = 0` (forward mode, see [`Graph::time_derivative`]), which is
     /// that expression term by term and costs a small multiple of Φ instead of a Hessian.
     fn gamma(&mut self, phi: &[Node]) -> Vec<Node> {

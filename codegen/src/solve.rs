@@ -26,7 +26,7 @@ use std::collections::BTreeSet;
 use model_spec::Scene;
 use nalgebra::Matrix3;
 
-use crate::emit::Guard;
+use crate::emit::{Guard, Section};
 use crate::expr::{Arg, Graph, Node};
 use crate::mechanics::{g_matrix, transpose_times, System};
 
@@ -46,6 +46,8 @@ pub struct Solve {
     pub order: Vec<usize>,
     /// Structurally non-zero entries of `S` (lower triangle with diagonal) before and after fill.
     pub nonzeros: (usize, usize),
+    /// The steps of the solve, where `accelerations` may be split.
+    pub sections: Vec<Section>,
 }
 
 /// A joint row's entries on one body: row, translational part, rotational part.
@@ -73,6 +75,17 @@ impl Solve {
         let nb = scene.bodies.len();
         let rows = system.joint_rows;
         let g = &mut system.graph;
+        let mut sections = Vec::new();
+        let mut section = |g: &Graph, doc: &str| {
+            sections.push(Section {
+                doc: doc.into(),
+                end: g.len(),
+            })
+        };
+        section(
+            g,
+            "Φ_q, γ and the velocity terms `8 Ġᵀ J′ Ġ p` at this state.",
+        );
         let bodies: Vec<BodyTerms> = (0..nb)
             .map(|b| {
                 let spec = &scene.bodies[b];
@@ -161,9 +174,19 @@ impl Solve {
             }
         }
 
+        section(
+            g,
+            "Per-body elimination: the Schur complement `S = C W Cᵀ` of the joint rows and the \
+             right side `C a⁰ − γ`.",
+        );
         let order = minimum_degree(g, &s);
         let factor = Ldlt::new(g, &s, &order);
+        section(
+            g,
+            "`S = L D Lᵀ` in `ELIMINATION_ORDER`, each pivot checked.",
+        );
         let x = factor.solve(g, &rhs);
+        section(g, "`λ` by forward and back substitution.");
 
         // Total forces Q + v − Cᵀλ, then q̈ and λᵖ per body.
         let mut qdd = Vec::with_capacity(7 * nb);
@@ -185,12 +208,17 @@ impl Solve {
             let pf = g.dot(&terms.p, &f_p);
             lambda.push(g.mul(pf, terms.half_inv_pp));
         }
+        section(
+            g,
+            "Per body: the total force `Q + v − Cᵀλ`, then `q̈` and `λᵖ`.",
+        );
         Solve {
             qdd,
             lambda,
             guards: factor.guards,
             order,
             nonzeros: (count_nonzeros(g, &s), factor.nonzeros),
+            sections,
         }
     }
 }

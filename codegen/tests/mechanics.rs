@@ -55,7 +55,6 @@ fn input(state: &State) -> impl Fn(Var) -> f64 + '_ {
         match v.arg {
             Arg::Q => state.q[i],
             Arg::Qd => state.qd[i],
-            Arg::T => 0.0,
             Arg::U => state.u[i],
             Arg::Forces => state.forces[i],
         }

@@ -40,16 +40,16 @@ impl OpCount {
     }
 }
 
-/// `applied_forces(q, qd, t, u, out)`.
-pub type AppliedForcesFn = fn(&[f64], &[f64], f64, &[f64], &mut [f64]);
+/// `applied_forces(q, qd, u, out)`.
+pub type AppliedForcesFn = fn(&[f64], &[f64], &[f64], &mut [f64]);
 
-/// `accelerations(q, qd, t, forces, qdd, lambda)`.
+/// `accelerations(q, qd, forces, qdd, lambda)`.
 pub type AccelerationsFn =
-    fn(&[f64], &[f64], f64, &[f64], &mut [f64], &mut [f64]) -> Result<(), Singular>;
+    fn(&[f64], &[f64], &[f64], &mut [f64], &mut [f64]) -> Result<(), Singular>;
 
 /// The kernels and metadata of one generated scene. Slices passed to the functions must have at
 /// least the sizes given here (`n` = `coordinates`, `m` = `constraint_rows`); they panic on shorter
-/// ones.
+/// ones. No kernel takes the time: nothing a scene describes depends on it explicitly.
 #[derive(Debug)]
 pub struct Kernels {
     /// Scene name, e.g. `fast-cabin`.
@@ -83,19 +83,19 @@ pub struct Kernels {
     /// Relative pivot threshold of `accelerations`: a pivot of the joint-row Schur complement `S`
     /// must be above this times its diagonal entry `Sₖₖ`.
     pub pivot_tolerance: f64,
-    /// `constraints(q, t, out)`: Φ(q, t), `m` entries.
-    pub constraints: fn(&[f64], f64, &mut [f64]),
-    /// `jacobian(q, t, values)`: Φ_q at the entries of `jacobian_rows`/`jacobian_cols`.
-    pub jacobian: fn(&[f64], f64, &mut [f64]),
-    /// `gamma(q, qd, t, out)`: γ, `m` entries.
-    pub gamma: fn(&[f64], &[f64], f64, &mut [f64]),
+    /// `constraints(q, out)`: Φ(q), `m` entries.
+    pub constraints: fn(&[f64], &mut [f64]),
+    /// `jacobian(q, values)`: Φ_q at the entries of `jacobian_rows`/`jacobian_cols`.
+    pub jacobian: fn(&[f64], &mut [f64]),
+    /// `gamma(q, qd, out)`: γ, `m` entries.
+    pub gamma: fn(&[f64], &[f64], &mut [f64]),
     /// `mass_blocks(q, out)`: `4 Gᵀ J′ G`, 16 per body (row-major).
     pub mass_blocks: fn(&[f64], &mut [f64]),
     /// `velocity_terms(q, qd, out)`: `8 Ġᵀ J′ Ġ p`, 4 per body.
     pub velocity_terms: fn(&[f64], &[f64], &mut [f64]),
-    /// `applied_forces(q, qd, t, u, out)`: generalized applied forces, `n` entries; `u` in N.
+    /// `applied_forces(q, qd, u, out)`: generalized applied forces, `n` entries; `u` in N.
     pub applied_forces: AppliedForcesFn,
-    /// `accelerations(q, qd, t, forces, qdd, lambda)`: `q̈` (`n`) and `λ, λᵖ` (`m`) of Eq. (3).
+    /// `accelerations(q, qd, forces, qdd, lambda)`: `q̈` (`n`) and `λ, λᵖ` (`m`) of Eq. (3).
     pub accelerations: AccelerationsFn,
 }
 

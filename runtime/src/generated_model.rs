@@ -1,7 +1,8 @@
 //! [`GeneratedModel`]: the build-time generated kernels of a compiled scene (crate `generated`) behind
 //! the [`Model`] trait, so that everything generic over a model can run on them. The kernels are
 //! straight-line code specialised to the scene; `accelerations` is the structured solve the generator
-//! derived (per-body elimination, sparse `L D Lᵀ` of the joint-row Schur complement).
+//! derived (per-body elimination, sparse `L D Lᵀ` of the joint-row Schur complement). Nothing a
+//! scene describes depends on time explicitly, so the kernels take no `t` and the model ignores it.
 
 use generated::Kernels;
 
@@ -68,20 +69,20 @@ impl Model for GeneratedModel {
         &self.layout
     }
 
-    fn constraints(&self, q: &[f64], t: f64, out: &mut [f64]) {
-        (self.kernels.constraints)(q, t, out);
+    fn constraints(&self, q: &[f64], _t: f64, out: &mut [f64]) {
+        (self.kernels.constraints)(q, out);
     }
 
     fn jacobian_pattern(&self) -> &[(usize, usize)] {
         &self.pattern
     }
 
-    fn jacobian_values(&self, q: &[f64], t: f64, values: &mut [f64]) {
-        (self.kernels.jacobian)(q, t, values);
+    fn jacobian_values(&self, q: &[f64], _t: f64, values: &mut [f64]) {
+        (self.kernels.jacobian)(q, values);
     }
 
-    fn gamma(&self, q: &[f64], qd: &[f64], t: f64, out: &mut [f64]) {
-        (self.kernels.gamma)(q, qd, t, out);
+    fn gamma(&self, q: &[f64], qd: &[f64], _t: f64, out: &mut [f64]) {
+        (self.kernels.gamma)(q, qd, out);
     }
 
     fn mass_blocks(&self, q: &[f64], out: &mut [f64]) {
@@ -92,8 +93,8 @@ impl Model for GeneratedModel {
         (self.kernels.velocity_terms)(q, qd, out);
     }
 
-    fn applied_forces(&self, q: &[f64], qd: &[f64], t: f64, u: &[f64], out: &mut [f64]) {
-        (self.kernels.applied_forces)(q, qd, t, u, out);
+    fn applied_forces(&self, q: &[f64], qd: &[f64], _t: f64, u: &[f64], out: &mut [f64]) {
+        (self.kernels.applied_forces)(q, qd, u, out);
     }
 
     fn accelerations(
@@ -107,14 +108,12 @@ impl Model for GeneratedModel {
     ) -> Result<(), ModelError> {
         self.layout
             .check_acceleration_arguments(q, qd, forces, qdd, lambda)?;
-        (self.kernels.accelerations)(q, qd, t, forces, qdd, lambda).map_err(|e| {
-            ModelError::Singular {
-                t,
-                detail: format!(
-                    "pivot of constraint row {} ({}) not above {:e} of its diagonal",
-                    e.row, self.layout.constraint_names[e.row], self.kernels.pivot_tolerance
-                ),
-            }
+        (self.kernels.accelerations)(q, qd, forces, qdd, lambda).map_err(|e| ModelError::Singular {
+            t,
+            detail: format!(
+                "pivot of constraint row {} ({}) not above {:e} of its diagonal",
+                e.row, self.layout.constraint_names[e.row], self.kernels.pivot_tolerance
+            ),
         })
     }
 }
