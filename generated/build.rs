@@ -1,5 +1,6 @@
 //! Runs the generator on every `*.toml` of `model_spec::scenes_dir()` and of its `stress/` folder,
-//! and on the files listed in `STEWART_SCENES` (separated as in `PATH`), writing
+//! and on the files listed in `STEWART_SCENES` (separated as in `PATH`), with the sharing of repeated
+//! groups `STEWART_SHARE_GROUPS` chooses (`codegen::Sharing`), writing
 //! `$OUT_DIR/<scene>.rs` and `$OUT_DIR/scenes.rs` (each only if its contents changed). Relative
 //! paths in `STEWART_SCENES` are taken from the workspace root. An invalid spec prints the same
 //! errors `stewart check` gives and fails the build without a backtrace.
@@ -41,12 +42,17 @@ fn main() {
         );
     }
     let out_dir = PathBuf::from(std::env::var_os("OUT_DIR").unwrap_or_default());
+    println!("cargo:rerun-if-env-changed={}", codegen::Sharing::VARIABLE);
+    let sharing = codegen::Sharing::from_env().unwrap_or_else(|message| {
+        eprintln!("{message}");
+        std::process::exit(1);
+    });
 
     let mut generated: Vec<codegen::Generated> = Vec::new();
     let mut failed = false;
     for spec in &specs {
         println!("cargo:rerun-if-changed={}", spec.display());
-        match codegen::generate_file(spec) {
+        match codegen::generate_file(spec, sharing) {
             Ok(g) => match generated.iter().find(|other| other.module == g.module) {
                 Some(other) if other.source != g.source => {
                     eprintln!(

@@ -78,9 +78,62 @@ pub struct Kernel {
 /// tables). Blocks of at most this many keep the nesting shallow at no cost at run time.
 pub const MAX_LETS_PER_BLOCK: usize = 400;
 
+/// A repeated group (the `let`s between two of the graph's marks) is written once, as a function
+/// the kernel calls per instance with its inputs and constants as data, only if it has at least
+/// this many `let`s.
+pub const MIN_SHARED_LETS: usize = 16;
+
+/// With [`Sharing::Auto`], kernels of more than this many `let`s share their repeated groups and
+/// smaller ones are unrolled: the faster choice on both sides as measured (module documentation of
+/// `codegen`).
+pub const SHARE_ABOVE_LETS: usize = 20_000;
+
+/// Whether the groups of a kernel that repeat with the same structure are written once, as
+/// functions called per instance, or unrolled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Sharing {
+    /// Shared in kernels of more than [`SHARE_ABOVE_LETS`] `let`s.
+    #[default]
+    Auto,
+    /// Always shared.
+    Always,
+    /// Never shared: every kernel unrolled.
+    Never,
+}
+
+impl Sharing {
+    /// The variable that chooses the sharing of a build: `STEWART_SHARE_GROUPS`.
+    pub const VARIABLE: &'static str = "STEWART_SHARE_GROUPS";
+
+    /// The choice named by [`Sharing::VARIABLE`] (`auto`, `always` or `never`; unset: auto).
+    ///
+    /// # Errors
+    /// Any other value, with the accepted ones.
+    pub fn from_env() -> Result<Sharing, String> {
+        match std::env::var(Self::VARIABLE).as_deref() {
+            Err(_) | Ok("auto") => Ok(Sharing::Auto),
+            Ok("always") => Ok(Sharing::Always),
+            Ok("never") => Ok(Sharing::Never),
+            Ok(other) => Err(format!(
+                "{}={other}: expected auto, always or never",
+                Self::VARIABLE
+            )),
+        }
+    }
+
+    fn applies(self, lets: usize) -> bool {
+        match self {
+            Sharing::Auto => lets > SHARE_ABOVE_LETS,
+            Sharing::Always => true,
+            Sharing::Never => false,
+        }
+    }
+}
+
 /// Emits `kernel` as formatted Rust (each output row followed by a comment with its name, each
-/// section of a long kernel headed by a comment with what it computes), and counts its operations.
-pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (String, OpCounts) {
+/// section of a long kernel headed by a comment with what it computes, groups of `let`s that repeat
+/// with the same structure written once as functions), and counts its operations.
+pub fn emit_kernel(graph: &Graph, kernel: &Kernel, sharing: Sharing) -> (String, OpCounts) {
     let roots: Vec<Node> = kernel
         .outputs
         .iter()
@@ -95,91 +148,214 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel) -> (String, OpCounts) {
     }
 
     let lets: Vec<Node> = plan.lets().collect();
-    let blocks = if lets.len() > MAX_LETS_PER_BLOCK {
-        split(&kernel.sections, &lets)
-    } else {
-        vec![Block {
-            doc: None,
-            lets: lets.clone(),
-        }]
-    };
-
-    // what each block reads, and what the outputs read
-    let block_refs: Vec<Refs> = blocks
-        .iter()
-        .map(|block| {
-            let mut refs = Refs::default();
-            for &node in &block.lets {
-                plan.visit_definition(graph, node, &kernel.guards, &mut refs);
-            }
-            refs
-        })
-        .collect();
-    let mut refs = Refs::default();
+    let mut outputs_read = Refs::default();
     for output in &kernel.outputs {
         for &value in &output.values {
-            plan.visit(graph, value, &mut refs);
+            plan.visit(graph, value, &mut outputs_read);
         }
     }
-    // each block passes on the values that a later block or an output reads, in arena order
-    let block_of: HashMap<Node, usize> = blocks
-        .iter()
-        .enumerate()
-        .flat_map(|(k, block)| block.lets.iter().map(move |&n| (n, k)))
-        .collect();
-    let mut passed: Vec<BTreeSet<Node>> = vec![BTreeSet::new(); blocks.len()];
-    for (k, read) in block_refs.iter().enumerate().chain([(blocks.len(), &refs)]) {
-        for node in &read.bound {
-            if let Some(&b) = block_of.get(node).filter(|&&b| b < k) {
-                passed[b].insert(*node);
+    let shared = if sharing.applies(lets.len()) {
+        Shared::find(graph, &plan, kernel, &lets, &outputs_read)
+    } else {
+        Shared::default()
+    };
+    let mut stmts = Vec::new();
+    for &node in &lets {
+        match shared.group_of.get(&node) {
+            Some(&g) if shared.groups[g].lets[0] == node => stmts.push(Stmt::Call(g)),
+            Some(_) => {}
+            None => stmts.push(Stmt::Let(node)),
+        }
+    }
+    let names = KernelNames;
+    let function = Function {
+        graph,
+        plan: &plan,
+        guards: &kernel.guards,
+        names: &names,
+        shared: &shared,
+    };
+    let (mut body, headings, refs) = function.body(&stmts, &kernel.sections, &outputs_read);
+    let mut all = take_inputs(kernel, &refs);
+    all.extend(take_outputs(kernel));
+    all.append(&mut body);
+    all.extend(write_outputs(graph, &plan, kernel));
+    let mut tokens = signature(kernel, &refs, all);
+    for template in &shared.templates {
+        tokens.extend(shared.function(graph, &plan, kernel, template));
+    }
+    let source = annotate(&format_file(tokens), &headings, &kernel.outputs);
+    (source, counts)
+}
+
+/// One statement of an emitted function: a `let`, or the call of a shared function for one
+/// instance of its group.
+#[derive(Clone, Copy)]
+enum Stmt {
+    Let(Node),
+    Call(usize),
+}
+
+/// A function being emitted: how it names values, and the shared groups it calls.
+struct Function<'a> {
+    graph: &'a Graph,
+    plan: &'a Plan,
+    guards: &'a [Guard],
+    names: &'a dyn Names,
+    shared: &'a Shared,
+}
+
+impl Function<'_> {
+    /// What a statement reads.
+    fn refs(&self, stmt: Stmt) -> Refs {
+        let mut refs = Refs::default();
+        match stmt {
+            Stmt::Let(node) => self
+                .plan
+                .visit_definition(self.graph, node, self.guards, &mut refs),
+            Stmt::Call(g) => {
+                for &input in &self.shared.groups[g].inputs {
+                    self.plan.visit(self.graph, input, &mut refs);
+                }
             }
         }
-    }
-    for read in &block_refs {
-        refs.args.extend(read.args.iter().copied());
+        refs
     }
 
-    let mut body = take_inputs(kernel, &refs);
-    body.extend(take_outputs(kernel));
-    if let [block] = &blocks[..] {
-        body.extend(plan.let_statements(graph, &block.lets, &kernel.guards));
-    } else {
+    /// What a statement defines.
+    fn defs(&self, stmt: Stmt) -> Vec<Node> {
+        match stmt {
+            Stmt::Let(node) => vec![node],
+            Stmt::Call(g) => self.shared.groups[g].outputs.clone(),
+        }
+    }
+
+    /// The tokens of a statement.
+    fn tokens(&self, stmt: Stmt) -> Vec<TokenStream> {
+        match stmt {
+            Stmt::Let(node) => {
+                self.plan
+                    .let_statements(self.graph, &[node], self.guards, self.names)
+            }
+            Stmt::Call(g) => vec![self.shared.call(self.graph, self.plan, self.names, g)],
+        }
+    }
+
+    /// The statements as a function body: one block when they are few, else blocks per section
+    /// (a long section in equal chunks) that pass on what later code (or `after`) reads. Returns
+    /// the body, the headings (first `let` of a section's first block, its doc) and what the
+    /// body reads from outside.
+    fn body<'s>(
+        &self,
+        stmts: &[Stmt],
+        sections: &'s [Section],
+        after: &Refs,
+    ) -> (Vec<TokenStream>, Vec<(Ident, &'s str)>, Refs) {
+        let blocks = if stmts.len() > MAX_LETS_PER_BLOCK {
+            split(sections, stmts, |stmt| self.first_node(stmt))
+        } else {
+            vec![Block {
+                doc: None,
+                stmts: stmts.to_vec(),
+            }]
+        };
+        let block_refs: Vec<Refs> = blocks
+            .iter()
+            .map(|block| {
+                let mut refs = Refs::default();
+                for &stmt in &block.stmts {
+                    refs.extend(self.refs(stmt));
+                }
+                refs
+            })
+            .collect();
+        let block_of: HashMap<Node, usize> = blocks
+            .iter()
+            .enumerate()
+            .flat_map(|(k, block)| {
+                block
+                    .stmts
+                    .iter()
+                    .flat_map(|&stmt| self.defs(stmt))
+                    .map(move |n| (n, k))
+            })
+            .collect();
+        // each block passes on the values that a later block or `after` reads, in arena order
+        let mut passed: Vec<BTreeSet<Node>> = vec![BTreeSet::new(); blocks.len()];
+        for (k, read) in block_refs.iter().enumerate().chain([(blocks.len(), after)]) {
+            for node in &read.bound {
+                if let Some(&b) = block_of.get(node).filter(|&&b| b < k) {
+                    passed[b].insert(*node);
+                }
+            }
+        }
+        let mut outside = after.clone();
+        for read in &block_refs {
+            outside.extend(read.clone());
+        }
+        outside.bound.retain(|n| !block_of.contains_key(n));
+
+        let mut body = Vec::new();
+        let mut headings = Vec::new();
         for (block, passed) in blocks.iter().zip(&passed) {
-            let lets = plan.let_statements(graph, &block.lets, &kernel.guards);
-            let names: Vec<Ident> = passed.iter().map(|n| ident(&n.to_string())).collect();
+            let lets: Vec<TokenStream> = block
+                .stmts
+                .iter()
+                .flat_map(|&stmt| self.tokens(stmt))
+                .collect();
+            if let Some(doc) = &block.doc {
+                let first = block.stmts.iter().find_map(|stmt| match stmt {
+                    Stmt::Let(node) => Some(self.names.local(*node)),
+                    Stmt::Call(_) => None,
+                });
+                headings.extend(first.map(|name| (name, doc.as_str())));
+            }
+            if blocks.len() == 1 {
+                body.extend(lets);
+                continue;
+            }
+            let names: Vec<Ident> = passed.iter().map(|&n| self.names.local(n)).collect();
             body.push(match &names[..] {
                 [] => quote! { { #(#lets)* } },
                 [name] => quote! { let #name = { #(#lets)* #name }; },
                 _ => quote! { let (#(#names),*) = { #(#lets)* (#(#names),*) }; },
             });
         }
+        (body, headings, outside)
     }
-    body.extend(write_outputs(graph, &plan, kernel));
-    let source = format_file(signature(kernel, &refs, body));
-    let headings: Vec<(Node, &str)> = blocks
-        .iter()
-        .filter_map(|block| Some((*block.lets.first()?, block.doc.as_deref()?)))
-        .collect();
-    let source = annotate(&source, &headings, &kernel.outputs);
-    (source, counts)
+
+    /// The first node a statement defines (its place in arena order).
+    fn first_node(&self, stmt: &Stmt) -> Node {
+        match *stmt {
+            Stmt::Let(node) => node,
+            Stmt::Call(g) => self.shared.groups[g].lets[0],
+        }
+    }
 }
 
-/// A block of a long kernel: its `let`s and, for the first block of a section, what it computes.
-struct Block {
-    doc: Option<String>,
-    lets: Vec<Node>,
+/// A block of a long function: its statements and, for the first block of a section, what it
+/// computes.
+struct Block<'s> {
+    doc: Option<&'s String>,
+    stmts: Vec<Stmt>,
 }
 
-/// The blocks of a kernel with `lets` in arena order: one per section, a section of more than
-/// [`MAX_LETS_PER_BLOCK`] `let`s in equal chunks.
-fn split(sections: &[Section], lets: &[Node]) -> Vec<Block> {
+/// The blocks of statements in arena order: one per section, a section of more than
+/// [`MAX_LETS_PER_BLOCK`] statements in equal chunks.
+fn split<'s>(
+    sections: &'s [Section],
+    stmts: &[Stmt],
+    first: impl Fn(&Stmt) -> Node,
+) -> Vec<Block<'s>> {
     let mut blocks = Vec::new();
-    let mut rest = lets;
+    let mut rest = stmts;
     for (k, section) in sections.iter().enumerate() {
         let count = if k + 1 == sections.len() {
             rest.len()
         } else {
-            rest.iter().take_while(|n| n.index() < section.end).count()
+            rest.iter()
+                .take_while(|s| first(s).index() < section.end)
+                .count()
         };
         let (mine, later) = rest.split_at(count);
         rest = later;
@@ -189,17 +365,428 @@ fn split(sections: &[Section], lets: &[Node]) -> Vec<Block> {
     blocks
 }
 
-/// `lets` as blocks of at most [`MAX_LETS_PER_BLOCK`], of equal size; the first one carries `doc`.
-fn push_chunks(blocks: &mut Vec<Block>, doc: Option<&str>, lets: &[Node]) {
-    if lets.is_empty() {
+/// `stmts` as blocks of at most [`MAX_LETS_PER_BLOCK`], of equal size; the first one carries `doc`.
+fn push_chunks<'s>(blocks: &mut Vec<Block<'s>>, doc: Option<&'s String>, stmts: &[Stmt]) {
+    if stmts.is_empty() {
         return;
     }
-    let chunks = lets.len().div_ceil(MAX_LETS_PER_BLOCK);
-    for (c, chunk) in lets.chunks(lets.len().div_ceil(chunks)).enumerate() {
+    let chunks = stmts.len().div_ceil(MAX_LETS_PER_BLOCK);
+    for (c, chunk) in stmts.chunks(stmts.len().div_ceil(chunks)).enumerate() {
         blocks.push(Block {
-            doc: doc.filter(|_| c == 0).map(str::to_string),
-            lets: chunk.to_vec(),
+            doc: doc.filter(|_| c == 0),
+            stmts: chunk.to_vec(),
         });
+    }
+}
+
+/// The groups of a kernel's `let`s between the graph's marks, and those written once as shared
+/// functions.
+#[derive(Default)]
+struct Shared {
+    /// Groups that are instances of a template, in arena order.
+    groups: Vec<Group>,
+    /// The group of each `let` that belongs to one.
+    group_of: HashMap<Node, usize>,
+    templates: Vec<Template>,
+}
+
+/// One instance of a repeated group, in canonical form.
+struct Group {
+    /// Its `let`s, in arena order.
+    lets: Vec<Node>,
+    /// What it reads from outside (bound nodes and inputs), in the order of first use.
+    inputs: Vec<Node>,
+    /// Its constants, in the order of first use.
+    consts: Vec<f64>,
+    /// Its `let`s that later code reads, in arena order.
+    outputs: Vec<Node>,
+    /// The constraint row of each of its guards, in order.
+    rows: Vec<usize>,
+    template: usize,
+}
+
+/// A function shared by the groups of one structure.
+struct Template {
+    name: Ident,
+    /// The group the function is written from, then the others.
+    instances: Vec<usize>,
+    /// Per constant: its value when every instance has the same (written as a literal).
+    literal: Vec<Option<f64>>,
+}
+
+impl Shared {
+    /// The groups between the graph's marks that repeat with the same structure (the same
+    /// operations on inputs, constants and each other, the same outputs and guards) at least twice
+    /// and have at least [`MIN_SHARED_LETS`] `let`s.
+    fn find(graph: &Graph, plan: &Plan, kernel: &Kernel, lets: &[Node], after: &Refs) -> Shared {
+        let mut bounds: Vec<usize> = graph.marks().to_vec();
+        bounds.extend(kernel.sections.iter().map(|s| s.end));
+        bounds.sort_unstable();
+        let mut groups: Vec<Vec<Node>> = Vec::new();
+        for &node in lets {
+            let starts = groups.last().is_none_or(|last: &Vec<Node>| {
+                let prev = last[last.len() - 1].index();
+                let next = bounds.partition_point(|&b| b <= prev);
+                bounds.get(next).is_some_and(|&b| b <= node.index())
+            });
+            if starts {
+                groups.push(Vec::new());
+            }
+            groups.last_mut().expect("a group").push(node);
+        }
+        // what is read after each group
+        let group_refs: Vec<Refs> = groups
+            .iter()
+            .map(|lets| {
+                let mut refs = Refs::default();
+                for &node in lets {
+                    plan.visit_definition(graph, node, &kernel.guards, &mut refs);
+                }
+                refs
+            })
+            .collect();
+        let mut read_after: Vec<BTreeSet<Node>> = vec![BTreeSet::new(); groups.len()];
+        let mut later = after.bound.clone();
+        for k in (0..groups.len()).rev() {
+            read_after[k] = groups[k]
+                .iter()
+                .copied()
+                .filter(|n| later.contains(n))
+                .collect();
+            later.extend(group_refs[k].bound.iter().copied());
+        }
+
+        let mut by_key: HashMap<String, Vec<usize>> = HashMap::new();
+        let mut forms = Vec::new();
+        for (k, lets) in groups.iter().enumerate() {
+            if lets.len() < MIN_SHARED_LETS {
+                continue;
+            }
+            let form = Form::of(graph, plan, &kernel.guards, lets, &read_after[k]);
+            let key = form.key(graph, plan, &kernel.guards, lets);
+            by_key.entry(key).or_default().push(forms.len());
+            forms.push((k, form));
+        }
+        let mut classes: Vec<Vec<usize>> = by_key.into_values().filter(|c| c.len() >= 2).collect();
+        classes.sort_by_key(|c| forms[c[0]].0);
+
+        let mut shared = Shared::default();
+        let mut template_of: HashMap<usize, usize> = HashMap::new();
+        for (t, class) in classes.iter().enumerate() {
+            for &f in class {
+                template_of.insert(f, t);
+            }
+        }
+        let mut group_index: HashMap<usize, usize> = HashMap::new();
+        for (f, (k, form)) in forms.into_iter().enumerate() {
+            let Some(&template) = template_of.get(&f) else {
+                continue;
+            };
+            group_index.insert(f, shared.groups.len());
+            for &node in &groups[k] {
+                shared.group_of.insert(node, shared.groups.len());
+            }
+            shared.groups.push(Group {
+                lets: groups[k].clone(),
+                inputs: form.inputs,
+                consts: form.consts,
+                outputs: read_after[k].iter().copied().collect(),
+                rows: form.rows,
+                template,
+            });
+        }
+        for (t, class) in classes.iter().enumerate() {
+            let instances: Vec<usize> = class.iter().map(|f| group_index[f]).collect();
+            let first = &shared.groups[instances[0]];
+            let literal = (0..first.consts.len())
+                .map(|c| {
+                    let value = first.consts[c];
+                    instances
+                        .iter()
+                        .all(|&g| shared.groups[g].consts[c].to_bits() == value.to_bits())
+                        .then_some(value)
+                })
+                .collect();
+            shared.templates.push(Template {
+                name: ident(&format!("{}_shared_{}", kernel.name, t + 1)),
+                instances,
+                literal,
+            });
+        }
+        shared
+    }
+
+    /// The call of group `g`'s shared function, binding its outputs.
+    fn call(&self, graph: &Graph, plan: &Plan, names: &dyn Names, g: usize) -> TokenStream {
+        let group = &self.groups[g];
+        let template = &self.templates[group.template];
+        let name = &template.name;
+        let inputs = group
+            .inputs
+            .iter()
+            .map(|&n| plan.expr(graph, n, false, names).tokens);
+        let mut args = vec![quote! { &[#(#inputs),*] }];
+        let consts: Vec<Emitted> = group
+            .consts
+            .iter()
+            .zip(&template.literal)
+            .filter(|(_, l)| l.is_none())
+            .map(|(&c, _)| literal(c))
+            .collect();
+        if !consts.is_empty() {
+            let consts = consts.into_iter().map(|e| e.tokens);
+            args.push(quote! { &[#(#consts),*] });
+        }
+        let mut call = quote! { #name(#(#args),*) };
+        if !group.rows.is_empty() {
+            let rows = group.rows.iter().map(|&r| index(r));
+            call = quote! { #call.map_err(|k| Singular { row: [#(#rows),*][k] })? };
+        }
+        let outputs = group.outputs.iter().map(|&n| names.local(n));
+        quote! { let [#(#outputs),*] = #call; }
+    }
+
+    /// The shared function of `template`, written from its first instance.
+    fn function(
+        &self,
+        graph: &Graph,
+        plan: &Plan,
+        kernel: &Kernel,
+        template: &Template,
+    ) -> TokenStream {
+        let first = &self.groups[template.instances[0]];
+        let form = Form::of(
+            graph,
+            plan,
+            &kernel.guards,
+            &first.lets,
+            &first.outputs.iter().copied().collect(),
+        );
+        let names = form.names(template.literal.clone());
+        let nobody = Shared::default();
+        let function = Function {
+            graph,
+            plan,
+            guards: &kernel.guards,
+            names: &names,
+            shared: &nobody,
+        };
+        let stmts: Vec<Stmt> = first.lets.iter().map(|&n| Stmt::Let(n)).collect();
+        let after = Refs {
+            bound: first.outputs.iter().copied().collect(),
+            args: BTreeSet::new(),
+        };
+        let (body, _, _) = function.body(&stmts, &[], &after);
+        let outputs: Vec<Ident> = first.outputs.iter().map(|&n| names.local(n)).collect();
+        let (inputs, outs) = (index(first.inputs.len()), index(outputs.len()));
+        let consts = template.literal.iter().filter(|l| l.is_none()).count();
+        let mut params = vec![quote! { i: &[f64; #inputs] }];
+        if consts > 0 {
+            let consts = index(consts);
+            params.push(quote! { c: &[f64; #consts] });
+        }
+        let (returns, result) = if first.rows.is_empty() {
+            (quote! { [f64; #outs] }, quote! { [#(#outputs),*] })
+        } else {
+            (
+                quote! { Result<[f64; #outs], usize> },
+                quote! { Ok([#(#outputs),*]) },
+            )
+        };
+        let doc = format!(
+            " A group of `{}` that repeats with the same structure {} times: its inputs `i` \
+             and constants `c` per instance, its outputs in order{}.",
+            kernel.name,
+            template.instances.len(),
+            if first.rows.is_empty() {
+                ""
+            } else {
+                "; a failed pivot returns its number in the group"
+            }
+        );
+        let name = &template.name;
+        quote! {
+            #[doc = #doc]
+            #[inline(never)]
+            fn #name(#(#params),*) -> #returns {
+                #(#body)*
+                #result
+            }
+        }
+    }
+}
+
+/// A group in canonical form: its inputs, constants and `let`s numbered in the order of first use.
+struct Form {
+    inputs: Vec<Node>,
+    consts: Vec<f64>,
+    rows: Vec<usize>,
+    input_of: HashMap<Node, usize>,
+    const_of: HashMap<Node, usize>,
+    temp_of: HashMap<Node, usize>,
+    guard_of: HashMap<Node, usize>,
+    outputs: Vec<Node>,
+}
+
+impl Form {
+    fn of(
+        graph: &Graph,
+        plan: &Plan,
+        guards: &[Guard],
+        lets: &[Node],
+        outputs: &BTreeSet<Node>,
+    ) -> Form {
+        let mut form = Form {
+            inputs: Vec::new(),
+            consts: Vec::new(),
+            rows: Vec::new(),
+            input_of: HashMap::new(),
+            const_of: HashMap::new(),
+            temp_of: HashMap::new(),
+            guard_of: HashMap::new(),
+            outputs: outputs.iter().copied().collect(),
+        };
+        for &node in lets {
+            form.walk(graph, plan, node, true);
+            form.temp_of.insert(node, form.temp_of.len());
+            for guard in guards.iter().filter(|g| g.value == node) {
+                form.walk(graph, plan, guard.bound, false);
+                form.guard_of.insert(node, form.rows.len());
+                form.rows.push(guard.row);
+            }
+        }
+        form
+    }
+
+    /// Numbers the inputs and constants of `node`'s expression in the order `Plan::expr` writes
+    /// them.
+    fn walk(&mut self, graph: &Graph, plan: &Plan, node: Node, define: bool) {
+        let op = graph.op(node);
+        let bound = plan.bound[node.index()] && !define;
+        if bound || matches!(op, Op::Var(_)) {
+            if !self.temp_of.contains_key(&node) && !self.input_of.contains_key(&node) {
+                self.input_of.insert(node, self.inputs.len());
+                self.inputs.push(node);
+            }
+            return;
+        }
+        if let Op::Const(bits) = op {
+            if !self.const_of.contains_key(&node) {
+                self.const_of.insert(node, self.consts.len());
+                self.consts.push(f64::from_bits(bits));
+            }
+            return;
+        }
+        for child in op.children() {
+            self.walk(graph, plan, child, false);
+        }
+    }
+
+    /// The names of the group's function (constants with a value in `literal` written as literals).
+    fn names(&self, literal: Vec<Option<f64>>) -> TemplateNames<'_> {
+        let mut slot = Vec::with_capacity(literal.len());
+        let mut next = 0;
+        for l in &literal {
+            slot.push(next);
+            if l.is_none() {
+                next += 1;
+            }
+        }
+        TemplateNames {
+            form: self,
+            literal,
+            slot,
+        }
+    }
+
+    /// What makes two groups the same function: the text of the function written with every
+    /// constant as data, and which `let`s it returns.
+    fn key(&self, graph: &Graph, plan: &Plan, guards: &[Guard], lets: &[Node]) -> String {
+        let outputs: Vec<usize> = self.outputs.iter().map(|n| self.temp_of[n]).collect();
+        let literal = vec![None; self.consts.len()];
+        let names = self.names(literal);
+        let text = plan.let_statements(graph, lets, guards, &names);
+        let text: TokenStream = text.into_iter().collect();
+        format!("{text} => {outputs:?}")
+    }
+}
+
+/// How a function names the values it uses.
+trait Names {
+    /// The name of the `let` of `node`.
+    fn local(&self, node: Node) -> Ident;
+    /// The tokens of `node` where it is used, unless it is written as its operation: a bound
+    /// node, an input or a constant.
+    fn leaf(&self, plan: &Plan, graph: &Graph, node: Node) -> Option<Emitted>;
+    /// What a failed guard of `node` returns.
+    fn fail(&self, guard: &Guard) -> TokenStream;
+}
+
+/// A kernel's names: `xN` for `let`s, `q[3]` for inputs, literals for constants.
+struct KernelNames;
+
+impl Names for KernelNames {
+    fn local(&self, node: Node) -> Ident {
+        ident(&node.to_string())
+    }
+
+    fn leaf(&self, plan: &Plan, graph: &Graph, node: Node) -> Option<Emitted> {
+        if plan.bound[node.index()] {
+            return Some(atom(self.local(node)));
+        }
+        match graph.op(node) {
+            Op::Const(bits) => Some(literal(f64::from_bits(bits))),
+            Op::Var(var) => {
+                let name = ident(var.arg.name());
+                let i = index(var.index as usize);
+                Some(atom(quote! { #name[#i] }))
+            }
+            _ => None,
+        }
+    }
+
+    fn fail(&self, guard: &Guard) -> TokenStream {
+        let row = index(guard.row);
+        quote! { return Err(Singular { row: #row }); }
+    }
+}
+
+/// A shared function's names: `vK` for its `let`s, `i[K]` for its inputs, `c[K]` for its
+/// constants (or their literal when every instance has the same).
+struct TemplateNames<'f> {
+    form: &'f Form,
+    literal: Vec<Option<f64>>,
+    /// Per constant, its index in `c`.
+    slot: Vec<usize>,
+}
+
+impl Names for TemplateNames<'_> {
+    fn local(&self, node: Node) -> Ident {
+        ident(&format!("v{}", self.form.temp_of[&node]))
+    }
+
+    fn leaf(&self, plan: &Plan, graph: &Graph, node: Node) -> Option<Emitted> {
+        if let Some(&k) = self.form.input_of.get(&node) {
+            let k = index(k);
+            return Some(atom(quote! { i[#k] }));
+        }
+        if plan.bound[node.index()] {
+            return Some(atom(self.local(node)));
+        }
+        let &k = self.form.const_of.get(&node)?;
+        debug_assert!(matches!(graph.op(node), Op::Const(_)));
+        Some(match self.literal[k] {
+            Some(value) => literal(value),
+            None => {
+                let slot = index(self.slot[k]);
+                atom(quote! { c[#slot] })
+            }
+        })
+    }
+
+    fn fail(&self, guard: &Guard) -> TokenStream {
+        let k = index(self.form.guard_of[&guard.value]);
+        quote! { return Err(#k); }
     }
 }
 
@@ -239,7 +826,7 @@ fn write_outputs(graph: &Graph, plan: &Plan, kernel: &Kernel) -> Vec<TokenStream
         let name = ident(&output.name);
         for (i, &value) in output.values.iter().enumerate() {
             let i = index(i);
-            let value = plan.expr(graph, value, false).tokens;
+            let value = plan.expr(graph, value, false, &KernelNames).tokens;
             body.push(quote! { #name[#i] = #value; });
         }
     }
@@ -282,10 +869,10 @@ fn signature(kernel: &Kernel, refs: &Refs, body: Vec<TokenStream>) -> TokenStrea
 /// after each output assignment of the function's own body (`out[3] = …;`, indented by four spaces;
 /// it may continue over several lines), and the names a block passes on (which prettyplease puts one
 /// per line) filled into lines of at most [`LINE_WIDTH`] characters.
-fn annotate(source: &str, headings: &[(Node, &str)], outputs: &[Output]) -> String {
+fn annotate(source: &str, headings: &[(Ident, &str)], outputs: &[Output]) -> String {
     let headings: HashMap<String, &str> = headings
         .iter()
-        .map(|&(node, doc)| (format!("        let {node} ="), doc))
+        .map(|(name, doc)| (format!("        let {name} ="), *doc))
         .collect();
     let labels: HashMap<String, &str> = outputs
         .iter()
@@ -379,6 +966,13 @@ impl NameFill {
 struct Refs {
     bound: BTreeSet<Node>,
     args: BTreeSet<Arg>,
+}
+
+impl Refs {
+    fn extend(&mut self, other: Refs) {
+        self.bound.extend(other.bound);
+        self.args.extend(other.args);
+    }
 }
 
 /// Which nodes a kernel needs and which of them are bound by `let`.
@@ -478,18 +1072,24 @@ impl Plan {
     }
 
     /// `let xN = …;` for `lets`, each guard right after its value.
-    fn let_statements(&self, graph: &Graph, lets: &[Node], guards: &[Guard]) -> Vec<TokenStream> {
+    fn let_statements(
+        &self,
+        graph: &Graph,
+        lets: &[Node],
+        guards: &[Guard],
+        names: &dyn Names,
+    ) -> Vec<TokenStream> {
         let mut body = Vec::new();
         for &node in lets {
-            let name = ident(&node.to_string());
-            let value = self.expr(graph, node, true).tokens;
+            let name = names.local(node);
+            let value = self.expr(graph, node, true, names).tokens;
             body.push(quote! { let #name = #value; });
             for guard in guards.iter().filter(|g| g.value == node) {
-                let bound = self.expr(graph, guard.bound, false).tokens;
-                let row = index(guard.row);
+                let bound = self.expr(graph, guard.bound, false, names).tokens;
+                let fail = names.fail(guard);
                 body.push(quote! {
                     if !(#name > #bound) {
-                        return Err(Singular { row: #row });
+                        #fail
                     }
                 });
             }
@@ -497,14 +1097,16 @@ impl Plan {
         body
     }
 
-    /// The expression of `node`: its name if it is bound (unless `define`), else its operation with
-    /// the unbound children inlined.
-    fn expr(&self, graph: &Graph, node: Node, define: bool) -> Emitted {
-        if self.bound[node.index()] && !define {
-            return atom(ident(&node.to_string()));
+    /// The expression of `node`: as `names` writes it if it is bound (unless `define`), an input
+    /// or a constant, else its operation with the unbound children inlined.
+    fn expr(&self, graph: &Graph, node: Node, define: bool, names: &dyn Names) -> Emitted {
+        if !define {
+            if let Some(leaf) = names.leaf(self, graph, node) {
+                return leaf;
+            }
         }
         let child = |n: Node, min: u8| -> TokenStream {
-            let e = self.expr(graph, n, false);
+            let e = self.expr(graph, n, false, names);
             let tokens = e.tokens;
             if e.precedence < min {
                 quote! { (#tokens) }
@@ -523,12 +1125,7 @@ impl Plan {
             }
         };
         match graph.op(node) {
-            Op::Const(bits) => literal(f64::from_bits(bits)),
-            Op::Var(var) => {
-                let name = ident(var.arg.name());
-                let i = index(var.index as usize);
-                atom(quote! { #name[#i] })
-            }
+            Op::Const(_) | Op::Var(_) => unreachable!("leaves are written by their names"),
             Op::Add(a, b) => binary(a, b, PREC_SUM, quote! { + }),
             Op::Sub(a, b) => binary(a, b, PREC_SUM, quote! { - }),
             Op::Mul(a, b) => binary(a, b, PREC_PRODUCT, quote! { * }),
@@ -635,7 +1232,11 @@ mod tests {
     }
 
     fn emit(graph: &Graph, values: Vec<Node>) -> (String, OpCounts) {
-        emit_kernel(graph, &kernel(vec![(Arg::Q, 3), (Arg::U, 1)], values))
+        emit_kernel(
+            graph,
+            &kernel(vec![(Arg::Q, 3), (Arg::U, 1)], values),
+            Sharing::Auto,
+        )
     }
 
     #[test]
@@ -717,7 +1318,7 @@ pub fn f(q: &[f64], _u: &[f64], out: &mut [f64]) {
             row: 7,
         }];
         kernel.fallible = true;
-        let (src, _) = emit_kernel(&g, &kernel);
+        let (src, _) = emit_kernel(&g, &kernel, Sharing::Auto);
         let expected = "\
 /// test
 pub fn g(q: &[f64], out: &mut [f64]) -> Result<(), Singular> {
@@ -763,7 +1364,7 @@ pub fn g(q: &[f64], out: &mut [f64]) -> Result<(), Singular> {
                 end: g.len(),
             },
         ];
-        let (src, counts) = emit_kernel(&g, &long);
+        let (src, counts) = emit_kernel(&g, &long, Sharing::Auto);
         // the chain's section is two blocks of equal size, then one block for the rest
         assert_eq!(src.matches(" = {").count(), 3, "{src}");
         assert_eq!(src.matches("// the chain").count(), 1, "{src}");
@@ -784,10 +1385,75 @@ pub fn g(q: &[f64], out: &mut [f64]) -> Result<(), Singular> {
         let (whole, whole_counts) = {
             let mut one = long.clone();
             one.sections.clear();
-            emit_kernel(&g, &one)
+            emit_kernel(&g, &one, Sharing::Auto)
         };
         assert_eq!(counts, whole_counts);
         assert!(whole.matches(" = {").count() >= 2, "{whole}");
+    }
+
+    /// Two groups between marks with the same structure (different inputs, one constant that
+    /// differs and one that does not) become one function called twice; a third group of another
+    /// structure stays inline. The counts are those of the unrolled kernel.
+    #[test]
+    fn repeated_groups_become_one_function_called_per_instance() {
+        let mut g = Graph::new();
+        let mut outputs = Vec::new();
+        let mut guards = Vec::new();
+        for (k, scale, row) in [(0, 3.0, 7), (2, 5.0, 9)] {
+            g.mark();
+            let a = g.var(Arg::Q, k);
+            let b = g.var(Arg::Q, k + 1);
+            let mut x = g.mul(a, b);
+            let tiny = g.constant(1e-9);
+            guards.push(Guard {
+                value: x,
+                bound: tiny,
+                row,
+            });
+            for _ in 0..MIN_SHARED_LETS {
+                let c = g.constant(scale);
+                let half = g.constant(0.5);
+                let y = g.mul(x, c);
+                let z = g.add(y, half);
+                x = g.mul(z, z);
+            }
+            outputs.push(x);
+        }
+        g.mark();
+        let a = g.var(Arg::Q, 0);
+        let mut x = g.sqrt(a);
+        for _ in 0..MIN_SHARED_LETS {
+            x = g.mul(x, x);
+            x = g.add(x, a);
+        }
+        outputs.push(x);
+        let mut kernel = kernel(vec![(Arg::Q, 4)], outputs);
+        kernel.guards = guards;
+        kernel.fallible = true;
+        let (unrolled, _) = emit_kernel(&g, &kernel, Sharing::Auto);
+        assert!(!unrolled.contains("f_shared_"), "{unrolled}");
+        let (src, _) = emit_kernel(&g, &kernel, Sharing::Always);
+        assert_eq!(src.matches("fn f_shared_1(").count(), 1, "{src}");
+        assert_eq!(src.matches("f_shared_").count(), 3, "{src}");
+        assert!(
+            src.contains("fn f_shared_1(i: &[f64; 2], c: &[f64; 1]) -> Result<[f64; 1], usize>"),
+            "{src}"
+        );
+        assert!(src.contains("f_shared_1(&[q[0], q[1]], &[3.0])"), "{src}");
+        assert!(src.contains("f_shared_1(&[q[2], q[3]], &[5.0])"), "{src}");
+        assert!(
+            src.contains(".map_err(|k| Singular { row: [7][k] })?"),
+            "{src}"
+        );
+        assert!(
+            src.contains(".map_err(|k| Singular { row: [9][k] })?"),
+            "{src}"
+        );
+        assert!(src.contains("return Err(0);"), "{src}");
+        assert!(
+            src.contains("c[0] + 0.5"),
+            "the common constant is a literal: {src}"
+        );
     }
 
     #[test]

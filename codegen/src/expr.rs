@@ -171,12 +171,28 @@ pub struct Graph {
     nodes: IndexSet<Op>,
     derivatives: HashMap<(Node, Var), Node>,
     rates: HashMap<Node, Node>,
+    marks: Vec<usize>,
 }
 
 impl Graph {
     /// An empty graph.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Marks the start of another instance of a repeated construction (a joint, a body, a
+    /// supernode of the factorization): the emitter compares the groups of nodes between marks and
+    /// writes those of the same structure once.
+    pub fn mark(&mut self) {
+        let n = self.nodes.len();
+        if self.marks.last() != Some(&n) {
+            self.marks.push(n);
+        }
+    }
+
+    /// The marks, as arena positions in increasing order.
+    pub fn marks(&self) -> &[usize] {
+        &self.marks
     }
 
     /// Number of nodes.

@@ -7,7 +7,7 @@ use model_spec::{Scene, SpecErrors};
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use crate::emit::{emit_kernel, float_literal, format_file, index, Kernel, Output};
+use crate::emit::{emit_kernel, float_literal, format_file, index, Kernel, Output, Sharing};
 use crate::expr::{Arg, Node, OpCounts};
 use crate::mechanics::System;
 use crate::solve::Solve;
@@ -45,13 +45,14 @@ pub fn module_name(scene: &str) -> String {
     }
 }
 
-/// Loads the spec file at `path` and generates its kernels. The header names a shipped scene as
+/// Loads the spec file at `path` and generates its kernels (`sharing`: see [`Sharing`]). The header
+/// names a shipped scene as
 /// `model-spec/scenes/<file>` (so that the output does not depend on where the checkout is) and any
 /// other file by its path as given.
 ///
 /// # Errors
 /// The spec's errors, rendered by their `Display` as `stewart check` prints them.
-pub fn generate_file(path: &Path) -> Result<Generated, SpecErrors> {
+pub fn generate_file(path: &Path, sharing: Sharing) -> Result<Generated, SpecErrors> {
     let scene = Scene::load(path)?;
     let shipped = model_spec::scenes_dir();
     let spec = match (path.parent(), path.file_name()) {
@@ -60,7 +61,7 @@ pub fn generate_file(path: &Path) -> Result<Generated, SpecErrors> {
         }
         _ => path.display().to_string(),
     };
-    Ok(generate(&scene, &spec))
+    Ok(generate(&scene, &spec, sharing))
 }
 
 fn same_dir(a: &Path, b: &Path) -> bool {
@@ -104,7 +105,7 @@ pub fn registry(scenes: &[Generated]) -> String {
 }
 
 /// Generates the kernels of `scene`; `spec` names the spec file in the header.
-pub fn generate(scene: &Scene, spec: &str) -> Generated {
+pub fn generate(scene: &Scene, spec: &str, sharing: Sharing) -> Generated {
     let mut system = System::new(scene);
     let solve = Solve::new(scene, &mut system);
     let n = scene.coordinates();
@@ -210,7 +211,7 @@ pub fn generate(scene: &Scene, spec: &str) -> Generated {
     let mut functions = String::new();
     let mut op_counts = Vec::new();
     for kernel in &kernels {
-        let (source, counts) = emit_kernel(&system.graph, kernel);
+        let (source, counts) = emit_kernel(&system.graph, kernel, sharing);
         functions.push_str(&source);
         op_counts.push((kernel.name.clone(), counts));
     }

@@ -51,6 +51,16 @@
 //! blocks that pass on the values later code reads, because rustc nests a scope per `let` and LLVM's
 //! debug-information writer, recursing once per nested scope, overflowed rustc's stack on the
 //! 15 000-`let` solve of fast-cabin in builds with debug information.
+//!
+//! Repeated substructures (six legs alike, identical stages of a stack): the builders mark where
+//! each instance of a joint, a body or a supernode of the factorization starts ([`expr::Graph::mark`]),
+//! and the emitter writes the groups between marks that have the same structure once, as a function
+//! called per instance with its inputs and differing constants as data ([`Sharing`]). Unrolled code
+//! was the faster for fast-cabin and for two stacked hexapods (by 2–3 %: a call gathers its inputs
+//! into an array and scatters its outputs), sharing for eight (by about a quarter, with a third of
+//! the build time and memory: the unrolled code no longer fits the second-level cache), so kernels
+//! share above [`emit::SHARE_ABOVE_LETS`] `let`s; `STEWART_SHARE_GROUPS=always|never` overrides
+//! the choice for a build, to measure both.
 
 #![forbid(unsafe_code)]
 
@@ -60,4 +70,5 @@ pub mod generate;
 pub mod mechanics;
 pub mod solve;
 
+pub use emit::Sharing;
 pub use generate::{generate, generate_file, module_name, registry, Generated};

@@ -1,5 +1,6 @@
 //! `cargo run -p codegen -- SCENE`: prints the generated source of a scene (a path, or the name of a
-//! shipped scene) on standard output and its operation counts per kernel on standard error.
+//! shipped scene) on standard output and its operation counts per kernel on standard error, with the
+//! sharing of repeated groups that `STEWART_SHARE_GROUPS` chooses (as in a build).
 
 use std::process::ExitCode;
 
@@ -9,7 +10,15 @@ fn main() -> ExitCode {
         eprintln!("usage: codegen SCENE   (a scene file, or a name in model-spec/scenes/)");
         return ExitCode::FAILURE;
     };
-    let generated = model_spec::find_scene(scene).and_then(|path| codegen::generate_file(&path));
+    let sharing = match codegen::Sharing::from_env() {
+        Ok(sharing) => sharing,
+        Err(message) => {
+            eprintln!("{message}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let generated =
+        model_spec::find_scene(scene).and_then(|path| codegen::generate_file(&path, sharing));
     match generated {
         Ok(generated) => {
             print!("{}", generated.source);

@@ -3,6 +3,8 @@
 //! terms and the applied forces. Ground-fixed quantities are constants, so everything a scene does
 //! not need folds away as the expressions are built.
 
+use std::collections::BTreeSet;
+
 use model_spec::{BodyRef, Load, Primitive, Scene};
 use nalgebra::{Matrix3, Vector3};
 
@@ -142,6 +144,7 @@ impl<'s> Builder<'s> {
         let scene = self.scene;
         let mut phi = Vec::with_capacity(scene.constraint_equations());
         for joint in &scene.joints {
+            self.g.mark();
             let (bi, bj) = (joint.body_i, joint.body_j);
             for prim in &joint.primitives {
                 match prim {
@@ -168,6 +171,7 @@ impl<'s> Builder<'s> {
             }
         }
         for body in 0..scene.bodies.len() {
+            self.g.mark();
             let p = self.frames[body].p;
             let pp = self.g.dot(&p, &p);
             let one = self.g.constant(1.0);
@@ -189,10 +193,28 @@ impl<'s> Builder<'s> {
         self.difference(pj, pi)
     }
 
+    /// The first row of each joint and each normalization row: where the derivatives of another
+    /// instance start (see [`Graph::mark`]).
+    fn instance_rows(&self) -> BTreeSet<usize> {
+        let scene = self.scene;
+        let mut starts = BTreeSet::new();
+        let mut row = 0;
+        for joint in &scene.joints {
+            starts.insert(row);
+            row += joint.equations();
+        }
+        starts.extend(row..row + scene.bodies.len());
+        starts
+    }
+
     fn jacobian(&mut self, phi: &[Node]) -> Vec<(usize, usize, Node)> {
         let q = vars(Arg::Q, self.scene.coordinates());
         let mut entries = Vec::new();
+        let starts = self.instance_rows();
         for (row, &f) in phi.iter().enumerate() {
+            if starts.contains(&row) {
+                self.g.mark();
+            }
             for (col, &var) in q.iter().enumerate() {
                 let d = self.g.derivative(f, var);
                 if !self.g.is_zero(d) {
@@ -207,8 +229,13 @@ impl<'s> Builder<'s> {
     /// of Φ along the motion with `q̈ = 0` (forward mode, see [`Graph::time_derivative`]), which is
     /// that expression term by term and costs a small multiple of Φ instead of a Hessian.
     fn gamma(&mut self, phi: &[Node]) -> Vec<Node> {
+        let starts = self.instance_rows();
         phi.iter()
-            .map(|&f| {
+            .enumerate()
+            .map(|(row, &f)| {
+                if starts.contains(&row) {
+                    self.g.mark();
+                }
                 let rate = self.g.time_derivative(f);
                 let acceleration = self.g.time_derivative(rate);
                 self.g.neg(acceleration)

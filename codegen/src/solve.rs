@@ -132,6 +132,7 @@ impl Solve {
         // S = C W Cᵀ, lower triangle, summed over the bodies each pair of rows shares.
         let mut s = vec![vec![zero; rows]; rows];
         for (b, terms) in bodies.iter().enumerate() {
+            g.mark();
             // per row: G c_p, and the row's image under W, (c_r/m, (4J′)⁻¹ G c_p / (pᵀp)²), so
             // that each pair of rows costs two 3-vector dot products
             let projected: Vec<([Node; 3], [Node; 3], [Node; 3])> = touches[b]
@@ -158,6 +159,7 @@ impl Solve {
         // Unconstrained accelerations a⁰ = W (Q + v) + q̈ᵖ, and the right side C a⁰ − γ.
         let mut a0 = Vec::with_capacity(7 * nb);
         for (b, terms) in bodies.iter().enumerate() {
+            g.mark();
             let f_r: [Node; 3] = std::array::from_fn(|k| g.var(Arg::Forces, 7 * b + k));
             let f_p: [Node; 4] = std::array::from_fn(|k| {
                 let f = g.var(Arg::Forces, 7 * b + 3 + k);
@@ -167,6 +169,7 @@ impl Solve {
         }
         let mut rhs: Vec<Node> = (0..rows).map(|row| g.neg(system.gamma[row])).collect();
         for (b, touched) in touches.iter().enumerate() {
+            g.mark();
             for &(row, ct, cp) in touched {
                 let c: Vec<Node> = ct.iter().chain(&cp).copied().collect();
                 let ca = g.dot(&c, &a0[7 * b..7 * b + 7]);
@@ -192,6 +195,7 @@ impl Solve {
         let mut qdd = Vec::with_capacity(7 * nb);
         let mut lambda = x.clone();
         for (b, terms) in bodies.iter().enumerate() {
+            g.mark();
             let mut f: [Node; 7] = std::array::from_fn(|k| g.var(Arg::Forces, 7 * b + k));
             for k in 0..4 {
                 f[3 + k] = g.add(f[3 + k], system.velocity_terms[4 * b + k]);
@@ -290,9 +294,37 @@ pub fn minimum_degree_of(n: usize, nonzero: impl Fn(usize, usize) -> bool) -> Ve
     order
 }
 
+/// Per column of the factor of the pattern `nonzero(i, j)` (lower triangle, in elimination order),
+/// whether a supernode starts there: a column whose pattern below the diagonal is not that of the
+/// previous column without its first row. The columns of a supernode are eliminated alike, so the
+/// factorization marks each supernode (see [`Graph::mark`]).
+pub fn supernode_starts(n: usize, nonzero: impl Fn(usize, usize) -> bool) -> Vec<bool> {
+    let mut pattern: Vec<BTreeSet<usize>> = (0..n)
+        .map(|j| (j + 1..n).filter(|&i| nonzero(i, j)).collect())
+        .collect();
+    for k in 0..n {
+        let column: Vec<usize> = pattern[k].iter().copied().collect();
+        for (x, &i) in column.iter().enumerate() {
+            for &j in &column[..x] {
+                pattern[j].insert(i);
+            }
+        }
+    }
+    (0..n)
+        .map(|j| {
+            j == 0 || {
+                let mut previous = pattern[j - 1].iter();
+                previous.next() != Some(&j) || !previous.eq(pattern[j].iter())
+            }
+        })
+        .collect()
+}
+
 /// `S = L D Lᵀ` in a given order, as expressions (in permuted indices).
 struct Ldlt {
     order: Vec<usize>,
+    /// Per column (permuted): whether a supernode starts there.
+    starts: Vec<bool>,
     /// Unit lower factor, `l[i][k]` for `k < i` (permuted).
     l: Vec<Vec<Node>>,
     /// `1 / dₖ`.
@@ -305,6 +337,7 @@ impl Ldlt {
     fn new(g: &mut Graph, s: &[Vec<Node>], order: &[usize]) -> Self {
         let n = order.len();
         let lower = |i: usize, j: usize| if i >= j { s[i][j] } else { s[j][i] };
+        let starts = supernode_starts(n, |i, j| !g.is_zero(lower(order[i], order[j])));
         let mut a: Vec<Vec<Node>> = (0..n)
             .map(|i| (0..=i).map(|j| lower(order[i], order[j])).collect())
             .collect();
@@ -314,6 +347,9 @@ impl Ldlt {
         let tolerance = g.constant(PIVOT_TOLERANCE);
         let mut nonzeros = 0;
         for k in 0..n {
+            if starts[k] {
+                g.mark();
+            }
             let d = a[k][k];
             let bound = g.mul(s[order[k]][order[k]], tolerance);
             guards.push(Guard {
@@ -341,6 +377,7 @@ impl Ldlt {
         }
         Ldlt {
             order: order.to_vec(),
+            starts,
             l,
             inv_d,
             guards,
@@ -353,6 +390,9 @@ impl Ldlt {
         let n = self.order.len();
         let mut y: Vec<Node> = self.order.iter().map(|&i| b[i]).collect();
         for i in 0..n {
+            if self.starts[i] {
+                g.mark();
+            }
             for k in 0..i {
                 let t = g.mul(self.l[i][k], y[k]);
                 y[i] = g.sub(y[i], t);
@@ -362,6 +402,9 @@ impl Ldlt {
             *yi = g.mul(*yi, rd);
         }
         for i in (0..n).rev() {
+            if i + 1 == n || self.starts[i + 1] {
+                g.mark();
+            }
             for k in i + 1..n {
                 let t = g.mul(self.l[k][i], y[k]);
                 y[i] = g.sub(y[i], t);

@@ -281,7 +281,7 @@ fn redundant_constraints_fail_a_pivot_check() {
 }
 
 fn counts(scene: &Scene, kernel: &str) -> codegen::expr::OpCounts {
-    let generated = codegen::generate(scene, "test");
+    let generated = codegen::generate(scene, "test", codegen::Sharing::Auto);
     generated
         .op_counts
         .iter()

@@ -6,7 +6,7 @@ use std::path::Path;
 
 fn fast_cabin() -> codegen::Generated {
     let path = model_spec::scenes_dir().join("fast-cabin.toml");
-    codegen::generate_file(&path).unwrap_or_else(|e| panic!("{e}"))
+    codegen::generate_file(&path, codegen::Sharing::Auto).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]

@@ -179,7 +179,8 @@ fn a_bad_spec_gives_the_rendered_error() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("bad.toml");
     std::fs::write(&path, "[[body]]\nname = 1\n").expect("write");
-    let from_generator = codegen::generate_file(&path).expect_err("invalid spec");
+    let from_generator =
+        codegen::generate_file(&path, codegen::Sharing::Auto).expect_err("invalid spec");
     let from_check = Scene::load(&path).expect_err("invalid spec");
     assert_eq!(from_generator.to_string(), from_check.to_string());
     assert!(
