@@ -45,12 +45,24 @@ fn main() {
         build_script::main();
         return;
     }
-    let started = Instant::now();
-    bad_scenes_stop_the_build_with_their_errors();
-    println!(
-        "test bad_scenes_stop_the_build_with_their_errors ... ok ({:.1} s)",
-        started.elapsed().as_secs_f64()
-    );
+    let tests: [(&str, fn()); 2] = [
+        (
+            "bad_scenes_stop_the_build_with_their_errors",
+            bad_scenes_stop_the_build_with_their_errors,
+        ),
+        (
+            "an_unknown_sharing_stops_the_build",
+            an_unknown_sharing_stops_the_build,
+        ),
+    ];
+    for (name, test) in tests {
+        let started = Instant::now();
+        test();
+        println!(
+            "test {name} ... ok ({:.1} s)",
+            started.elapsed().as_secs_f64()
+        );
+    }
 }
 
 /// A fresh, empty folder for this test.
@@ -63,7 +75,15 @@ fn temp_dir() -> PathBuf {
 
 /// Runs this binary as the build script with `STEWART_SCENES` listing `scenes`.
 fn run_build_script(scenes: &[&Path], out_dir: &Path) -> Output {
-    Command::new(std::env::current_exe().expect("own path"))
+    build_script_command(scenes, out_dir)
+        .output()
+        .expect("start the build script")
+}
+
+/// This binary as the build script with `STEWART_SCENES` listing `scenes`.
+fn build_script_command(scenes: &[&Path], out_dir: &Path) -> Command {
+    let mut command = Command::new(std::env::current_exe().expect("own path"));
+    command
         .env(AS_BUILD_SCRIPT, "1")
         .env("OUT_DIR", out_dir)
         .env("CARGO_MANIFEST_DIR", env!("CARGO_MANIFEST_DIR"))
@@ -72,9 +92,27 @@ fn run_build_script(scenes: &[&Path], out_dir: &Path) -> Output {
             std::env::join_paths(scenes).expect("paths without separators"),
         )
         // a panic would print its backtrace
-        .env("RUST_BACKTRACE", "1")
+        .env("RUST_BACKTRACE", "1");
+    command
+}
+
+/// `STEWART_SHARE_GROUPS` other than auto, always or never stops the build with one line naming
+/// the accepted values, before anything is generated.
+fn an_unknown_sharing_stops_the_build() {
+    let dir = temp_dir();
+    let output = build_script_command(&[], &dir)
+        .env(codegen::Sharing::VARIABLE, "sometimes")
         .output()
-        .expect("start the build script")
+        .expect("start the build script");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "stderr:\n{stderr}");
+    assert_eq!(
+        stderr.trim_end(),
+        "STEWART_SHARE_GROUPS=sometimes: expected auto, always or never"
+    );
+    let files = std::fs::read_dir(&dir).expect("out dir").count();
+    assert_eq!(files, 0, "nothing written");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 fn bad_scenes_stop_the_build_with_their_errors() {
