@@ -18,11 +18,13 @@
 //! names, run lookup); then `joints` (joint types → primitives), `residuals` (Φ at a state) and
 //! [`validate`] (plausibility, initial pose, rank), the file format [`raw`], the `hexapod` expansion,
 //! and `resolve` (file → [`Scene`]: [`Scene::from_toml_str`], [`Scene::load`]); `shipped` finds the
-//! shipped scene files.
+//! shipped scene files; [`fingerprint`](mod@fingerprint) hashes what the kernel generator reads of
+//! a scene.
 
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod fingerprint;
 mod hexapod;
 mod joints;
 pub mod kinematics;
@@ -36,6 +38,7 @@ mod shipped;
 pub mod validate;
 
 pub use error::{Location, SpecError, SpecErrors};
+pub use fingerprint::fingerprint;
 pub use mechanism::*;
 pub use residuals::constraint_residuals;
 pub use resolve::GROUND;

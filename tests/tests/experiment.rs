@@ -7,12 +7,12 @@ use std::path::PathBuf;
 
 use model_spec::settings::{Run, Servo};
 use model_spec::{find_scene, Scene};
-use runtime::experiment::prepare_experiment;
+use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
-use runtime::output::{output_files, write_summary, Summary, TrajectoryCsv};
-use runtime::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
-use runtime::simulate::{simulate, Observer, Sample, SimulationSettings};
+use runtime::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings};
 use runtime::{GeneratedModel, Model};
+use stewart::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
+use stewart::report::{self, ReportOptions, RunReport, Trajectory, Verdict};
 
 fn scene(name: &str) -> Scene {
     Scene::load(&find_scene(name).expect("shipped")).expect("valid")
@@ -33,6 +33,7 @@ fn fast_cabin_run(name: &str) -> (Scene, Run) {
 fn settings(t_end: f64) -> SimulationSettings {
     let mut s = SimulationSettings {
         method: Method::Dopri5,
+        handling: ConstraintHandling::Partitioning,
         t_end,
         ..SimulationSettings::default()
     };
@@ -75,8 +76,8 @@ fn run_and_report(run: &Run) -> (PathBuf, RunReport) {
     );
     drop(csv);
     let (outcome, diagnostics) = match &result {
-        Ok(done) => ("ok".to_string(), &done.diagnostics),
-        Err(f) => (f.to_string(), &f.last_good.diagnostics),
+        Ok(done) => (Outcome::Completed, &done.diagnostics),
+        Err(f) => (Outcome::failed(f), &f.last_good.diagnostics),
     };
     write_summary(
         &summary_path,

@@ -1,5 +1,0 @@
-//! `stewart`: check, evaluate and simulate scenes (see `stewart --help`).
-
-fn main() -> std::process::ExitCode {
-    runtime::cli::main()
-}

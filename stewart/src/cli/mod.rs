@@ -1,0 +1,185 @@
+//! The `stewart` command-line tool: one module per subcommand, each a thin layer that parses its
+//! arguments, calls the library and prints a human table or (with `--json`) stable JSON.
+
+mod bench;
+mod check;
+mod eval;
+mod precision;
+mod report;
+mod run;
+mod scaling;
+mod stress;
+mod study;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use model_spec::{Scene, SpecErrors};
+
+use runtime::model::{Model, ModelError};
+use runtime::model_choice::{GeneratedUnavailable, ModelKind, SceneModels};
+use runtime::sim::ExperimentError;
+
+use crate::evidence::EvidenceError;
+use crate::plot_style::PlotError;
+use crate::report::ReportError;
+
+/// Simulate and control a Gough–Stewart platform on a moving base, from a declarative scene file.
+#[derive(Debug, Parser)]
+#[command(name = "stewart", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a scene and report its counts, rank, residual and static actuator forces.
+    Check(check::Args),
+    /// Evaluate Eq. (3) at one state: accelerations, multipliers and joint reactions (JSON).
+    Eval(eval::Args),
+    /// Simulate one of a scene's runs; write trajectory.csv and summary.json.
+    Run(run::Args),
+    /// Report on a run's output directory: RMS table (Table 1), extremes, verdict, plots, report.md.
+    Report(report::Args),
+    /// The controller's stability study: reference × servo × sampling period, and measurement noise.
+    Study(study::Args),
+    /// Time the generated kernels of a compiled scene against the reference assembler.
+    Bench(bench::Args),
+    /// Work–precision data: error against median wall time per integrator, tolerance and model.
+    Precision(precision::Args),
+    /// Stiff and extreme scenes with every integrator, inside step and wall-time budgets.
+    Stress(stress::Args),
+    /// Cost against size: stacked hexapods of 1, 2, 4, 8 stages, generated and reference.
+    Scaling(scaling::Args),
+}
+
+/// Why a command failed; printed as one message, exit code 1.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The scene file is invalid (every error, with file:line:column where known).
+    #[error("{0}")]
+    Spec(#[from] SpecErrors),
+    /// The model could not evaluate.
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    /// The scene has no run of that name.
+    #[error(transparent)]
+    UnknownRun(#[from] model_spec::UnknownRun),
+    /// The generated kernels asked for cannot be used.
+    #[error(transparent)]
+    Generated(#[from] GeneratedUnavailable),
+    /// A run could not be set up.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// A report could not be made.
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    /// An evidence command failed.
+    #[error(transparent)]
+    Evidence(#[from] EvidenceError),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// JSON could not be written.
+    #[error("writing JSON: {0}")]
+    JsonOutput(serde_json::Error),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+    /// A JSON input did not parse.
+    #[error("{path}: {source}")]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong, with line and column.
+        source: serde_json::Error,
+    },
+    /// An input did not fit the scene (wrong length, …).
+    #[error("{0}")]
+    Input(String),
+}
+
+/// The parser of `--model`: `generated` or `reference`, as [`ModelKind`].
+pub(crate) fn model_arg() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name))
+        .try_map(|name| name.parse::<ModelKind>())
+}
+
+/// The model `asked` names from `models`, or the fastest without `--model`: the generated kernels
+/// when they are compiled in and current, else the reference with a note on standard error saying
+/// why and how to compile them in. Asking for generated kernels that cannot be used is an error.
+pub(crate) fn choose_model(
+    models: &SceneModels,
+    asked: Option<ModelKind>,
+) -> Result<(&dyn Model, ModelKind), CliError> {
+    let chosen = models.choose(asked)?;
+    if asked.is_none() {
+        note_reference(models, "using the reference model");
+    }
+    Ok(chosen)
+}
+
+/// Prints the note of `models` on standard error, ending with `consequence`, when their
+/// generated kernels cannot be used.
+pub(crate) fn note_reference(models: &SceneModels, consequence: &str) {
+    if let Some(why) = models.note() {
+        eprintln!("note: {why}; {consequence}");
+    }
+}
+
+/// Loads a scene given by file path or by its name in `model-spec/scenes/`.
+pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
+    let path = model_spec::find_scene(name_or_path)?;
+    Ok(Scene::load(&path)?)
+}
+
+/// Prints a value as pretty JSON on standard output.
+pub(crate) fn print_json(value: &impl serde::Serialize) -> Result<(), CliError> {
+    let text = serde_json::to_string_pretty(value).map_err(CliError::JsonOutput)?;
+    print_text(&(text + "\n"))
+}
+
+/// Writes `text` to standard output. A reader that went away (`stewart … | head`) is not an
+/// error: what it did not read is simply not wanted.
+pub(crate) fn print_text(text: &str) -> Result<(), CliError> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(CliError::Io {
+            path: PathBuf::from("<stdout>"),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Runs the tool with the process arguments; the binary's whole `main`.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Check(args) => check::run(&args),
+        Command::Eval(args) => eval::run(&args),
+        Command::Run(args) => run::run(&args),
+        Command::Report(args) => report::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::Study(args) => study::run(&args),
+        Command::Precision(args) => precision::run(&args),
+        Command::Stress(args) => stress::run(&args),
+        Command::Scaling(args) => scaling::run(&args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err}");
+            ExitCode::FAILURE
+        }
+    }
+}

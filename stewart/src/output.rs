@@ -1,0 +1,195 @@
+//! What a run writes: `trajectory.csv` (one row per output sample, flushed as it goes) and
+//! `summary.json` (settings, diagnostics, outcome and crate version), in one output directory.
+//! The outcome is typed ([`Outcome`]): `{"status": "running"}` while the run goes,
+//! `{"status": "completed"}`, or `{"status": "failed", "t": …, "failure": {"kind": …}, "message": …}`.
+//!
+//! CSV columns: `t` (s); per body `NAME.x NAME.y NAME.z` (centre of mass, m) and
+//! `NAME.rx NAME.ry NAME.rz` (rotation vector of `A(t)`, rad, from the Euler parameters); for a scene
+//! with a hexapod per leg `legI.length` (m), `legI.rate` (m/s), `legI.force` (N, positive lengthens);
+//! for a run with wind `wind.x wind.y wind.z` (N, world); then `phi_max` (max-norm of Φ) and
+//! `energy` (J).
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use model_spec::{Hexapod, Scene};
+use serde::{Deserialize, Serialize};
+
+use runtime::control::wind::Wind;
+use runtime::sim::{
+    Diagnostics, FailureKind, Observer, Sample, SimulationFailure, SimulationSettings,
+};
+use runtime::state::{body_parameters, body_position, leg_length_and_rate, rotation_vector};
+
+/// Writes the trajectory CSV (an [`Observer`]).
+pub struct TrajectoryCsv<W: Write> {
+    out: W,
+    bodies: usize,
+    hexapod: Option<Hexapod>,
+    wind: Option<Wind>,
+    line: String,
+}
+
+impl TrajectoryCsv<BufWriter<File>> {
+    /// Creates `path` and writes the header for `scene`.
+    pub fn create(path: &Path, scene: &Scene) -> std::io::Result<Self> {
+        TrajectoryCsv::new(BufWriter::new(File::create(path)?), scene)
+    }
+
+    /// Creates `path` and writes the header for `scene` with the columns `wind.x wind.y wind.z`
+    /// (N) of `wind` before `phi_max`.
+    pub fn create_with_wind(
+        path: &Path,
+        scene: &Scene,
+        wind: Option<Wind>,
+    ) -> std::io::Result<Self> {
+        TrajectoryCsv::with_wind(BufWriter::new(File::create(path)?), scene, wind)
+    }
+}
+
+impl<W: Write> TrajectoryCsv<W> {
+    /// Writes the header for `scene` to `out`.
+    pub fn new(out: W, scene: &Scene) -> std::io::Result<Self> {
+        TrajectoryCsv::with_wind(out, scene, None)
+    }
+
+    /// Writes the header for `scene` to `out`, with the wind columns when `wind` is given.
+    pub fn with_wind(mut out: W, scene: &Scene, wind: Option<Wind>) -> std::io::Result<Self> {
+        let mut header = vec!["t".to_string()];
+        for b in &scene.bodies {
+            for c in ["x", "y", "z", "rx", "ry", "rz"] {
+                header.push(format!("{}.{c}", b.name));
+            }
+        }
+        if let Some(h) = &scene.hexapod {
+            for &a in &h.actuators {
+                let name = &scene.actuators[a].name;
+                for c in ["length", "rate", "force"] {
+                    header.push(format!("{name}.{c}"));
+                }
+            }
+        }
+        if wind.is_some() {
+            header.extend(["wind.x", "wind.y", "wind.z"].map(String::from));
+        }
+        header.push("phi_max".to_string());
+        header.push("energy".to_string());
+        writeln!(out, "{}", header.join(","))?;
+        out.flush()?;
+        Ok(TrajectoryCsv {
+            out,
+            bodies: scene.bodies.len(),
+            hexapod: scene.hexapod.clone(),
+            wind,
+            line: String::new(),
+        })
+    }
+
+    /// The writer (e.g. to read back what an in-memory CSV holds).
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+impl<W: Write> Observer for TrajectoryCsv<W> {
+    fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+        use std::fmt::Write as _;
+        let line = &mut self.line;
+        line.clear();
+        let mut push = |v: f64| {
+            // `{:?}` is the shortest round-trip form, with an exponent for large and small values
+            let _ = write!(line, ",{v:?}");
+        };
+        for k in 0..self.bodies {
+            let r = body_position(s.q, k);
+            let rv = rotation_vector(&body_parameters(s.q, k));
+            r.iter().chain(rv.iter()).for_each(|&v| push(v));
+        }
+        if let Some(h) = &self.hexapod {
+            for (i, &a) in h.actuators.iter().enumerate() {
+                let (l, rate) = leg_length_and_rate(h, i, s.q, s.qd);
+                push(l);
+                push(rate);
+                push(s.u[a]);
+            }
+        }
+        if let Some(wind) = &self.wind {
+            wind.force(s.t).into_iter().for_each(&mut push);
+        }
+        push(s.constraint_residual);
+        push(s.energy);
+        writeln!(self.out, "{:?}{}", s.t, self.line)?;
+        self.out.flush()
+    }
+}
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary<'a> {
+    /// Scene name.
+    pub scene: &'a str,
+    /// Run name.
+    pub run: &'a str,
+    /// Which model evaluated Eq. (3) (`generated` or `reference`).
+    pub model: &'a str,
+    /// Version of the `runtime` crate.
+    pub crate_version: &'static str,
+    /// The settings of the run.
+    pub settings: &'a SimulationSettings,
+    /// How the run ended (or that it is running).
+    pub outcome: Outcome,
+    /// Diagnostics (up to the failure, if any).
+    pub diagnostics: &'a Diagnostics,
+}
+
+/// How a run ended, as `summary.json` records it under `outcome` (tag `status`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Outcome {
+    /// The run has started and not ended (what `stewart run` writes first, so that an interrupted
+    /// run still says what it was).
+    Running,
+    /// The run reached its end time.
+    Completed,
+    /// The run stopped early.
+    Failed {
+        /// Time of the last good state, s.
+        t: f64,
+        /// Why, as data.
+        failure: FailureKind,
+        /// Why, in words (the error's message).
+        message: String,
+    },
+}
+
+impl Outcome {
+    /// The outcome of a failed run.
+    pub fn failed(failure: &SimulationFailure) -> Self {
+        Outcome::Failed {
+            t: failure.last_good.state.t,
+            failure: failure.error.kind(),
+            message: failure.to_string(),
+        }
+    }
+
+    /// One phrase for a report: `ok`, `running`, or the failure's message.
+    pub fn describe(&self) -> &str {
+        match self {
+            Outcome::Running => "running",
+            Outcome::Completed => "ok",
+            Outcome::Failed { message, .. } => message,
+        }
+    }
+}
+
+/// Writes `summary` as pretty JSON to `path`.
+pub fn write_summary(path: &Path, summary: &Summary<'_>) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
+    std::fs::write(path, text + "\n")
+}
+
+/// The files of an output directory.
+pub fn output_files(dir: &Path) -> (PathBuf, PathBuf) {
+    (dir.join("trajectory.csv"), dir.join("summary.json"))
+}
