@@ -61,12 +61,14 @@
 //! initial_velocity = [{ body = "bob", linear = [0, 1, 0], angular = [1, 0, 0] }]  # world, m/s, rad/s
 //! # wind = true                  # the [wind] section's force during the run (default false)
 //! # wind_scale = 1.0             # factor on the whole wind force; seed = 7 overrides [wind]'s seed
+//! # wind_fluctuation = false     # the wind's mean only (default true: mean and fluctuation)
 //! # controller = true            # the [controller] drives the actuators (then no `actuators`)
 //! # period = 0.02                # overrides of [controller]: period, reference, servo,
 //! #                              # feedforward, measurement_noise, lag, kp, kv
 //! # step = [0.5, 0, 0]           # controller runs: step of the platform's ideal position, m
 //! # scene = "fast-cabin-locked"  # simulate on this scene variant (wind, controller from here)
 //! # default = true               # run it when `stewart run SCENE` names no run
+//! # bench = true                 # time it in `stewart bench SCENE --runs` when no run is named
 //! ```
 //!
 //! A `[hexapod]` section expands a whole Gough–Stewart platform with UCS legs between two bodies
@@ -321,6 +323,8 @@ pub struct RawRun {
     pub wind: bool,
     /// Factor on the whole wind force (default 1).
     pub wind_scale: Option<Spanned<f64>>,
+    /// `false`: the wind's mean only, without its fluctuation (default true).
+    pub wind_fluctuation: Option<Spanned<bool>>,
     /// Seed of the wind's phases, instead of the `[wind]` section's.
     pub seed: Option<Spanned<u64>>,
     /// Switch the scene's `[controller]` on (default false).
@@ -349,6 +353,9 @@ pub struct RawRun {
     /// Run it when `stewart run SCENE` names no run (default false).
     #[serde(default)]
     pub default: bool,
+    /// Time it in `stewart bench SCENE --runs` when no run is named (default false).
+    #[serde(default)]
+    pub bench: bool,
 }
 
 /// `{ body = .., linear = [..], angular = [..] }`.

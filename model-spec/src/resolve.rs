@@ -281,6 +281,9 @@ impl Resolver<'_, '_> {
                     if let Some(seed) = &run.seed {
                         w.seed = *seed.get_ref();
                     }
+                    if run.wind_fluctuation.as_ref().is_some_and(|f| !*f.get_ref()) {
+                        w.std = Vector3::zeros();
+                    }
                     wind = Some(w);
                 }
                 None => self.c.error(format!(
@@ -291,6 +294,10 @@ impl Resolver<'_, '_> {
             for (key, span) in [
                 ("wind_scale", run.wind_scale.as_ref().map(Spanned::span)),
                 ("seed", run.seed.as_ref().map(Spanned::span)),
+                (
+                    "wind_fluctuation",
+                    run.wind_fluctuation.as_ref().map(Spanned::span),
+                ),
             ] {
                 if let Some(span) = span {
                     self.c.at(span, format!("{what}: {key} needs wind = true"));
@@ -369,6 +376,7 @@ impl Resolver<'_, '_> {
             step,
             scene: run.scene.clone(),
             default: run.default,
+            bench: run.bench,
         }
     }
 

@@ -70,6 +70,17 @@ impl Scene {
         }
     }
 
+    /// The runs `stewart bench --runs` times when none is named: those marked `bench = true`, else
+    /// the default runs.
+    pub fn bench_runs(&self) -> Vec<&Run> {
+        let marked: Vec<_> = self.settings.runs.iter().filter(|r| r.bench).collect();
+        if marked.is_empty() {
+            self.default_runs()
+        } else {
+            marked
+        }
+    }
+
     /// Number of generalized coordinates (7 per moving body).
     pub fn coordinates(&self) -> usize {
         7 * self.bodies.len()

@@ -36,7 +36,8 @@ pub struct Run {
     /// Extra constant loads during this run, beside the scene's.
     pub loads: Vec<Load>,
     /// The wind during the run (`wind = true`): the scene's `[wind]` with the run's `seed` if it
-    /// gives one; `None`: no wind.
+    /// gives one, and with no fluctuation (`std` zero) for `wind_fluctuation = false`; `None`: no
+    /// wind.
     pub wind: Option<WindSpec>,
     /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
     pub wind_scale: f64,
@@ -54,6 +55,9 @@ pub struct Run {
     pub scene: Option<String>,
     /// Whether `stewart run SCENE` runs it when no run is named (`default = true`; default false).
     pub default: bool,
+    /// Whether `stewart bench SCENE --runs` times it when no run is named (`bench = true`; default
+    /// false).
+    pub bench: bool,
 }
 
 /// Actuator forces of a run without a controller.

@@ -61,7 +61,8 @@ fn fast_cabin_counts() {
             "storm",
             "long",
             "held",
-            "free"
+            "free",
+            "held-wind"
         ]
     );
     let run = |name: &str| {
@@ -102,6 +103,13 @@ fn fast_cabin_counts() {
         .map(|r| r.name.as_str())
         .collect();
     assert_eq!(defaults, ["wind", "wind-fast"]);
+    // held-wind: the wind's mean only, its fluctuation left out
+    let held_wind = run("held-wind").wind.as_ref().expect("wind on");
+    assert_eq!(held_wind.mean, Vector3::new(15_000.0, 15_000.0, 15_000.0));
+    assert_eq!(held_wind.std, Vector3::zeros());
+    assert_eq!(run("wind").wind.as_ref().map(|w| w.std.x), Some(1_000.0));
+    let bench: Vec<&str> = scene.bench_runs().iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(bench, ["wind-fast", "held-wind"]);
 }
 
 #[test]
