@@ -72,8 +72,17 @@ struct Harmonics {
 
 impl Harmonics {
     /// Draws the frequencies and phases from `rng` and scales the amplitudes to `std` (see the
-    /// module documentation for the rule).
+    /// module documentation for the rule); no harmonics at all for `std = 0` (a wind's mean only,
+    /// which then costs nothing to evaluate or tabulate).
     fn synthesise(rng: &mut Rng, std: f64, u10: f64, band: [f64; 2], count: usize) -> Self {
+        if std == 0.0 {
+            return Harmonics {
+                amplitude: Vec::new(),
+                omega: Vec::new(),
+                phase: Vec::new(),
+                density_scale: 0.0,
+            };
+        }
         let ratio = (band[1] / band[0]).powf(1.0 / count as f64);
         let mut omega = Vec::with_capacity(count);
         let mut phase = Vec::with_capacity(count);
