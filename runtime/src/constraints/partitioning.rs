@@ -10,7 +10,7 @@ use super::{
     VELOCITY_TOLERANCE,
 };
 use crate::integrate::StepError;
-use crate::linalg::{DenseLu, SingularMatrix};
+use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
 use crate::Model;
 
 /// Re-partition when Φ_u's pivot ratio falls below this fraction of its value at partition time.
@@ -34,7 +34,11 @@ pub struct Partitioning {
     jac_values: Vec<f64>,
     jac: Vec<f64>,
     rows: Vec<f64>,
-    dep_lu: DenseLu,
+    /// The factorization of Φ_u, its order and fill analysed when the partition is chosen (and again
+    /// if a refactorization finds the order no longer fits).
+    dep_lu: Option<SparseLu>,
+    /// `(entry of Φ_q's pattern, slot in dep_lu)` for the entries in dependent columns.
+    dep_entries: Vec<(usize, usize)>,
     dep_lu_valid: bool,
     newton_iterations: usize,
 }
@@ -56,7 +60,8 @@ impl Partitioning {
             jac_values: vec![0.0; model.jacobian_pattern().len()],
             jac: vec![0.0; m * n],
             rows: vec![0.0; m],
-            dep_lu: DenseLu::new(m),
+            dep_lu: None,
+            dep_entries: Vec::new(),
             dep_lu_valid: false,
             newton_iterations: 0,
         };
@@ -104,11 +109,13 @@ impl Partitioning {
 
     /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u).
     pub fn needs_repartition(&self) -> bool {
-        if !self.dep_lu_valid {
-            return false;
+        match &self.dep_lu {
+            Some(lu) if self.dep_lu_valid => {
+                let (lo, hi) = lu.pivot_range();
+                lo / hi < REPARTITION_RATIO * self.reference_ratio
+            }
+            _ => false,
         }
-        let (lo, hi) = self.dep_lu.pivot_range();
-        lo / hi < REPARTITION_RATIO * self.reference_ratio
     }
 
     /// Chooses the dependent coordinates as the pivot columns of a full-pivoting LU of Φ_q(q).
@@ -162,25 +169,48 @@ impl Partitioning {
         self.independent = independent;
         self.reference_ratio = 1.0;
         self.q.copy_from_slice(q);
+        self.dep_lu = None;
         self.factor_dependent(model, t)?;
-        let (lo, hi) = self.dep_lu.pivot_range();
-        self.reference_ratio = lo / hi;
+        if let Some(lu) = &self.dep_lu {
+            let (lo, hi) = lu.pivot_range();
+            self.reference_ratio = lo / hi;
+        }
         Ok(())
     }
 
-    /// Factors Φ_u at `self.q`.
+    /// Factors Φ_u at `self.q` with the analysed order, analysing it first (threshold pivoting at
+    /// these values) when there is none or it no longer fits.
     fn factor_dependent<M: Model + ?Sized>(&mut self, model: &M, t: f64) -> Result<(), StepError> {
-        dense_jacobian(model, &self.q, t, &mut self.jac_values, &mut self.jac);
-        let m = self.m;
-        let mat = self.dep_lu.matrix_mut();
-        for r in 0..m {
+        model.jacobian_values(&self.q, t, &mut self.jac_values);
+        self.dep_lu_valid = false;
+        let refactored = match &mut self.dep_lu {
+            Some(lu) => load_and_factor(lu, &self.dep_entries, &self.jac_values).is_ok(),
+            None => false,
+        };
+        if !refactored {
+            let singular = |SingularMatrix { column }| StepError::SingularJacobian { t, column };
+            let mut column_of = vec![None; self.n];
             for (j, &c) in self.dependent.iter().enumerate() {
-                mat[r * m + j] = self.jac[r * self.n + c];
+                column_of[c] = Some(j);
             }
+            let (mut entries, mut pattern, mut values) = (Vec::new(), Vec::new(), Vec::new());
+            for (k, &(r, c)) in model.jacobian_pattern().iter().enumerate() {
+                if let Some(j) = column_of[c] {
+                    entries.push(k);
+                    pattern.push((r, j));
+                    values.push(self.jac_values[k]);
+                }
+            }
+            let mut lu = SparseLu::analyse(self.m, &pattern, &values, Pivoting::Threshold)
+                .map_err(singular)?;
+            self.dep_entries = entries
+                .iter()
+                .zip(&pattern)
+                .map(|(&k, &(r, j))| (k, lu.slot(r, j).expect("the pattern was analysed")))
+                .collect();
+            load_and_factor(&mut lu, &self.dep_entries, &self.jac_values).map_err(singular)?;
+            self.dep_lu = Some(lu);
         }
-        self.dep_lu
-            .factor()
-            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })?;
         self.dep_lu_valid = true;
         Ok(())
     }
@@ -223,7 +253,9 @@ impl Partitioning {
                 refreshed = true;
             }
             previous = residual;
-            self.dep_lu.solve(&mut self.phi);
+            if let Some(lu) = &mut self.dep_lu {
+                lu.solve(&mut self.phi);
+            }
             for (j, &c) in self.dependent.iter().enumerate() {
                 self.q[c] -= self.phi[j];
             }
@@ -255,11 +287,27 @@ impl Partitioning {
                 refreshed = true;
             }
             previous = residual;
-            self.dep_lu.solve(&mut self.rows);
+            if let Some(lu) = &mut self.dep_lu {
+                lu.solve(&mut self.rows);
+            }
             for (j, &c) in self.dependent.iter().enumerate() {
                 self.qd[c] -= self.rows[j];
             }
         }
         Ok(())
     }
+}
+
+/// Loads Φ_u's `entries` (`(entry of Φ_q, slot)`) from Φ_q's `values` into `lu` and factors it.
+fn load_and_factor(
+    lu: &mut SparseLu,
+    entries: &[(usize, usize)],
+    values: &[f64],
+) -> Result<(), SingularMatrix> {
+    let a = lu.values_mut();
+    a.fill(0.0);
+    for &(k, slot) in entries {
+        a[slot] += values[k];
+    }
+    lu.factor()
 }

@@ -5,25 +5,31 @@ use super::{
     jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, VELOCITY_TOLERANCE,
 };
 use crate::integrate::StepError;
-use crate::linalg::{DenseLu, SingularMatrix};
+use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
 use crate::Model;
 
 /// Gauss–Newton projection onto the constraint manifold: positions by minimum-norm corrections
 /// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
 /// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`, refined until
 /// `‖Φ_q q̇‖∞ ≤` [`VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)`. The `m × m` normal matrix is formed from the
-/// sparse entries of Φ_q; its dense LU (`m³/3` flops) is kept from one projection to the next and
-/// refreshed only when an iteration contracts by less than 10 (the corrections stay on the manifold;
-/// with a slightly old matrix they are minimum-norm only to first order).
+/// sparse entries of Φ_q and factored by a [`SparseLu`] whose minimum-degree order and fill are
+/// analysed at the first factorization and kept for the whole run (the pattern is the mechanism's);
+/// the factorization is kept from one projection to the next and refreshed only when an iteration
+/// contracts by less than 10 (the corrections stay on the manifold; with a slightly old matrix they
+/// are minimum-norm only to first order).
 #[derive(Clone, Debug)]
 pub struct Projector {
     phi: Vec<f64>,
     jac_values: Vec<f64>,
-    /// `(index into Φ_q Φ_qᵀ, entry k, entry l)` for every pair of Φ_q entries in one column.
+    /// The structurally non-zero entries `(r, s)` of `Φ_q Φ_qᵀ`.
+    normal_pattern: Vec<(usize, usize)>,
+    /// `(index into normal_pattern, entry k, entry l)` for every pair of Φ_q entries in one
+    /// column; after the analysis, the first index is the slot in `normal_lu`.
     products: Vec<(usize, usize, usize)>,
     rows: Vec<f64>,
     correction: Vec<f64>,
-    normal_lu: DenseLu,
+    /// The factorization of `Φ_q Φ_qᵀ`, once analysed.
+    normal_lu: Option<SparseLu>,
     /// Whether `normal_lu` holds a factorization (of a nearby state: the iterations refresh it when
     /// they contract slowly).
     factored: bool,
@@ -41,21 +47,28 @@ impl Projector {
         for (k, &(r, c)) in pattern.iter().enumerate() {
             by_column[c].push((r, k));
         }
+        let mut index_of = std::collections::HashMap::new();
+        let mut normal_pattern = Vec::new();
         let mut products = Vec::new();
         for entries in &by_column {
             for &(r, k) in entries {
                 for &(s, l) in entries {
-                    products.push((r * m + s, k, l));
+                    let index = *index_of.entry((r, s)).or_insert_with(|| {
+                        normal_pattern.push((r, s));
+                        normal_pattern.len() - 1
+                    });
+                    products.push((index, k, l));
                 }
             }
         }
         Projector {
             phi: vec![0.0; m],
             jac_values: vec![0.0; pattern.len()],
+            normal_pattern,
             products,
             rows: vec![0.0; m],
             correction: vec![0.0; n],
-            normal_lu: DenseLu::new(m),
+            normal_lu: None,
             factored: false,
             newton_iterations: 0,
         }
@@ -96,7 +109,9 @@ impl Projector {
                 self.factor_normal(t)?;
             }
             previous = residual;
-            self.normal_lu.solve(&mut self.phi);
+            if let Some(lu) = &mut self.normal_lu {
+                lu.solve(&mut self.phi);
+            }
             self.correction.fill(0.0);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
                 self.correction[c] += v * self.phi[r];
@@ -133,7 +148,9 @@ impl Projector {
                 self.factor_normal(t)?;
             }
             previous = residual;
-            self.normal_lu.solve(&mut self.rows);
+            if let Some(lu) = &mut self.normal_lu {
+                lu.solve(&mut self.rows);
+            }
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
                 qd[c] -= v * self.rows[r];
             }
@@ -141,17 +158,35 @@ impl Projector {
         Ok(())
     }
 
-    /// Factors `Φ_q Φ_qᵀ`, formed from the sparse entries in `jac_values`.
+    /// Factors `Φ_q Φ_qᵀ`, formed from the sparse entries in `jac_values`; the first time, analyses
+    /// its pattern (minimum-degree order on the diagonal, fill) at these values.
     fn factor_normal(&mut self, t: f64) -> Result<(), StepError> {
-        let a = self.normal_lu.matrix_mut();
-        a.fill(0.0);
-        for &(index, k, l) in &self.products {
-            a[index] += self.jac_values[k] * self.jac_values[l];
-        }
+        let singular = |SingularMatrix { column }| StepError::SingularJacobian { t, column };
         self.factored = false;
-        self.normal_lu
-            .factor()
-            .map_err(|SingularMatrix { column }| StepError::SingularJacobian { t, column })?;
+        let jv = &self.jac_values;
+        let lu = match &mut self.normal_lu {
+            Some(lu) => lu,
+            None => {
+                let mut values = vec![0.0; self.normal_pattern.len()];
+                for &(index, k, l) in &self.products {
+                    values[index] += jv[k] * jv[l];
+                }
+                let m = self.phi.len();
+                let lu = SparseLu::analyse(m, &self.normal_pattern, &values, Pivoting::Diagonal)
+                    .map_err(singular)?;
+                for product in &mut self.products {
+                    let (r, s) = self.normal_pattern[product.0];
+                    product.0 = lu.slot(r, s).expect("the pattern was analysed");
+                }
+                self.normal_lu.insert(lu)
+            }
+        };
+        let a = lu.values_mut();
+        a.fill(0.0);
+        for &(slot, k, l) in &self.products {
+            a[slot] += jv[k] * jv[l];
+        }
+        lu.factor().map_err(singular)?;
         self.factored = true;
         Ok(())
     }

@@ -1,6 +1,12 @@
-//! Small dense linear algebra on preallocated row-major buffers, so that a step allocates nothing:
-//! LU with partial pivoting (the implicit method's iteration matrices, the projections' normal
-//! equations). nalgebra's decompositions take their matrix by value and allocate; these do not.
+//! Linear algebra on preallocated buffers, so that a step allocates nothing: [`DenseLu`], LU with
+//! partial pivoting on row-major buffers (the implicit method's iteration matrices, Baumgarte's
+//! KKT system), and [`SparseLu`], LU of a sparse matrix whose pivot order and fill are fixed when it
+//! is analysed (the constraint handling's normal matrix and Φ_u, refactored at every new state).
+//! nalgebra's decompositions take their matrix by value and allocate; these do not.
+
+mod sparse;
+
+pub use sparse::{Pivoting, SparseLu};
 
 /// A square LU factorization with partial (row) pivoting, `P A = L U`, stored in place.
 #[derive(Clone, Debug)]
