@@ -1,5 +1,5 @@
-//! `stewart precision` and `stewart stress` as a user runs them: files written, JSON keys, a
-//! located error for an unknown run.
+//! `stewart precision`, `stewart stress` and `stewart bench --runs` as a user runs them: files
+//! written, JSON keys, a located error for an unknown run.
 
 mod common;
 use common::{json_of, out_dir, stewart};
@@ -96,4 +96,66 @@ fn stress_reports_every_case_it_runs_with_each_integrator() {
     assert!(by_method("rk4")["failure"].is_string());
     assert_eq!(by_method("rk4")["finite_output"], true);
     assert_eq!(by_method("radau5")["completed"], true);
+}
+
+#[test]
+fn bench_runs_times_every_integrator_and_handling_and_writes_its_files() {
+    let dir = out_dir("bench-runs-cli");
+    let dir_arg = dir.to_str().expect("utf-8");
+    let report = json_of(&stewart(&[
+        "bench",
+        "fast-cabin",
+        "--runs",
+        "--run",
+        "held-wind",
+        "--t-end",
+        "0.3",
+        "--max-step",
+        "0.05",
+        "--repeats",
+        "1",
+        "--out",
+        dir_arg,
+        "--json",
+    ]));
+    assert_eq!(report["model"], "generated");
+    assert_eq!(report["options"]["max_step"], 0.05);
+    let load = report["load_average"]
+        .as_array()
+        .expect("Linux has /proc/loadavg");
+    assert_eq!(load.len(), 3);
+    let timings = report["timings"].as_array().expect("array");
+    let settings: Vec<(String, String)> = timings
+        .iter()
+        .map(|t| (t["method"].to_string(), t["handling"].to_string()))
+        .collect();
+    assert_eq!(settings.len(), 6, "{settings:?}");
+    for t in timings {
+        assert_eq!(t["run"], "held-wind");
+        assert!(t["failure"].is_null(), "{t}");
+        assert!((t["t_end"].as_f64().expect("number") - 0.3).abs() < 1e-12);
+        // steps of at most 0.05 s
+        assert!(t["steps"].as_u64().expect("number") >= 6, "{t}");
+        assert!(t["evaluations"].as_u64().expect("number") >= t["steps"].as_u64().expect("n"));
+        for key in [
+            "simulate_ms",
+            "output_ms",
+            "us_per_evaluation",
+            "over_kernel",
+        ] {
+            assert!(t[key].as_f64().expect("number") > 0.0, "{key}: {t}");
+        }
+        let errors = t["position_error_m"].as_array().expect("array");
+        let bodies: Vec<&str> = errors
+            .iter()
+            .map(|e| e[0].as_str().expect("name"))
+            .collect();
+        assert_eq!(bodies, ["base", "platform"]);
+        for e in errors {
+            assert!(e[1].as_f64().expect("number") < 1e-4, "{t}");
+        }
+    }
+    let markdown = std::fs::read_to_string(dir.join("bench-runs.md")).expect("written");
+    assert!(markdown.contains("load average") && markdown.contains("| held-wind | rk4 |"));
+    assert!(dir.join("bench-runs.json").exists());
 }

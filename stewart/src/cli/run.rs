@@ -50,6 +50,9 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
+    /// Largest step of the integrators, s (default: the simulation settings').
+    #[arg(long)]
+    max_step: Option<f64>,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
     /// reference).
     #[arg(long, value_parser = model_arg())]
@@ -168,6 +171,9 @@ fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
     if let Some(tol) = args.tol {
         settings.step.rtol = tol;
         settings.step.atol = tol;
+    }
+    if let Some(h) = args.max_step {
+        settings.step.max_step = h;
     }
     if let Some(h) = args.step {
         settings.step.fixed_step = Some(h);

@@ -6,7 +6,10 @@
 //! kernels ([`SceneModels::note`]) has its reference model timed alone.
 //!
 //! Times are medians of several batches, each long enough to make the clock's resolution
-//! negligible; they vary with the machine's load, so they are a report, never a test.
+//! negligible; they vary with the machine's load, so they are a report, never a test. Whole runs
+//! are timed in [`runs`].
+
+pub mod runs;
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -42,6 +45,8 @@ pub struct KernelTiming {
 pub struct BenchReport {
     /// Scene name.
     pub scene: String,
+    /// The load average (1, 5, 15 min) before the measurements, when the system tells it.
+    pub load_average: Option<[f64; 3]>,
     /// Measured scalar floating-point rate, flops per ns (see [`flop_rate`]).
     pub flop_rate: f64,
     /// Per kernel, in the order of the `Model` trait, then `accelerations`.
@@ -175,12 +180,36 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
         (
             "accelerations",
             time_per_call(budget, || {
-                model.applied_forces(black_box(q), qd, t, u, &mut forces);
-                // a singular state only changes what is timed, never the report's validity
-                black_box(model.accelerations(q, qd, t, &forces, &mut qdd, &mut lambda)).ok();
+                full_evaluation(model, state, &mut forces, &mut qdd, &mut lambda)
             }),
         ),
     ]
+}
+
+/// One evaluation `state → q̈, λ`: the applied forces, then the solve of Eq. (3).
+fn full_evaluation(
+    model: &dyn Model,
+    state: &BenchState,
+    forces: &mut [f64],
+    qdd: &mut [f64],
+    lambda: &mut [f64],
+) {
+    let (q, qd, u) = (black_box(&state.q[..]), &state.qd[..], &state.u[..]);
+    model.applied_forces(q, qd, 0.0, u, forces);
+    // a singular state only changes what is timed, never the report's validity
+    black_box(model.accelerations(q, qd, 0.0, forces, qdd, lambda)).ok();
+}
+
+/// The time of one full evaluation (applied forces and accelerations) of `model` at the
+/// coordinates `q` (the state of [`compare`]), ns per call, measured for about `budget`.
+pub fn evaluation_ns(model: &dyn Model, q: &[f64], budget: Duration) -> f64 {
+    let state = BenchState::new(model, q);
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let (mut forces, mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; n], vec![0.0; m]);
+    time_per_call(budget, || {
+        full_evaluation(model, &state, &mut forces, &mut qdd, &mut lambda)
+    })
 }
 
 /// Times a scene's generated kernels against its reference model at the coordinates `q`, in
@@ -188,6 +217,7 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
 /// generated kernels cannot be used. The full evaluation's count is that of `applied_forces` plus
 /// `accelerations`.
 pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport {
+    let load_average = runs::load_average();
     let reference = models.reference();
     let generated = models.generated().ok();
     let state = BenchState::new(reference, q);
@@ -235,6 +265,7 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
         .collect();
     BenchReport {
         scene: reference.layout().scene.clone(),
+        load_average,
         flop_rate,
         kernels,
     }
@@ -244,8 +275,10 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{}: scalar rate {:.2} flops/ns (mul-add chains)",
-            self.scene, self.flop_rate
+            "{}: scalar rate {:.2} flops/ns (mul-add chains); {}",
+            self.scene,
+            self.flop_rate,
+            runs::describe_load(self.load_average)
         )?;
         writeln!(
             f,
