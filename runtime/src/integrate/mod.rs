@@ -46,6 +46,46 @@ pub trait OdeSystem {
     fn project(&mut self, _t: f64, _y: &mut [f64]) -> Result<bool, StepError> {
         Ok(false)
     }
+
+    /// Writes `∂f/∂y` at `(t, y)` into `jac` (row-major `dim × dim`), given `f0 = f(t, y)`, with
+    /// `work` (`2 dim`) as scratch; returns the evaluations of `f` it made. The default is
+    /// [`forward_differences`] (`dim` evaluations); a system that knows its derivatives (a scene's
+    /// generated ones) overrides it. The implicit method's Newton matrix is built from it.
+    fn jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        f0: &[f64],
+        jac: &mut [f64],
+        work: &mut [f64],
+    ) -> Result<usize, StepError> {
+        forward_differences(self, t, y, f0, jac, work)
+    }
+}
+
+/// The forward-difference Jacobian of `sys` at `(t, y)` (see [`OdeSystem::jacobian`]), column by
+/// column with steps `√(ε max(10⁻⁵, |y_j|))`; returns the `dim` evaluations it made.
+pub fn forward_differences<S: OdeSystem + ?Sized>(
+    sys: &mut S,
+    t: f64,
+    y: &[f64],
+    f0: &[f64],
+    jac: &mut [f64],
+    work: &mut [f64],
+) -> Result<usize, StepError> {
+    let n = y.len();
+    let (shifted, f) = work.split_at_mut(n);
+    shifted.copy_from_slice(y);
+    for j in 0..n {
+        let delta = (f64::EPSILON * 1e-5f64.max(y[j].abs())).sqrt();
+        shifted[j] = y[j] + delta;
+        sys.rhs(t, shifted, &mut f[..n])?;
+        shifted[j] = y[j];
+        for i in 0..n {
+            jac[i * n + j] = (f[i] - f0[i]) / delta;
+        }
+    }
+    Ok(n)
 }
 
 /// Why a step could not be completed.

@@ -2,11 +2,13 @@
 //! RADAU5), for stiff problems.
 //!
 //! Stage increments `Z = (z_1, z_2, z_3)`, `z_i = Y_i − y_0`, solve `Z = h (A ⊗ I) F(Z)` by a
-//! simplified Newton iteration with the matrix `I − h (A ⊗ J)`, `J ≈ ∂f/∂y` by forward differences
-//! (`dim` evaluations of `f`, reused while the iteration converges fast). Unlike RADAU5 the `3 dim`
-//! system is factored as it is (no transformation to one real and one complex `dim` system): a
-//! factorization costs `(3 dim)³/3` flops, fine for the partitioned mechanism (`dim = 2 × DOF`) and
-//! acceptable for the full one. The error estimate is Hairer's
+//! simplified Newton iteration with the matrix `h⁻¹ A⁻¹ ⊗ I − I ⊗ J`, `J ≈ ∂f/∂y` from
+//! [`OdeSystem::jacobian`] (forward differences unless the system knows better), kept while the
+//! iteration contracts by at least [`JACOBIAN_REUSE`] per iteration. As in RADAU5, the iteration
+//! runs in the eigenbasis of `A⁻¹` (`W = (T⁻¹ ⊗ I) Z`, `T⁻¹ A⁻¹ T = diag(γ, [α −β; β α])`), where
+//! the `3 dim` system splits into a real `dim × dim` one, `(γ/h − J)`, and a complex one,
+//! `((α + iβ)/h − J)`: `(4/3 + 1/3) dim³` flops per factorization instead of `9 dim³`. The error
+//! estimate is Hairer's
 //! `(γ₀/h I − J)⁻¹ (f(y_0) + (d_1 z_1 + d_2 z_2 + d_3 z_3)/h)`, which stays bounded for stiff
 //! components; the step follows Gustafsson's predictive controller as in RADAU5. Dense output: the
 //! collocation polynomial.
@@ -16,22 +18,10 @@ use super::{
     StepSettings,
 };
 use crate::linalg::{DenseLu, SingularMatrix};
+use nalgebra::Complex;
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C: [f64; 3] = [(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0];
-const A: [[f64; 3]; 3] = [
-    [
-        (88.0 - 7.0 * SQ6) / 360.0,
-        (296.0 - 169.0 * SQ6) / 1800.0,
-        (-2.0 + 3.0 * SQ6) / 225.0,
-    ],
-    [
-        (296.0 + 169.0 * SQ6) / 1800.0,
-        (88.0 + 7.0 * SQ6) / 360.0,
-        (-2.0 - 3.0 * SQ6) / 225.0,
-    ],
-    [(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0],
-];
 /// Coefficients of the embedded error estimate (RADAU5's `DD1…DD3`).
 const DD: [f64; 3] = [
     -(13.0 + 7.0 * SQ6) / 3.0,
@@ -41,8 +31,64 @@ const DD: [f64; 3] = [
 /// Maximum Newton iterations per step.
 const MAX_NEWTON: usize = 10;
 
+/// The Jacobian is kept for the next step while the Newton iteration's contraction `θ` stays below
+/// this (RADAU5's default `THET`; its suggested 0.1 for costly Jacobians makes the simplified Newton
+/// iteration stop short of the order-5 accuracy in fixed-step runs). A kept Jacobian is refactored
+/// only when the step changes by more than 20 %.
+pub const JACOBIAN_REUSE: f64 = 1e-3;
+
+/// `T`: the eigenvectors of `A⁻¹` (RADAU5's `T11 … T33`), real part and imaginary part of the
+/// complex pair in columns 2 and 3.
+const T: [[f64; 3]; 3] = [
+    [
+        9.123_239_487_089_294e-2,
+        -0.141_255_295_020_954_2,
+        -3.002_919_410_514_742_4e-2,
+    ],
+    [
+        0.241_717_932_707_107,
+        0.204_129_352_293_799_93,
+        0.382_942_112_757_261_9,
+    ],
+    [0.966_048_182_615_093, 1.0, 0.0],
+];
+/// `T⁻¹` (RADAU5's `TI11 … TI33`).
+const TI: [[f64; 3]; 3] = [
+    [
+        4.325_579_890_063_155,
+        0.339_199_251_815_809_9,
+        0.541_770_539_935_874_9,
+    ],
+    [
+        -4.178_718_591_551_905,
+        -0.327_682_820_761_062_4,
+        0.476_623_554_500_550_45,
+    ],
+    [
+        -0.502_872_634_945_786_9,
+        2.571_926_949_855_605,
+        -0.596_039_204_828_224_9,
+    ],
+];
+
+/// The eigenvalues of `A⁻¹`: the real `γ` and the pair `α ± iβ`.
+fn eigenvalues() -> (f64, f64, f64) {
+    let (c81, c9) = (81f64.cbrt(), 9f64.cbrt());
+    let gamma = 30.0 / (6.0 + c81 - c9);
+    let alpha = (12.0 - c81 + c9) / 60.0;
+    let beta = (c81 + c9) * 3f64.sqrt() / 60.0;
+    let norm = alpha * alpha + beta * beta;
+    (gamma, alpha / norm, beta / norm)
+}
+
+/// `M v` for a 3 × 3 matrix.
+fn times(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
+}
+
 /// Radau IIA, order 5, L-stable. Per step: 3 evaluations of `f` per Newton iteration, one at the
-/// new point, `dim` more when the Jacobian is refreshed; one `3 dim` and one `dim` LU when `h` changes.
+/// new point, those of [`OdeSystem::jacobian`] when the Jacobian is refreshed; one real and one
+/// complex `dim` LU when `h` or the Jacobian changes (the real one also serves the error estimate).
 #[derive(Clone, Debug)]
 pub struct Radau5 {
     settings: StepSettings,
@@ -61,8 +107,12 @@ pub struct Radau5 {
     y_prev: Vec<f64>,
     f0: Vec<f64>,
     jac: Vec<f64>,
-    newton: DenseLu,
-    estimate: DenseLu,
+    /// `γ/h − J`, the real block of the transformed Newton matrix and the error estimate's matrix.
+    real_lu: DenseLu,
+    /// `(α + iβ)/h − J`, the complex block.
+    complex_lu: DenseLu<Complex<f64>>,
+    complex_rhs: Vec<Complex<f64>>,
+    jacobian_work: Vec<f64>,
     z: Vec<f64>,
     z_prev: Vec<f64>,
     rhs: Vec<f64>,
@@ -102,8 +152,10 @@ impl Radau5 {
             y_prev: v(dim),
             f0: v(dim),
             jac: v(dim * dim),
-            newton: DenseLu::new(3 * dim),
-            estimate: DenseLu::new(dim),
+            real_lu: DenseLu::new(dim),
+            complex_lu: DenseLu::new(dim),
+            complex_rhs: vec![Complex::new(0.0, 0.0); dim],
+            jacobian_work: v(2 * dim),
             z: v(3 * dim),
             z_prev: v(3 * dim),
             rhs: v(3 * dim),
@@ -119,20 +171,16 @@ impl Radau5 {
         self.y.len()
     }
 
-    /// Forward-difference Jacobian at `(t, y)`, column by column.
+    /// The Jacobian at `(t, y)` from the system.
     fn update_jacobian(&mut self, sys: &mut dyn OdeSystem) -> Result<(), StepError> {
-        let n = self.dim();
-        for j in 0..n {
-            let yj = self.y[j];
-            let delta = (f64::EPSILON * 1e-5f64.max(yj.abs())).sqrt();
-            self.stage_y.copy_from_slice(&self.y);
-            self.stage_y[j] = yj + delta;
-            sys.rhs(self.t, &self.stage_y, &mut self.scratch)?;
-            for i in 0..n {
-                self.jac[i * n + j] = (self.scratch[i] - self.f0[i]) / delta;
-            }
-        }
-        self.stats.rhs_evaluations += n;
+        let evaluations = sys.jacobian(
+            self.t,
+            &self.y,
+            &self.f0,
+            &mut self.jac,
+            &mut self.jacobian_work,
+        )?;
+        self.stats.rhs_evaluations += evaluations;
         self.stats.jacobian_evaluations += 1;
         self.jacobian_fresh = true;
         self.jacobian_valid = true;
@@ -140,34 +188,30 @@ impl Radau5 {
         Ok(())
     }
 
+    /// Factors the two blocks of the transformed Newton matrix for the step `h`.
     fn factor(&mut self, h: f64) -> Result<(), StepError> {
         let n = self.dim();
-        let m = self.newton.matrix_mut();
-        for bi in 0..3 {
-            for bj in 0..3 {
-                let a = h * A[bi][bj];
-                for i in 0..n {
-                    let row = (bi * n + i) * 3 * n + bj * n;
-                    for j in 0..n {
-                        let id = if bi == bj && i == j { 1.0 } else { 0.0 };
-                        m[row + j] = id - a * self.jac[i * n + j];
-                    }
-                }
-            }
-        }
-        let gamma0 = 1.0 / ((6.0 + 81f64.cbrt() - 9f64.cbrt()) / 30.0);
-        let e = self.estimate.matrix_mut();
+        let (gamma, alpha, beta) = eigenvalues();
+        let real = self.real_lu.matrix_mut();
+        let complex = self.complex_lu.matrix_mut();
         for i in 0..n {
             for j in 0..n {
-                e[i * n + j] = -self.jac[i * n + j] + if i == j { gamma0 / h } else { 0.0 };
+                let minus_j = -self.jac[i * n + j];
+                let (re, im) = if i == j {
+                    (alpha / h, beta / h)
+                } else {
+                    (0.0, 0.0)
+                };
+                real[i * n + j] = minus_j + if i == j { gamma / h } else { 0.0 };
+                complex[i * n + j] = Complex::new(minus_j + re, im);
             }
         }
         let singular = |c: SingularMatrix| StepError::SingularJacobian {
             t: self.t,
             column: c.column,
         };
-        self.newton.factor().map_err(singular)?;
-        self.estimate.factor().map_err(singular)?;
+        self.real_lu.factor().map_err(singular)?;
+        self.complex_lu.factor().map_err(singular)?;
         self.stats.factorizations += 2;
         self.h_factored = h;
         Ok(())
@@ -217,16 +261,34 @@ impl Radau5 {
             if !self.stage_f.iter().all(|v| v.is_finite()) {
                 return Ok(None);
             }
-            for si in 0..3 {
-                for i in 0..n {
-                    let mut acc = 0.0;
-                    for (sj, a) in A[si].iter().enumerate() {
-                        acc += a * self.stage_f[sj * n + i];
-                    }
-                    self.rhs[si * n + i] = h * acc - self.z[si * n + i];
+            // the Newton step in the eigenbasis: (Λ/h − J) ΔW = T⁻¹ F − (Λ/h) W, then ΔZ = T ΔW
+            let (gamma, alpha, beta) = eigenvalues();
+            let (gamma, alpha, beta) = (gamma / h, alpha / h, beta / h);
+            for i in 0..n {
+                let f = times(
+                    &TI,
+                    [
+                        self.stage_f[i],
+                        self.stage_f[n + i],
+                        self.stage_f[2 * n + i],
+                    ],
+                );
+                let w = times(&TI, [self.z[i], self.z[n + i], self.z[2 * n + i]]);
+                self.rhs[i] = f[0] - gamma * w[0];
+                self.complex_rhs[i] = Complex::new(
+                    f[1] - alpha * w[1] + beta * w[2],
+                    f[2] - beta * w[1] - alpha * w[2],
+                );
+            }
+            self.real_lu.solve(&mut self.rhs[..n]);
+            self.complex_lu.solve(&mut self.complex_rhs);
+            for i in 0..n {
+                let dw = [self.rhs[i], self.complex_rhs[i].re, self.complex_rhs[i].im];
+                let dz = times(&T, dw);
+                for (si, d) in dz.iter().enumerate() {
+                    self.rhs[si * n + i] = *d;
                 }
             }
-            self.newton.solve(&mut self.rhs);
             let mut sum = 0.0;
             for si in 0..3 {
                 for i in 0..n {
@@ -262,7 +324,7 @@ impl Radau5 {
             self.scratch[i] = f2;
             self.err[i] = f2 + self.f0[i];
         }
-        self.estimate.solve(&mut self.err);
+        self.real_lu.solve(&mut self.err);
         for i in 0..n {
             self.stage_y[i] = self.y[i] + self.z[2 * n + i];
         }
@@ -277,7 +339,7 @@ impl Radau5 {
             for i in 0..n {
                 f[i] += self.scratch[i];
             }
-            self.estimate.solve(&mut f);
+            self.real_lu.solve(&mut f);
             self.err = f;
             for i in 0..n {
                 self.stage_y[i] = self.y[i] + self.z[2 * n + i];
@@ -441,7 +503,7 @@ impl Integrator for Radau5 {
                 self.last_rejected = false;
                 self.jacobian_fresh = false;
                 // reuse the Jacobian while the iteration contracts fast
-                if theta > 1e-3 {
+                if theta > JACOBIAN_REUSE {
                     self.jacobian_valid = false;
                 }
                 if let Some(fixed) = s.fixed_step {
@@ -493,5 +555,46 @@ impl Integrator for Radau5 {
 
     fn stats(&self) -> &Stats {
         &self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Butcher coefficients of Radau IIA (s = 3).
+    const A: [[f64; 3]; 3] = [
+        [
+            (88.0 - 7.0 * SQ6) / 360.0,
+            (296.0 - 169.0 * SQ6) / 1800.0,
+            (-2.0 + 3.0 * SQ6) / 225.0,
+        ],
+        [
+            (296.0 + 169.0 * SQ6) / 1800.0,
+            (88.0 + 7.0 * SQ6) / 360.0,
+            (-2.0 - 3.0 * SQ6) / 225.0,
+        ],
+        [(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0],
+    ];
+
+    /// `T⁻¹ A⁻¹ T = diag(γ, [α −β; β α])`, equivalently `A T Λ = T`, with `T⁻¹` the inverse of `T`.
+    #[test]
+    fn the_transformation_diagonalizes_the_coefficients() {
+        let (gamma, alpha, beta) = eigenvalues();
+        let lambda = [[gamma, 0.0, 0.0], [0.0, alpha, -beta], [0.0, beta, alpha]];
+        let product = |x: &[[f64; 3]; 3], y: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| x[i][k] * y[k][j]).sum())
+            })
+        };
+        let a_t_lambda = product(&product(&A, &T), &lambda);
+        let ti_t = product(&TI, &T);
+        for i in 0..3 {
+            for j in 0..3 {
+                assert!((a_t_lambda[i][j] - T[i][j]).abs() < 1e-14, "{a_t_lambda:?}");
+                let id = if i == j { 1.0 } else { 0.0 };
+                assert!((ti_t[i][j] - id).abs() < 1e-14, "{ti_t:?}");
+            }
+        }
     }
 }

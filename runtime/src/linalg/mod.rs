@@ -6,13 +6,17 @@
 
 mod sparse;
 
+use nalgebra::ComplexField;
+
 pub use sparse::{Pivoting, SparseLu};
 
-/// A square LU factorization with partial (row) pivoting, `P A = L U`, stored in place.
+/// A square LU factorization with partial (row) pivoting, `P A = L U`, stored in place; real
+/// (`DenseLu`) or complex (`DenseLu<Complex<f64>>`, Radau IIA's complex stage system), pivoting on
+/// the modulus.
 #[derive(Clone, Debug)]
-pub struct DenseLu {
+pub struct DenseLu<T = f64> {
     n: usize,
-    lu: Vec<f64>,
+    lu: Vec<T>,
     pivots: Vec<usize>,
 }
 
@@ -23,12 +27,12 @@ pub struct SingularMatrix {
     pub column: usize,
 }
 
-impl DenseLu {
+impl<T: ComplexField<RealField = f64> + Copy> DenseLu<T> {
     /// Workspace for `n × n` matrices.
     pub fn new(n: usize) -> Self {
         DenseLu {
             n,
-            lu: vec![0.0; n * n],
+            lu: vec![T::zero(); n * n],
             pivots: vec![0; n],
         }
     }
@@ -39,7 +43,7 @@ impl DenseLu {
     }
 
     /// The buffer to fill with the matrix (row-major) before [`DenseLu::factor`].
-    pub fn matrix_mut(&mut self) -> &mut [f64] {
+    pub fn matrix_mut(&mut self) -> &mut [T] {
         &mut self.lu
     }
 
@@ -49,9 +53,9 @@ impl DenseLu {
         let a = &mut self.lu;
         for k in 0..n {
             let mut best = k;
-            let mut best_abs = a[k * n + k].abs();
+            let mut best_abs = a[k * n + k].modulus();
             for r in k + 1..n {
-                let v = a[r * n + k].abs();
+                let v = a[r * n + k].modulus();
                 if v > best_abs {
                     best = r;
                     best_abs = v;
@@ -66,13 +70,14 @@ impl DenseLu {
                     a.swap(k * n + c, best * n + c);
                 }
             }
-            let inv = 1.0 / a[k * n + k];
+            let inv = T::one() / a[k * n + k];
             for r in k + 1..n {
                 let factor = a[r * n + k] * inv;
                 a[r * n + k] = factor;
-                if factor != 0.0 {
+                if factor != T::zero() {
                     for c in k + 1..n {
-                        a[r * n + c] -= factor * a[k * n + c];
+                        let u = a[k * n + c];
+                        a[r * n + c] -= factor * u;
                     }
                 }
             }
@@ -81,14 +86,15 @@ impl DenseLu {
     }
 
     /// Solves `A x = b` in place (`b` becomes `x`) with the last factorization.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&self, b: &mut [T]) {
         let n = self.n;
         let a = &self.lu;
         for k in 0..n {
             b.swap(k, self.pivots[k]);
         }
         for r in 1..n {
-            b[r] -= dot(&a[r * n..r * n + r], &b[..r]);
+            let s = dot(&a[r * n..r * n + r], &b[..r]);
+            b[r] -= s;
         }
         for r in (0..n).rev() {
             let s = b[r] - dot(&a[r * n + r + 1..(r + 1) * n], &b[r + 1..]);
@@ -96,26 +102,26 @@ impl DenseLu {
         }
     }
 
-    /// The smallest and largest absolute diagonal entry of `U` (a cheap conditioning indicator).
+    /// The smallest and largest modulus of a diagonal entry of `U` (a cheap conditioning
+    /// indicator).
     pub fn pivot_range(&self) -> (f64, f64) {
         let n = self.n;
         (0..n)
-            .map(|k| self.lu[k * n + k].abs())
+            .map(|k| self.lu[k * n + k].modulus())
             .fold((f64::INFINITY, 0.0), |(lo, hi), v| (lo.min(v), hi.max(v)))
     }
 }
 
-/// `x · y` with four partial sums, so that the compiler can keep several multiply–adds in flight
-/// (a single running sum serializes them: the triangular solves ran at ~2 flops/ns).
-fn dot(x: &[f64], y: &[f64]) -> f64 {
+/// `x · y` (no conjugation) with four partial sums, so that the compiler can keep several
+/// multiply–adds in flight (a single running sum serializes them: the triangular solves ran at
+/// ~2 flops/ns).
+fn dot<T: ComplexField<RealField = f64> + Copy>(x: &[T], y: &[T]) -> T {
     let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let tail: f64 = xc
-        .remainder()
-        .iter()
-        .zip(yc.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    let mut acc = [0.0; 4];
+    let mut tail = T::zero();
+    for (a, b) in xc.remainder().iter().zip(yc.remainder()) {
+        tail += *a * *b;
+    }
+    let mut acc = [T::zero(); 4];
     for (a, b) in xc.zip(yc) {
         for k in 0..4 {
             acc[k] += a[k] * b[k];
@@ -143,8 +149,24 @@ mod tests {
     }
 
     #[test]
-    fn reports_a_singular_matrix() {
+    fn solves_a_complex_system() {
+        use nalgebra::Complex;
+        let c = |re, im| Complex::new(re, im);
+        let a = [c(0.0, 1.0), c(2.0, 0.0), c(1.0, -1.0), c(3.0, 0.5)];
         let mut lu = DenseLu::new(2);
+        lu.matrix_mut().copy_from_slice(&a);
+        lu.factor().expect("regular");
+        let x = [c(1.0, -2.0), c(0.5, 0.25)];
+        let mut b = [a[0] * x[0] + a[1] * x[1], a[2] * x[0] + a[3] * x[1]];
+        lu.solve(&mut b);
+        for i in 0..2 {
+            assert!((b[i] - x[i]).norm() < 1e-14, "{b:?}");
+        }
+    }
+
+    #[test]
+    fn reports_a_singular_matrix() {
+        let mut lu = DenseLu::<f64>::new(2);
         lu.matrix_mut().copy_from_slice(&[1.0, 2.0, 2.0, 4.0]);
         assert_eq!(lu.factor(), Err(SingularMatrix { column: 1 }));
     }
