@@ -45,6 +45,10 @@ pub const VELOCITY_TOLERANCE: f64 = 1e-13;
 const ROUNDOFF: f64 = 4.0 * f64::EPSILON;
 /// Newton iterations before a [`crate::integrate::StepError::ConstraintNewton`].
 const MAX_NEWTON: usize = 20;
+/// A residual within this factor of its tolerance that a freshly refactored iteration still does
+/// not reduce tenfold is at the round-off floor of the scene's coordinates (a cable's distance row
+/// is `d·d − L²` with `L²` near 10⁴ m²): the projection stops there instead of failing.
+const ROUNDOFF_FLOOR: f64 = 100.0;
 
 /// How the constraints are kept (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]

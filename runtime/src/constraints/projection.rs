@@ -2,7 +2,8 @@
 //! (see the parent module's documentation for where the simulation uses it).
 
 use super::{
-    jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, VELOCITY_TOLERANCE,
+    jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, ROUNDOFF_FLOOR,
+    VELOCITY_TOLERANCE,
 };
 use crate::integrate::StepError;
 use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
@@ -88,6 +89,7 @@ impl Projector {
         qd: &mut [f64],
     ) -> Result<(), StepError> {
         let mut previous = f64::INFINITY;
+        let mut refreshed = false;
         for iteration in 0..=MAX_NEWTON {
             model.constraints(q, t, &mut self.phi);
             let residual = max_abs(&self.phi);
@@ -104,8 +106,13 @@ impl Projector {
                     residual,
                 });
             }
+            let slow = residual > 0.1 * previous;
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * POSITION_TOLERANCE {
+                break;
+            }
             model.jacobian_values(q, t, &mut self.jac_values);
-            if !self.factored || residual > 0.1 * previous {
+            refreshed = !self.factored || slow;
+            if refreshed {
                 self.factor_normal(t)?;
             }
             previous = residual;
@@ -131,6 +138,7 @@ impl Projector {
         }
         let scale = 1.0 + max_abs(qd);
         let mut previous = f64::INFINITY;
+        let mut refreshed = false;
         for iteration in 0..=MAX_NEWTON {
             jacobian_times(model, &self.jac_values, qd, &mut self.rows);
             let residual = max_abs(&self.rows);
@@ -144,7 +152,12 @@ impl Projector {
                     residual,
                 });
             }
-            if residual > 0.1 * previous {
+            let slow = residual > 0.1 * previous;
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * VELOCITY_TOLERANCE * scale {
+                break;
+            }
+            refreshed = slow;
+            if refreshed {
                 self.factor_normal(t)?;
             }
             previous = residual;
