@@ -45,8 +45,6 @@ pub struct KernelTiming {
 pub struct BenchReport {
     /// Scene name.
     pub scene: String,
-    /// The load average (1, 5, 15 min) before the measurements, when the system tells it.
-    pub load_average: Option<[f64; 3]>,
     /// Measured scalar floating-point rate, flops per ns (see [`flop_rate`]).
     pub flop_rate: f64,
     /// Per kernel, in the order of the `Model` trait, then `accelerations`.
@@ -217,7 +215,6 @@ pub fn evaluation_ns(model: &dyn Model, q: &[f64], budget: Duration) -> f64 {
 /// generated kernels cannot be used. The full evaluation's count is that of `applied_forces` plus
 /// `accelerations`.
 pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport {
-    let load_average = runs::load_average();
     let reference = models.reference();
     let generated = models.generated().ok();
     let state = BenchState::new(reference, q);
@@ -265,7 +262,6 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
         .collect();
     BenchReport {
         scene: reference.layout().scene.clone(),
-        load_average,
         flop_rate,
         kernels,
     }
@@ -275,10 +271,8 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{}: scalar rate {:.2} flops/ns (mul-add chains); {}",
-            self.scene,
-            self.flop_rate,
-            runs::describe_load(self.load_average)
+            "{}: scalar rate {:.2} flops/ns (mul-add chains)",
+            self.scene, self.flop_rate
         )?;
         writeln!(
             f,
