@@ -1,6 +1,6 @@
 //! `stewart bench SCENE`: times the generated kernels of a compiled scene against the reference
 //! assembler (see [`crate::bench`]), as a table or (with `--json`) JSON; `stewart bench SCENE
-//! --runs` times whole runs (see [`crate::bench::runs`]) and writes `bench-runs.md` and
+//! --runs` times whole runs (see [`crate::evidence::runs`]) and writes `bench-runs.md` and
 //! `bench-runs.json` to the output directory (default `out/<scene>/bench/`).
 
 use std::path::PathBuf;
@@ -11,7 +11,7 @@ use model_spec::Scene;
 
 use super::{choose_model, load_scene, note_reference, print_json, CliError};
 use crate::bench::compare;
-use crate::bench::runs::{self, RunsOptions};
+use crate::evidence::runs::{self, RunsOptions};
 use runtime::model_choice::SceneModels;
 
 /// Arguments of `stewart bench`.

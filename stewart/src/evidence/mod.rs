@@ -7,6 +7,8 @@
 //!   budgets, each ending completed or with a located error (`stewart stress`).
 //! - [`scaling`]: stacked hexapods of 1, 2, 4, 8 stages: sizes, op counts and time per evaluation
 //!   against the stage count with fitted growth exponents (`stewart scaling`).
+//! - [`runs`]: whole runs timed with every integrator and constraint handling, set-up, simulation
+//!   and output apart, with their error against a tight solution (`stewart bench --runs`).
 //!
 //! Shared here: the pose samples a run is compared by
 //! ([`PoseRecorder`], [`pose_errors`]), the log–log plot ([`plot::log_log`]) and the fit of a
@@ -14,6 +16,7 @@
 
 pub mod plot;
 pub mod precision;
+pub mod runs;
 pub mod scaling;
 pub mod stress;
 

@@ -7,9 +7,7 @@
 //!
 //! Times are medians of several batches, each long enough to make the clock's resolution
 //! negligible; they vary with the machine's load, so they are a report, never a test. Whole runs
-//! are timed in [`runs`].
-
-pub mod runs;
+//! are timed in [`crate::evidence::runs`].
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};

@@ -3,7 +3,7 @@
 //! [`METHODS`] and [`HANDLINGS`] at the default settings, timed apart in its three parts — set-up
 //! (statics, wind table, controller), simulation, output (the trajectory CSV, `report.md` and the
 //! plots, written to a scratch directory) — with its steps, evaluations, time per evaluation and
-//! its ratio to the bare kernel (`state → q̈, λ` of [`super::evaluation_ns`]), and the error of
+//! its ratio to the bare kernel (`state → q̈, λ` of [`crate::bench::evaluation_ns`]), and the error of
 //! its tracked bodies' positions against a tight-tolerance solution of the same run.
 //!
 //! Times are medians of repeated runs and vary with the machine's load (reported beside them,
@@ -15,9 +15,7 @@ use std::time::{Duration, Instant};
 use model_spec::Scene;
 use serde::Serialize;
 
-use crate::evidence::{
-    median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseRecorder,
-};
+use super::{median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseRecorder};
 use crate::output::TrajectoryCsv;
 use crate::report::{write_run_report, ReportOptions};
 use runtime::constraints::ConstraintHandling;
@@ -273,8 +271,8 @@ pub fn measure(
         ));
     }
     let load_average = load_average();
-    let kernel_us =
-        1e-3 * super::evaluation_ns(model, &scene.initial_coordinates(), Duration::from_secs(1));
+    let kernel_us = 1e-3
+        * crate::bench::evaluation_ns(model, &scene.initial_coordinates(), Duration::from_secs(1));
     let bodies = tracked_bodies(scene);
     let mut timings = Vec::new();
     for run in &options.runs {
