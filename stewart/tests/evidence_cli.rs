@@ -120,10 +120,10 @@ fn bench_runs_times_every_integrator_and_handling_and_writes_its_files() {
     ]));
     assert_eq!(report["model"], "generated");
     assert_eq!(report["options"]["max_step"], 0.05);
-    let load = report["load_average"]
-        .as_array()
-        .expect("Linux has /proc/loadavg");
-    assert_eq!(load.len(), 3);
+    assert!(
+        report["conditions"]["load_start"].is_number(),
+        "Linux has /proc/loadavg"
+    );
     let timings = report["timings"].as_array().expect("array");
     let settings: Vec<(String, String)> = timings
         .iter()

@@ -1,7 +1,8 @@
 //! `stewart bench SCENE`: times the generated kernels of a compiled scene against the reference
-//! assembler (see [`crate::bench`]), as a table or (with `--json`) JSON; `stewart bench SCENE
-//! --runs` times whole runs (see [`crate::evidence::runs`]) and writes `bench-runs.md` and
-//! `bench-runs.json` to the output directory (default `out/<scene>/bench/`).
+//! assembler (see [`crate::bench`]) and writes `bench.md` and `bench.json`, or with `--runs`
+//! times whole runs (see [`crate::evidence::runs`]) and writes `bench-runs.md` and
+//! `bench-runs.json`, to the output directory (default `out/<scene>/bench/`); prints a table or
+//! (with `--json`) the JSON.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,8 +41,8 @@ pub struct Args {
     /// With --runs: timed runs per setting, the times their medians.
     #[arg(long, requires = "runs", default_value_t = 3)]
     repeats: usize,
-    /// With --runs: output directory (default out/<scene>/bench/).
-    #[arg(long, requires = "runs")]
+    /// Output directory (default out/<scene>/bench/).
+    #[arg(long)]
     out: Option<PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -59,12 +60,36 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let models = SceneModels::of(&scene);
     note_reference(&models, "timing the reference model alone");
     let report = compare(&models, &scene.initial_coordinates(), budget);
+    let (md, json_path) = write_files(&scene, args, "bench", &report.markdown(), &report)?;
     if args.json {
         print_json(&report)?;
     } else {
         print!("{report}");
+        println!("wrote {} and {}", md.display(), json_path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `STEM.md` and `STEM.json` to the output directory; returns their paths.
+fn write_files(
+    scene: &Scene,
+    args: &Args,
+    stem: &str,
+    markdown: &str,
+    report: &impl serde::Serialize,
+) -> Result<(PathBuf, PathBuf), CliError> {
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("bench"));
+    let io = |path: PathBuf| move |source| CliError::Io { path, source };
+    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
+    let md = dir.join(format!("{stem}.md"));
+    std::fs::write(&md, markdown).map_err(io(md.clone()))?;
+    let json = serde_json::to_string_pretty(report).map_err(CliError::JsonOutput)?;
+    let json_path = dir.join(format!("{stem}.json"));
+    std::fs::write(&json_path, json + "\n").map_err(io(json_path.clone()))?;
+    Ok((md, json_path))
 }
 
 /// Runs `stewart bench --runs`.
@@ -98,21 +123,12 @@ fn run_runs(scene: &Scene, args: &Args) -> Result<ExitCode, CliError> {
             }
         },
     )?;
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("bench"));
-    let io = |path: PathBuf| move |source| CliError::Io { path, source };
-    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
-    let md = dir.join("bench-runs.md");
-    std::fs::write(&md, report.markdown()).map_err(io(md.clone()))?;
-    let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
-    let json_path = dir.join("bench-runs.json");
-    std::fs::write(&json_path, json + "\n").map_err(io(json_path.clone()))?;
+    let markdown = report.markdown();
+    let (md, json_path) = write_files(scene, args, "bench-runs", &markdown, &report)?;
     if args.json {
         print_json(&report)?;
     } else {
-        print!("{}", report.markdown());
+        print!("{markdown}");
         println!("wrote {} and {}", md.display(), json_path.display());
     }
     Ok(ExitCode::SUCCESS)

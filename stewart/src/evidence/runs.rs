@@ -7,7 +7,7 @@
 //! its tracked bodies' positions against a tight-tolerance solution of the same run.
 //!
 //! Times are medians of repeated runs and vary with the machine's load (reported beside them,
-//! [`load_average`]), so they are a report, never a test.
+//! [`Conditions`]), so they are a report, never a test.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -16,6 +16,7 @@ use model_spec::Scene;
 use serde::Serialize;
 
 use super::{median, pose_errors, prepare_case, tracked_bodies, EvidenceError, PoseRecorder};
+use crate::conditions::Conditions;
 use crate::output::TrajectoryCsv;
 use crate::report::{write_run_report, ReportOptions};
 use runtime::constraints::ConstraintHandling;
@@ -92,30 +93,14 @@ pub struct RunsReport {
     pub scene: String,
     /// Which model was timed (`generated` when compiled in and current).
     pub model: &'static str,
-    /// The load average (1, 5, 15 min) before the measurements, when the system tells it.
-    pub load_average: Option<[f64; 3]>,
+    /// Where and under what load it was measured.
+    pub conditions: Conditions,
     /// The options.
     pub options: RunsOptions,
     /// The bare kernel (applied forces and accelerations), µs per call.
     pub kernel_us: f64,
     /// Per run, [`METHODS`] × [`HANDLINGS`] in order.
     pub timings: Vec<RunTiming>,
-}
-
-/// The system's load average (1, 5, 15 min) from `/proc/loadavg`, `None` elsewhere.
-pub fn load_average() -> Option<[f64; 3]> {
-    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
-    let mut fields = text.split_whitespace().map(str::parse::<f64>);
-    let mut next = || fields.next()?.ok();
-    Some([next()?, next()?, next()?])
-}
-
-/// `load average 0.52 0.61 0.70` or `load average unknown`.
-pub fn describe_load(load: Option<[f64; 3]>) -> String {
-    match load {
-        Some([a, b, c]) => format!("load average {a:.2} {b:.2} {c:.2} (1, 5, 15 min)"),
-        None => "load average unknown".to_string(),
-    }
 }
 
 /// Keeps every output sample, to write them afterwards (an [`Observer`]).
@@ -270,7 +255,7 @@ pub fn measure(
             "need repeats ≥ 1 and t_end > 0".into(),
         ));
     }
-    let load_average = load_average();
+    let conditions = Conditions::start();
     let kernel_us = 1e-3
         * crate::bench::evaluation_ns(model, &scene.initial_coordinates(), Duration::from_secs(1));
     let bodies = tracked_bodies(scene);
@@ -358,7 +343,7 @@ pub fn measure(
     Ok(RunsReport {
         scene: scene.name.clone(),
         model: model_name,
-        load_average,
+        conditions: conditions.finish(),
         options: options.clone(),
         kernel_us,
         timings,
@@ -369,11 +354,11 @@ impl RunsReport {
     /// The report as a Markdown table, with the load average and the kernel time it is relative to.
     pub fn markdown(&self) -> String {
         let mut out = format!(
-            "Whole runs of {} ({} model), bare kernel {:.2} µs per evaluation; {}.\n\n",
+            "Whole runs of `{}` ({} model), bare kernel {:.2} µs per evaluation. {}\n\n",
             self.scene,
             self.model,
             self.kernel_us,
-            describe_load(self.load_average)
+            self.conditions.sentence()
         );
         out.push_str(
             "| run | integrator | constraints | steps | evaluations | set-up ms | simulation ms \
