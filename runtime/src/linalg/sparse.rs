@@ -15,7 +15,7 @@ pub enum Pivoting {
     /// On the diagonal only, in minimum-degree order: for symmetric positive definite matrices
     /// (the normal matrix `Φ_q Φ_qᵀ`), where every diagonal order is stable.
     Diagonal,
-    /// Anywhere, in Markowitz order among the entries at least [`THRESHOLD`] times the largest of
+    /// Anywhere, in Markowitz order among the entries at least `THRESHOLD` times the largest of
     /// their column (threshold partial pivoting): for general matrices (Φ_u).
     Threshold,
 }
