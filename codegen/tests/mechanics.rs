@@ -55,7 +55,6 @@ fn input(state: &State) -> impl Fn(Var) -> f64 + '_ {
         match v.arg {
             Arg::Q => state.q[i],
             Arg::Qd => state.qd[i],
-            Arg::T => 0.0,
             Arg::U => state.u[i],
             Arg::Forces => state.forces[i],
         }
@@ -282,7 +281,7 @@ fn redundant_constraints_fail_a_pivot_check() {
 }
 
 fn counts(scene: &Scene, kernel: &str) -> codegen::expr::OpCounts {
-    let generated = codegen::generate(scene, "test");
+    let generated = codegen::generate(scene, "test", codegen::Sharing::Auto);
     generated
         .op_counts
         .iter()

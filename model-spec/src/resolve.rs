@@ -249,7 +249,13 @@ impl Resolver<'_, '_> {
         let loads = self.loads(&run.loads, &format!("{what}: load"));
         let wind = match (run.wind, &scene.wind) {
             (false, _) => None,
-            (true, Some(w)) => Some(w.clone()),
+            (true, Some(w)) => {
+                let mut w = w.clone();
+                if run.wind_fluctuation.as_ref().is_some_and(|f| !*f.get_ref()) {
+                    w.std = Vector3::zeros();
+                }
+                Some(w)
+            }
             (true, None) => {
                 self.c.error(format!(
                     "{what}: wind = true, but the scene has no [wind] section"
@@ -267,6 +273,12 @@ impl Resolver<'_, '_> {
                 None
             }
         };
+        if let (false, Some(f)) = (run.wind, &run.wind_fluctuation) {
+            self.c.at(
+                f.span(),
+                format!("{what}: wind_fluctuation needs wind = true"),
+            );
+        }
         if let (true, Some(actuators)) = (run.controller, &run.actuators) {
             self.c.at(
                 actuators.span(),
@@ -288,6 +300,7 @@ impl Resolver<'_, '_> {
             step: Vector3::zeros(),
             scene: run.scene.clone(),
             default: run.default,
+            bench: run.bench,
         };
         self.run_overrides(&what, run, &mut resolved);
         if let Some(step) = &run.step {

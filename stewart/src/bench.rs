@@ -8,7 +8,8 @@
 //! Times are medians of several batches, each long enough to make the clock's resolution
 //! negligible; they vary with the machine's load, so they are a report, never a test. The report
 //! judges the kernels against the project's targets ([`SPEEDUP_TARGET`], [`LIMIT_TARGET`]) and
-//! records the conditions it was measured under.
+//! records the conditions it was measured under. Whole runs are timed in
+//! [`crate::evidence::runs`].
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -186,12 +187,36 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
         (
             "accelerations",
             time_per_call(budget, || {
-                model.applied_forces(black_box(q), qd, t, u, &mut forces);
-                // a singular state only changes what is timed, never the report's validity
-                black_box(model.accelerations(q, qd, t, &forces, &mut qdd, &mut lambda)).ok();
+                full_evaluation(model, state, &mut forces, &mut qdd, &mut lambda)
             }),
         ),
     ]
+}
+
+/// One evaluation `state → q̈, λ`: the applied forces, then the solve of Eq. (3).
+fn full_evaluation(
+    model: &dyn Model,
+    state: &BenchState,
+    forces: &mut [f64],
+    qdd: &mut [f64],
+    lambda: &mut [f64],
+) {
+    let (q, qd, u) = (black_box(&state.q[..]), &state.qd[..], &state.u[..]);
+    model.applied_forces(q, qd, 0.0, u, forces);
+    // a singular state only changes what is timed, never the report's validity
+    black_box(model.accelerations(q, qd, 0.0, forces, qdd, lambda)).ok();
+}
+
+/// The time of one full evaluation (applied forces and accelerations) of `model` at the
+/// coordinates `q` (the state of [`compare`]), ns per call, measured for about `budget`.
+pub fn evaluation_ns(model: &dyn Model, q: &[f64], budget: Duration) -> f64 {
+    let state = BenchState::new(model, q);
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let (mut forces, mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; n], vec![0.0; m]);
+    time_per_call(budget, || {
+        full_evaluation(model, &state, &mut forces, &mut qdd, &mut lambda)
+    })
 }
 
 /// Times a scene's generated kernels against its reference model at the coordinates `q`, in

@@ -62,6 +62,9 @@ pub struct Args {
     /// Fixed step, s (RK4's step; turns the error control of the others off).
     #[arg(long)]
     step: Option<f64>,
+    /// Largest step of the integrators, s (default: the simulation settings').
+    #[arg(long)]
+    max_step: Option<f64>,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
     /// reference).
     #[arg(long, value_parser = model_arg())]
@@ -195,6 +198,9 @@ fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
     }
     if let Some(name) = &args.constraints {
         settings.handling = handling_named(name).map_err(CliError::Input)?;
+    }
+    if let Some(h) = args.max_step {
+        settings.step.max_step = h;
     }
     set_numbers(&mut settings, args.tol, args.step, args.output_interval);
     Ok(settings)
