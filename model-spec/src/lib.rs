@@ -8,6 +8,10 @@
 //! [`Scene`] and must produce the same numbers. The file format is described in [`raw`]; the
 //! shipped scenes are in [`scenes_dir`], and `docs/plant.md` describes the plant of `fast-cabin`.
 //!
+//! A sweep ([`sweep`]) is many runs of one scene: a base run with some of its settings varied
+//! ([`overrides`]), read from a TOML file of its own and validated like a scene. A load record
+//! ([`record`]) is a force on a body as a CSV time series, e.g. a measured wind to replay.
+//!
 //! Conventions (Haug, Vol. 1; the seed paper's Appendix A): every body has the coordinates
 //! `x y z e0 e1 e2 e3` (centre of mass in the world frame, Euler parameters), in the order the bodies
 //! are listed; the fixed `ground` has none. `A = E Gᵀ` maps body-frame vectors to the world frame.
@@ -19,7 +23,8 @@
 //! [`validate`] (plausibility, initial pose, rank), the file format [`raw`], the `hexapod` expansion,
 //! and `resolve` (file → [`Scene`]: [`Scene::from_toml_str`], [`Scene::load`]); `shipped` finds the
 //! shipped scene files; [`fingerprint`](mod@fingerprint) hashes what the kernel generator reads of
-//! a scene.
+//! a scene. [`overrides`] (run overrides as values) uses [`settings`]; [`sweep`] (sweep file → cases)
+//! uses it, `scene`, `resolve`, `shipped` and `fingerprint`; [`record`] (load records) only `error`.
 
 #![forbid(unsafe_code)]
 
@@ -29,12 +34,15 @@ mod hexapod;
 mod joints;
 pub mod kinematics;
 mod mechanism;
+pub mod overrides;
 pub mod raw;
+pub mod record;
 mod residuals;
 mod resolve;
 mod scene;
 pub mod settings;
 mod shipped;
+pub mod sweep;
 pub mod validate;
 
 pub use error::{Location, SpecError, SpecErrors};

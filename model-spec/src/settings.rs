@@ -36,7 +36,8 @@ pub struct Run {
     /// Extra constant loads during this run, beside the scene's.
     pub loads: Vec<Load>,
     /// The wind during the run (`wind = true`): the scene's `[wind]` with the run's `seed` if it
-    /// gives one; `None`: no wind.
+    /// gives one, and with no fluctuation (`std` zero) for `wind_fluctuation = false`; `None`: no
+    /// wind.
     pub wind: Option<WindSpec>,
     /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
     pub wind_scale: f64,
@@ -54,6 +55,9 @@ pub struct Run {
     pub scene: Option<String>,
     /// Whether `stewart run SCENE` runs it when no run is named (`default = true`; default false).
     pub default: bool,
+    /// Whether `stewart bench SCENE --runs` times it when no run is named (`bench = true`; default
+    /// false).
+    pub bench: bool,
 }
 
 /// Actuator forces of a run without a controller.
@@ -134,6 +138,16 @@ pub enum IdealMode {
     Hold,
 }
 
+impl IdealMode {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            IdealMode::Extrapolate => "extrapolate",
+            IdealMode::Hold => "hold",
+        }
+    }
+}
+
 /// Where the PD part of the law is evaluated.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -145,6 +159,16 @@ pub enum Servo {
     Sampled,
 }
 
+impl Servo {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Servo::Continuous => "continuous",
+            Servo::Sampled => "sampled",
+        }
+    }
+}
+
 /// The controller's feedforward force.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -154,4 +178,14 @@ pub enum Feedforward {
     Static,
     /// The static forces recomputed for the current reference.
     Model,
+}
+
+impl Feedforward {
+    /// The name in a scene file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feedforward::Static => "static",
+            Feedforward::Model => "model",
+        }
+    }
 }

@@ -518,6 +518,7 @@ pub fn default_run(scene: &Scene) -> Run {
             step: Vector3::zeros(),
             scene: None,
             default: false,
+            bench: false,
         })
 }
 

@@ -10,10 +10,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use model_spec::settings::{ControllerSpec, IdealMode, Servo};
+use model_spec::sweep::{sweeps_dir, Sweep};
 use serde::Serialize;
 
 use super::{load_scene, print_json, print_text, CliError};
-use crate::study::{name_of_ideal, name_of_servo, PERIODS};
 use runtime::linear::linearize::linearize;
 use runtime::linear::sampled::{critical_period, LoopParts};
 use runtime::linear::trim::closed_loop_trim;
@@ -151,6 +151,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let grid: Vec<f64> = (0..args.steps)
         .map(|k| range[0] + (range[1] - range[0]) * k as f64 / (args.steps - 1) as f64)
         .collect();
+    let study_periods = study_periods()?;
     let mut combinations = Vec::new();
     for &ideal in &references {
         for &servo in &servos {
@@ -160,14 +161,14 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 ..spec.clone()
             };
             combinations.push(Combination {
-                reference: name_of_ideal(ideal),
-                servo: name_of_servo(servo),
+                reference: ideal.name(),
+                servo: servo.name(),
                 critical_period: critical_period(&parts, &spec, &grid, CRITICAL_TOLERANCE)?,
                 points: grid
                     .iter()
                     .map(|&t| at(&spec, t))
                     .collect::<Result<_, _>>()?,
-                study: PERIODS
+                study: study_periods
                     .iter()
                     .map(|&t| at(&spec, t))
                     .collect::<Result<_, _>>()?,
@@ -203,6 +204,24 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The sampling periods of the noise-free cases of the study sweep (`model-spec/sweeps/study.toml`),
+/// ascending: the columns the stability table shares with `stewart study`'s.
+fn study_periods() -> Result<Vec<f64>, CliError> {
+    let sweep = Sweep::load(&sweeps_dir().join("study.toml"))?;
+    let mut periods: Vec<f64> = Vec::new();
+    for c in sweep
+        .cases
+        .iter()
+        .filter_map(|case| case.run.controller.as_ref())
+    {
+        if c.measurement_noise == 0.0 && !periods.contains(&c.period) {
+            periods.push(c.period);
+        }
+    }
+    periods.sort_by(f64::total_cmp);
+    Ok(periods)
+}
+
 /// The markdown of the report: `T*` per combination, then the spectral radius (growth per period)
 /// and dominant frequency at the study's periods.
 fn markdown(r: &StabilityJson) -> String {
@@ -212,11 +231,12 @@ fn markdown(r: &StabilityJson) -> String {
          | reference / servo | T* (s) |",
         r.scene, r.run
     );
-    for t in PERIODS {
-        let _ = write!(s, " T = {t} s |");
+    let study_periods = r.combinations.first().map_or(&[][..], |c| &c.study[..]);
+    for p in study_periods {
+        let _ = write!(s, " T = {} s |", p.period);
     }
     s.push_str("\n|---|---:|");
-    s.push_str(&"---:|".repeat(PERIODS.len()));
+    s.push_str(&"---:|".repeat(study_periods.len()));
     s.push('\n');
     for c in &r.combinations {
         let critical = c.critical_period.map_or_else(
