@@ -406,6 +406,26 @@ fn controller_overrides_of_a_run_need_the_controller_and_stay_in_range() {
 }
 
 #[test]
+fn wind_fluctuation_false_keeps_the_mean_only_and_needs_the_wind() {
+    let text = with_body(
+        "\n[[runs]]\nname = \"go\"\nt_end = 2.0\nwind = true\nwind_fluctuation = false\n\n\
+         [wind]\nbody = \"b\"\nseed = 1\nmean = [1, 0, 0]\nstd = [0.1, 0, 0]\nu10 = 8.0\n\
+         frequencies = 8\nfrequency_range = [0.01, 1.0]\n",
+    );
+    let scene = ok(&text);
+    let wind = scene.settings.runs[0].wind.as_ref().expect("a wind");
+    assert_eq!((wind.mean.x, wind.std.x), (1.0, 0.0));
+    assert_eq!(scene.settings.wind.as_ref().map(|w| w.std.x), Some(0.1));
+    let e = errors(&text.replace("wind = true\n", ""));
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].starts_with("t.toml:")
+            && e[0].ends_with("run \"go\": wind_fluctuation needs wind = true"),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn wind_overrides_of_a_run_need_the_wind_and_stay_in_range() {
     let text = with_body(
         "\n[[runs]]\nname = \"go\"\nt_end = 2.0\nwind = true\nseed = 7\nwind_scale = 2.0\n\n\
