@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use model_spec::Scene;
 
-use super::{choose_model, load_scene, note_reference, print_json, CliError};
+use super::{choose_model, io_error, load_scene, note_reference, print_json, CliError};
 use crate::bench::compare;
 use crate::evidence::runs::{self, RunsOptions};
 use runtime::model_choice::SceneModels;
@@ -82,13 +82,12 @@ fn write_files(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("bench"));
-    let io = |path: PathBuf| move |source| CliError::Io { path, source };
-    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let md = dir.join(format!("{stem}.md"));
-    std::fs::write(&md, markdown).map_err(io(md.clone()))?;
+    std::fs::write(&md, markdown).map_err(io_error(&md))?;
     let json = serde_json::to_string_pretty(report).map_err(CliError::JsonOutput)?;
     let json_path = dir.join(format!("{stem}.json"));
-    std::fs::write(&json_path, json + "\n").map_err(io(json_path.clone()))?;
+    std::fs::write(&json_path, json + "\n").map_err(io_error(&json_path))?;
     Ok((md, json_path))
 }
 

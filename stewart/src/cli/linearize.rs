@@ -7,13 +7,16 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use model_spec::settings::Run;
+use model_spec::Scene;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::{load_scene, print_json, print_text, CliError};
+use super::{io_error, load_scene, print_json, print_text, CliError};
 use runtime::linear::linearize::{linearize, LinearModel};
-use runtime::linear::trim::default_run;
+use runtime::linear::trim::{default_run, OperatingPoint};
 use runtime::linear::{operating_point, wind_body};
+use runtime::model::Model;
 use runtime::model_choice::SceneModels;
 
 /// Arguments of `stewart linearize`.
@@ -73,30 +76,37 @@ fn csv(m: &DMatrix<f64>) -> String {
 /// Writes `name` into `dir`.
 fn write(dir: &Path, name: &str, text: &str) -> Result<(), CliError> {
     let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|source| CliError::Io { path, source })
+    std::fs::write(&path, text).map_err(io_error(&path))
+}
+
+/// The run `name` of `scene` (default: its first default run), its operating point and the linear
+/// model about it on `model`: what `stewart linearize` and `stewart modes` analyse.
+pub(super) fn linearized_run(
+    model: &dyn Model,
+    scene: &Scene,
+    name: Option<&str>,
+) -> Result<(Run, OperatingPoint, LinearModel), CliError> {
+    let run = match name {
+        Some(name) => scene.run(name)?.clone(),
+        None => default_run(scene),
+    };
+    let point = operating_point(model, scene, &run)?;
+    let linear = linearize(model, scene, &point, wind_body(scene, &run))?;
+    Ok((run, point, linear))
 }
 
 /// Runs `stewart linearize`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let run = match &args.run {
-        Some(name) => scene.run(name)?.clone(),
-        None => default_run(&scene),
-    };
     let models = SceneModels::of(&scene);
-    let model = models.reference();
-    let point = operating_point(model, &scene, &run)?;
-    let linear = linearize(model, &scene, &point, wind_body(&scene, &run))?;
+    let (run, point, linear) = linearized_run(models.reference(), &scene, args.run.as_deref())?;
     let dir = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out")
             .join(&scene.name)
             .join("linear")
             .join(&run.name)
     });
-    std::fs::create_dir_all(&dir).map_err(|source| CliError::Io {
-        path: dir.clone(),
-        source,
-    })?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let json = to_json(&linear, &scene.name, &run.name);
     for (name, m) in [
         ("A", &linear.a),

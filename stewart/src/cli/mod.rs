@@ -167,6 +167,12 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
     Ok(Scene::load(&path)?)
 }
 
+/// The error of a failed read or write of `path`, for `map_err`.
+pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> CliError {
+    let path = path.to_path_buf();
+    move |source| CliError::Io { path, source }
+}
+
 /// The line that tells which file to open in a browser: its absolute path.
 pub(crate) fn open_hint(path: &Path) -> String {
     let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());

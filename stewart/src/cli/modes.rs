@@ -6,11 +6,9 @@ use std::process::ExitCode;
 
 use serde::Serialize;
 
-use super::{load_scene, print_json, print_text, CliError};
-use runtime::linear::linearize::linearize;
+use super::linearize::linearized_run;
+use super::{io_error, load_scene, print_json, print_text, CliError};
 use runtime::linear::modes::modes;
-use runtime::linear::trim::default_run;
-use runtime::linear::{operating_point, wind_body};
 use runtime::model_choice::SceneModels;
 
 /// Arguments of `stewart modes`.
@@ -57,14 +55,9 @@ struct ModesJson {
 /// Runs `stewart modes`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
-    let run = match &args.run {
-        Some(name) => scene.run(name)?.clone(),
-        None => default_run(&scene),
-    };
     let models = SceneModels::of(&scene);
     let model = models.reference();
-    let point = operating_point(model, &scene, &run)?;
-    let linear = linearize(model, &scene, &point, wind_body(&scene, &run))?;
+    let (run, _, linear) = linearized_run(model, &scene, args.run.as_deref())?;
     let mass = linear.mass_matrix(model)?;
     let found = modes(&linear, &mass)?;
     let report = ModesJson {
@@ -85,9 +78,8 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     };
     let table = markdown(&report);
     if let Some(dir) = &args.out {
-        let io = |path: std::path::PathBuf| move |source| CliError::Io { path, source };
-        std::fs::create_dir_all(dir).map_err(io(dir.clone()))?;
-        std::fs::write(dir.join("modes.md"), &table).map_err(io(dir.join("modes.md")))?;
+        std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+        std::fs::write(dir.join("modes.md"), &table).map_err(io_error(&dir.join("modes.md")))?;
     }
     if args.json {
         print_json(&report)?;

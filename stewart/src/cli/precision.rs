@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{load_scene, note_reference, print_json, CliError};
+use super::{io_error, load_scene, note_reference, print_json, CliError};
 use crate::evidence::plot::{log_log, LogPanel};
 use crate::evidence::precision::{measure, PrecisionOptions};
 use runtime::model_choice::SceneModels;
@@ -91,14 +91,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("precision"));
-    let io = |path: &PathBuf| {
-        let path = path.clone();
-        move |source| CliError::Io { path, source }
-    };
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(io(&path))
+        std::fs::write(&path, text).map_err(io_error(&path))
     };
     write("precision.csv", &report.csv())?;
     write("precision.md", &report.markdown())?;

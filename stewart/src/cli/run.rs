@@ -16,7 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use model_spec::settings::Run;
 use model_spec::Scene;
 
-use super::{choose_model, load_scene, model_arg, open_hint, CliError};
+use super::{choose_model, io_error, load_scene, model_arg, open_hint, CliError};
 use crate::animation::{write_animation, AnimationOptions};
 use crate::conditions::Conditions;
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
@@ -173,15 +173,9 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         let lines: Vec<RunLine> = outcomes.into_iter().map(|o| o.line).collect();
         let text = runs_summary(&scene.name, &settings, &lines, &conditions.finish());
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| CliError::Io {
-                path: dir.to_path_buf(),
-                source,
-            })?;
+            std::fs::create_dir_all(dir).map_err(io_error(dir))?;
         }
-        std::fs::write(path, text).map_err(|source| CliError::Io {
-            path: path.clone(),
-            source,
-        })?;
+        std::fs::write(path, text).map_err(io_error(path))?;
         if !args.quiet {
             println!("wrote {}", path.display());
         }
@@ -346,13 +340,10 @@ fn write_run(
     let wind = prepared.experiment.inputs.wind().cloned();
     let t_start = prepared.experiment.start.t;
     let platform_step = prepared.experiment.step;
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| CliError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let (csv_path, summary_path) = output_files(dir);
-    let mut csv = TrajectoryCsv::create_with_wind(&csv_path, scene, wind).map_err(io(&csv_path))?;
+    let mut csv =
+        TrajectoryCsv::create_with_wind(&csv_path, scene, wind).map_err(io_error(&csv_path))?;
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = ProgressBar::new(((settings.t_end - t_start) * 1000.0) as u64);
         bar.set_style(
@@ -380,7 +371,7 @@ fn write_run(
         outcome: Outcome::Running,
         diagnostics: &nothing_yet,
     };
-    write_summary(&summary_path, &running).map_err(io(&summary_path))?;
+    write_summary(&summary_path, &running).map_err(io_error(&summary_path))?;
     let result = prepared.simulate(&mut observer);
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
@@ -404,7 +395,7 @@ fn write_run(
         diagnostics,
         ..running
     };
-    write_summary(&summary_path, &summary).map_err(io(&summary_path))?;
+    write_summary(&summary_path, &summary).map_err(io_error(&summary_path))?;
     if !args.quiet {
         let d = diagnostics;
         let s = &d.integrator;
@@ -474,7 +465,7 @@ fn write_run(
         if let Some(growth) = analyse_divergence(&trajectory, &options, *t, line.period) {
             let text = growth.describe();
             verdict = format!("{verdict}; {text}");
-            append_divergence(dir, &text).map_err(io(&dir.join(report::REPORT_FILE)))?;
+            append_divergence(dir, &text).map_err(io_error(&dir.join(report::REPORT_FILE)))?;
             line.growth = Some(text);
         }
     }

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use super::{print_json, CliError};
+use super::{io_error, print_json, CliError};
 use crate::evidence::plot::{log_log, LogPanel};
 use crate::evidence::scaling::{measure, stack_name, stack_scene_toml, stacks_dir, STAGES};
 
@@ -28,22 +28,17 @@ pub struct Args {
     json: bool,
 }
 
-fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> CliError {
-    let path = path.to_path_buf();
-    move |source| CliError::Io { path, source }
-}
-
 /// Runs `stewart scaling`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let fail = CliError::Evidence;
     if args.write_scenes {
         let template = super::load_scene("fast-cabin")?;
         let dir = stacks_dir();
-        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
         for n in STAGES {
             let path = dir.join(format!("{}.toml", stack_name(n)));
             let text = stack_scene_toml(&template, n).map_err(fail)?;
-            std::fs::write(&path, text).map_err(io(&path))?;
+            std::fs::write(&path, text).map_err(io_error(&path))?;
             println!("wrote {}", path.display());
         }
         return Ok(ExitCode::SUCCESS);
@@ -53,12 +48,12 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/scaling"));
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let md = dir.join("scaling.md");
-    std::fs::write(&md, report.markdown()).map_err(io(&md))?;
+    std::fs::write(&md, report.markdown()).map_err(io_error(&md))?;
     let json_path = dir.join("scaling.json");
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
-    std::fs::write(&json_path, json).map_err(io(&json_path))?;
+    std::fs::write(&json_path, json).map_err(io_error(&json_path))?;
     let line = |label: &str, y: &dyn Fn(&crate::evidence::scaling::ScalingRow) -> Option<f64>| {
         (
             label.to_string(),

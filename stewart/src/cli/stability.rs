@@ -13,7 +13,7 @@ use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 use model_spec::sweep::{sweeps_dir, Sweep};
 use serde::Serialize;
 
-use super::{load_scene, print_json, print_text, CliError};
+use super::{io_error, load_scene, print_json, print_text, CliError};
 use runtime::linear::linearize::linearize;
 use runtime::linear::sampled::{critical_period, LoopParts};
 use runtime::linear::trim::closed_loop_trim;
@@ -186,13 +186,13 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&scene.name).join("stability"));
-    let io = |path: PathBuf| move |source| CliError::Io { path, source };
-    std::fs::create_dir_all(&dir).map_err(io(dir.clone()))?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let markdown = markdown(&report);
-    std::fs::write(dir.join("stability.md"), &markdown).map_err(io(dir.join("stability.md")))?;
+    std::fs::write(dir.join("stability.md"), &markdown)
+        .map_err(io_error(&dir.join("stability.md")))?;
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("stability.json"), json + "\n")
-        .map_err(io(dir.join("stability.json")))?;
+        .map_err(io_error(&dir.join("stability.json")))?;
     if args.json {
         print_json(&report)?;
     } else {

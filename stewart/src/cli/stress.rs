@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::{print_json, CliError};
+use super::{io_error, print_json, CliError};
 use crate::evidence::stress::{run_suite, StressOptions, SuiteProgress};
 
 /// Arguments of `stewart stress`.
@@ -67,16 +67,12 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/stress"));
-    let io = |path: &PathBuf| {
-        let path = path.clone();
-        move |source| CliError::Io { path, source }
-    };
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
     let md = dir.join("stress.md");
-    std::fs::write(&md, report.markdown()).map_err(io(&md))?;
+    std::fs::write(&md, report.markdown()).map_err(io_error(&md))?;
     let json_path = dir.join("stress.json");
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
-    std::fs::write(&json_path, json).map_err(io(&json_path))?;
+    std::fs::write(&json_path, json).map_err(io_error(&json_path))?;
     if args.json {
         print_json(&report)?;
     } else {

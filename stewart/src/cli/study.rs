@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use model_spec::sweep::Shard;
 
 use super::sweep::{load_sweep, run_sweep};
-use super::{print_json, CliError};
+use super::{io_error, print_json, CliError};
 use crate::conditions::Conditions;
 use crate::study::Study;
 use crate::sweep::merge;
@@ -46,13 +46,13 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let conditions = (ran > 0).then(|| conditions.finish());
     let study = Study::from_results(&sweep, &merged.results, conditions)
         .map_err(|e| CliError::Input(format!("{}: {e}", sweep.file.display())))?;
-    let io = |path: PathBuf| move |source| CliError::Io { path, source };
     let markdown = study.markdown();
-    std::fs::write(dir.join("study.md"), &markdown).map_err(io(dir.join("study.md")))?;
+    std::fs::write(dir.join("study.md"), &markdown).map_err(io_error(&dir.join("study.md")))?;
     let summary = dir.join("study-summary.md");
-    std::fs::write(&summary, study.summary()).map_err(io(summary.clone()))?;
+    std::fs::write(&summary, study.summary()).map_err(io_error(&summary))?;
     let json = serde_json::to_string_pretty(&study).map_err(CliError::JsonOutput)?;
-    std::fs::write(dir.join("study.json"), json + "\n").map_err(io(dir.join("study.json")))?;
+    std::fs::write(dir.join("study.json"), json + "\n")
+        .map_err(io_error(&dir.join("study.json")))?;
     study.plot(&dir.join("study.svg"))?;
     if args.json {
         print_json(&study)?;

@@ -18,7 +18,7 @@ use runtime::model_choice::ModelKind;
 use runtime::sim::SimulationSettings;
 
 use super::run::{handling_named, method_named, set_numbers, with_prepared};
-use super::CliError;
+use super::{io_error, CliError};
 use crate::output::{Outcome, TrajectoryCsv};
 use crate::report::{ReportOptions, Trajectory};
 use crate::sweep::{merge, report, CaseResult, CaseStatus, ResultsLog, MERGED_FILE};
@@ -120,10 +120,7 @@ fn run_command(args: &RunArgs) -> Result<ExitCode, CliError> {
 fn merge_command(dir: &Path) -> Result<ExitCode, CliError> {
     let merged = merge(dir)?;
     let path = dir.join(MERGED_FILE);
-    std::fs::write(&path, merged.lines()).map_err(|source| CliError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    std::fs::write(&path, merged.lines()).map_err(io_error(&path))?;
     let missing = merged.missing();
     println!(
         "merged {} files: {} of {} cases into {}",
