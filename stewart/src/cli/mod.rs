@@ -9,12 +9,14 @@ mod linearize;
 mod modes;
 mod precision;
 mod report;
+mod response;
 mod run;
 mod scaling;
 mod stability;
 mod stress;
 mod study;
 mod sweep;
+mod trim;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -70,6 +72,10 @@ enum Command {
     Modes(modes::Args),
     /// The sampled loop's stability from its period map: spectral radius against T, and T*.
     Stability(stability::Args),
+    /// Transmissibility from the wind force to the base's and platform's displacement (Bode).
+    Response(response::Args),
+    /// An equilibrium: the pose (or the cables' rest lengths) at rest, written as a scene file.
+    Trim(trim::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -253,6 +259,8 @@ fn run_command(cli: Cli) -> ExitCode {
         Command::Linearize(args) => linearize::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Stability(args) => stability::run(&args),
+        Command::Response(args) => response::run(&args),
+        Command::Trim(args) => trim::run(&args),
     };
     match result {
         Ok(code) => code,
