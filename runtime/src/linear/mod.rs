@@ -17,6 +17,9 @@
 //!   closed-loop trim): from `A`, `B` and the controller's equations with matrix exponentials, and
 //!   by perturbing the nonlinear simulation over one period; the spectral radius against the
 //!   period and the critical period by bisection.
+//! - [`response`]: the transmissibility from the wind force to the base's and the platform's
+//!   displacement, open loop, closed loop in the PD law's continuous-time limit, and the sampled
+//!   loop at its sampling instants.
 //! - [`fit`]: damped sinusoids and growth rates fitted to sampled signals, to hold the linear
 //!   model against simulations.
 //! - [`eigen`]: the eigen-decomposition of a general real matrix (nalgebra's Schur form for the
@@ -27,6 +30,7 @@ pub mod eigen;
 pub mod fit;
 pub mod linearize;
 pub mod modes;
+pub mod response;
 pub mod sampled;
 pub mod trim;
 

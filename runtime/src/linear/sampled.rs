@@ -60,6 +60,19 @@ pub struct LoopParts {
     pub rates: DMatrix<f64>,
 }
 
+/// The pieces of one period of the loop: the period map is `exp(G (T − lag)) · lag event ·
+/// exp(G lag) · sample`. The loop's state starts with the plant's `x` over the states of
+/// [`active_states`] (in their order); the controller's memory and slots follow.
+#[derive(Clone, Debug)]
+pub struct PeriodPieces {
+    /// `G`, the generator of the flow between events.
+    pub generator: DMatrix<f64>,
+    /// The sample at `kT`.
+    pub sample: DMatrix<f64>,
+    /// The lag event at `kT + lag`.
+    pub lag_event: DMatrix<f64>,
+}
+
 /// The loop's multipliers at one period.
 #[derive(Clone, Debug)]
 pub struct Multipliers {
@@ -162,17 +175,27 @@ impl LoopParts {
 
     /// The period map for the controller `spec` at its own period (module documentation).
     pub fn period_map(&self, spec: &ControllerSpec) -> Result<DMatrix<f64>, LinearError> {
+        let pieces = self.pieces(spec)?;
+        let (t, lag) = (spec.period, spec.lag);
+        let before_lag = (&pieces.generator * lag).exp();
+        let after_lag = (&pieces.generator * (t - lag)).exp();
+        Ok(after_lag * pieces.lag_event * before_lag * pieces.sample)
+    }
+
+    /// The linear maps one period is made of, for `spec` (module documentation): for an analysis
+    /// that adds states of its own to the loop's (a forcing, in [`super::response`]).
+    pub fn pieces(&self, spec: &ControllerSpec) -> Result<PeriodPieces, LinearError> {
         if spec.feedforward != Feedforward::Static {
             return Err(LinearError::NotApplicable(
                 "the period map is built for the static feedforward".into(),
             ));
         }
         let layout = Slots::new(self.a.nrows(), self.lengths.nrows());
-        let (t, lag) = (spec.period, spec.lag);
-        let generator = self.generator(spec, &layout);
-        let before_lag = (&generator * lag).exp();
-        let after_lag = (&generator * (t - lag)).exp();
-        Ok(after_lag * self.lag_event(spec, &layout) * before_lag * self.sample(spec, &layout))
+        Ok(PeriodPieces {
+            generator: self.generator(spec, &layout),
+            sample: self.sample(spec, &layout),
+            lag_event: self.lag_event(spec, &layout),
+        })
     }
 
     /// The multipliers of [`LoopParts::period_map`].
@@ -310,7 +333,8 @@ impl LoopParts {
 /// the kinematic `ż_k` entry, row `dof + k` zero; to 1e-7 of `A`'s scale, well above the central
 /// differences' noise of ~1e-9): a lower leg part's spin.
 /// Left in, each would add a multiplier 1 to every period map, a drift that does nothing.
-fn active_states(a: &DMatrix<f64>) -> Vec<usize> {
+/// Increasing: the kept coordinates, then their rates in the same order.
+pub fn active_states(a: &DMatrix<f64>) -> Vec<usize> {
     let dof = a.nrows() / 2;
     let tiny = 1e-7 * a.amax();
     let idle = |k: usize| {
