@@ -115,7 +115,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         )));
     };
     let period = args.period.unwrap_or(spec.period);
-    if !(period > 0.0) {
+    if !(period > 0.0 && period.is_finite()) {
         return Err(CliError::Input(format!("--period {period}: must be > 0")));
     }
     let sampled_spec = ControllerSpec {
