@@ -27,6 +27,30 @@ fn numbers(value: &Value) -> Vec<f64> {
         .collect()
 }
 
+/// The numbers of key `key` of the `[[section]]` entry named `name` in the TOML text `text`, as
+/// written (Rust's exact parse of the file's digits).
+fn written(text: &str, section: &str, name: &str, key: &str) -> Vec<f64> {
+    let doc: toml_edit::DocumentMut = text.parse().expect("TOML");
+    let entry = doc[section]
+        .as_array_of_tables()
+        .expect("an array of tables")
+        .iter()
+        .find(|t| t.get("name").and_then(|n| n.as_str()) == Some(name))
+        .unwrap_or_else(|| panic!("no [[{section}]] {name}"));
+    match entry[key].as_value().expect("a value") {
+        toml_edit::Value::Array(a) => a.iter().map(|v| v.as_float().expect("a float")).collect(),
+        v => vec![v.as_float().expect("a float")],
+    }
+}
+
+/// `a` and `b` agree to the last bits that JSON's default float parsing may lose.
+fn close(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= 4.0 * f64::EPSILON * x.abs().max(y.abs()))
+}
+
 #[test]
 fn a_pretension_trimmed_wide_cabin_rereads_exactly_and_starts_at_rest() {
     let dir = out_dir("trim-pretension");
@@ -56,15 +80,21 @@ fn a_pretension_trimmed_wide_cabin_rereads_exactly_and_starts_at_rest() {
     let trimmed = Scene::load(&path).expect("the trimmed scene loads");
     let springs = report["springs"].as_array().expect("springs");
     assert_eq!(springs.len(), trimmed.springs.len());
-    for (spring, written) in trimmed.springs.iter().zip(springs) {
-        assert_eq!(spring.name, written["name"].as_str().expect("a name"));
+    for (spring, reported) in trimmed.springs.iter().zip(springs) {
+        assert_eq!(spring.name, reported["name"].as_str().expect("a name"));
+        let in_file = written(&text, "springs", &spring.name, "rest_length");
         assert_eq!(
             spring.rest_length.to_bits(),
-            number(&written["rest_length"]).to_bits(),
+            in_file[0].to_bits(),
             "{}",
             spring.name
         );
-        assert_ne!(spring.rest_length, number(&written["rest_length_before"]));
+        assert!(
+            close(&in_file, &[number(&reported["rest_length"])]),
+            "{}",
+            spring.name
+        );
+        assert_ne!(spring.rest_length, number(&reported["rest_length_before"]));
     }
 
     // its held run starts at rest to round-off, with its own static forces
@@ -103,28 +133,28 @@ fn a_pose_trimmed_cabin_under_the_mean_wind_rereads_exactly_and_is_an_equilibriu
     );
     assert!(number(&report["residual"]) < 1e-9, "{report}");
 
+    let text = std::fs::read_to_string(&path).expect("the trimmed scene");
     let trimmed = Scene::load(&path).expect("the trimmed scene loads");
     let q = trimmed.initial_coordinates();
     let bodies = report["bodies"].as_array().expect("bodies");
     assert_eq!(bodies.len(), 2, "base and platform: {report}");
-    for written in bodies {
-        let name = written["name"].as_str().expect("a name");
+    for reported in bodies {
+        let name = reported["name"].as_str().expect("a name");
         let k = trimmed
             .bodies
             .iter()
             .position(|b| b.name == name)
             .expect("the body");
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(
-            bits(body_position(&q, k).as_slice()),
-            bits(&numbers(&written["position"])),
-            "{name}"
-        );
-        assert_eq!(
-            bits(body_parameters(&q, k).as_slice()),
-            bits(&numbers(&written["euler"])),
-            "{name}"
-        );
+        // the scene reads back exactly what the file says (its normalization changes nothing)
+        for (key, value) in [
+            ("position", body_position(&q, k).as_slice().to_vec()),
+            ("euler", body_parameters(&q, k).as_slice().to_vec()),
+        ] {
+            let in_file = written(&text, "bodies", name, key);
+            assert_eq!(bits(&value), bits(&in_file), "{name}.{key}");
+            assert!(close(&in_file, &numbers(&reported[key])), "{name}.{key}");
+        }
     }
     // the base moved under the mean wind; at the re-read pose, with the trim's forces and the
     // run's mean wind, nothing accelerates

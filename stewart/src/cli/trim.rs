@@ -230,17 +230,19 @@ fn listed_bodies(scene: &Scene) -> usize {
 }
 
 /// Unit Euler parameters along `p` that the scene reader's normalization (`p / |p|`) leaves
-/// bit for bit unchanged, so that the file reads back as the same numbers.
+/// bit for bit unchanged, so that the file reads back as the same numbers: `p / |p|` itself, or
+/// the nearest such vector within one unit in the last place of each component (normalizing
+/// can alternate between two neighbours without settling).
 fn stored_euler(p: &Vector4<f64>) -> [f64; 4] {
-    let mut e = p / p.norm();
-    for _ in 0..8 {
-        let next = e / e.norm();
-        if next == e {
-            break;
-        }
-        e = next;
-    }
-    e.into()
+    let unit = p / p.norm();
+    let step = |x: f64, by: i64| f64::from_bits(x.to_bits().wrapping_add_signed(by));
+    let fixed = |e: &Vector4<f64>| e / e.norm() == *e;
+    (0..81)
+        .map(|k: i64| Vector4::from_fn(|i, _| step(unit[i], (k / 3_i64.pow(i as u32)) % 3 - 1)))
+        .filter(fixed)
+        .min_by(|a, b| (a - unit).norm().total_cmp(&(b - unit).norm()))
+        .unwrap_or(unit)
+        .into()
 }
 
 /// `source` (the scene file) with the trim's numbers written in: the listed bodies' poses or the
