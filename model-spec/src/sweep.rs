@@ -89,9 +89,12 @@ pub struct Sweep {
     pub deviation_bound: Option<f64>,
     /// The cases, in sweep order (module documentation).
     pub cases: Vec<Case>,
-    /// A hash of the resolved scene (every number of it, its runs included), the settings, what
-    /// is kept and every case's label: two sweeps with the same fingerprint run the same cases
-    /// the same way (16 hex digits). Not covered: a scene variant a run names (`scene = ..`).
+    /// The scene variants the cases' runs are simulated on (a run's `scene = "…"`), by name,
+    /// loaded once for the whole sweep.
+    pub variants: BTreeMap<String, Scene>,
+    /// A hash of the resolved scene (every number of it, its runs included), of every scene
+    /// variant a case runs on, the settings, what is kept and every case's label: two sweeps with
+    /// the same fingerprint run the same cases the same way (16 hex digits).
     pub fingerprint: String,
 }
 
@@ -123,6 +126,18 @@ impl Case {
         };
         case.id = format!("{:016x}", fnv1a(case.label().as_bytes()));
         case
+    }
+
+    /// An a-priori estimate of the case's cost, to start the longest cases first: the run's
+    /// controller samples (simulated time over the sampling period: each sample ends an
+    /// integrator step, and the step size follows it), or its simulated time in seconds without a
+    /// controller. A case that diverges early costs less than its estimate; the order of the
+    /// estimates, not their size, is what counts.
+    pub fn estimated_cost(&self) -> f64 {
+        match &self.run.controller {
+            Some(controller) => self.run.t_end / controller.period,
+            None => self.run.t_end,
+        }
     }
 
     /// `run=NAME` and the overrides' `name=value`, space separated: the canonical text of the
@@ -369,10 +384,32 @@ impl Sweep {
                 cases.push(case);
             }
         }
+        let mut variants = BTreeMap::new();
+        for case in &cases {
+            let Some(name) = &case.run.scene else {
+                continue;
+            };
+            if variants.contains_key(name) {
+                continue;
+            }
+            match crate::find_scene(name).and_then(|p| Scene::load(&p)) {
+                Ok(variant) => {
+                    variants.insert(name.clone(), variant);
+                }
+                Err(e) => c.error(format!(
+                    "case {} ({}): its scene `{name}` does not load: {e}",
+                    case.index,
+                    case.label()
+                )),
+            }
+        }
         let mut canonical = format!(
             "{scene:?}\n{}\nkeep={keep:?}\ndeviation_bound={deviation_bound:?}\n",
             settings.canonical()
         );
+        for (name, variant) in &variants {
+            canonical += &format!("variant {name}: {variant:?}\n");
+        }
         for case in &cases {
             canonical += &case.label();
             canonical.push('\n');
@@ -385,8 +422,18 @@ impl Sweep {
             keep,
             deviation_bound,
             cases,
+            variants,
             fingerprint: format!("{:016x}", fnv1a(canonical.as_bytes())),
         })
+    }
+
+    /// The scene `case` is simulated on: its run's variant, else the sweep's scene.
+    pub fn scene_of(&self, case: &Case) -> &Scene {
+        case.run
+            .scene
+            .as_ref()
+            .and_then(|name| self.variants.get(name))
+            .unwrap_or(&self.scene)
     }
 }
 

@@ -453,3 +453,46 @@ fn shards_split_the_cases_into_disjoint_slices() {
     }
     assert!(Shard::from_slurm_array(3, 0, 6, 4, Some(2)).is_err());
 }
+
+#[test]
+fn the_fingerprint_covers_the_scene_variant_a_run_names() {
+    let dir = std::env::temp_dir().join(format!("stewart-sweep-variant-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let scenes = model_spec::scenes_dir();
+    let variant = dir.join("variant.toml");
+    let locked = std::fs::read_to_string(scenes.join("fast-cabin-locked.toml")).expect("shipped");
+    std::fs::write(&variant, &locked).expect("written");
+    let base = std::fs::read_to_string(scenes.join("fast-cabin.toml")).expect("shipped");
+    let named = format!("scene = {:?}", variant.display().to_string());
+    assert!(base.contains("scene = \"fast-cabin-locked\""));
+    std::fs::write(
+        dir.join("base.toml"),
+        base.replace("scene = \"fast-cabin-locked\"", &named),
+    )
+    .expect("written");
+    let text = "scene = \"base.toml\"\nrun = \"wind-locked\"\n[[cases]]\nwind_scale = [0.5, 1.0]\n";
+    let path = dir.join("s.toml");
+    let load = || Sweep::from_toml_str(text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let before = load();
+    assert_eq!(before.variants.len(), 1);
+    assert_eq!(before.scene_of(&before.cases[0]).name, "fast-cabin-locked");
+    assert_eq!(load().fingerprint, before.fingerprint, "the same files");
+    // one number of the variant changed: its first body's mass, 1 % more
+    let k = locked.find("mass = ").expect("a mass");
+    let end = k + locked[k..].find('\n').expect("a line end");
+    let line = &locked[k..end];
+    let value: f64 = line["mass = ".len()..]
+        .split_whitespace()
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("a number in {line:?}"));
+    std::fs::write(
+        &variant,
+        format!("{}mass = {}{}", &locked[..k], value * 1.01, &locked[end..]),
+    )
+    .expect("written");
+    let after = load();
+    assert_ne!(after.fingerprint, before.fingerprint, "the variant changed");
+    assert_eq!(after.cases, before.cases, "the same cases");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -235,3 +235,93 @@ fn a_line_cut_short_by_a_kill_is_run_again() {
     assert!(output.contains("1 run now"), "{output}");
     assert_eq!(canonical(&results).len(), 8);
 }
+
+#[test]
+fn a_changed_scene_variant_makes_the_sweep_refuse_its_old_results() {
+    let dir = out_dir("sweep-variant");
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let scenes = model_spec::scenes_dir();
+    let variant = dir.join("variant.toml");
+    let locked = std::fs::read_to_string(scenes.join("fast-cabin-locked.toml")).expect("shipped");
+    std::fs::write(&variant, &locked).expect("written");
+    let base = std::fs::read_to_string(scenes.join("fast-cabin.toml")).expect("shipped");
+    let named = format!("scene = {:?}", variant.display().to_string());
+    std::fs::write(
+        dir.join("base.toml"),
+        base.replace("scene = \"fast-cabin-locked\"", &named),
+    )
+    .expect("written");
+    let file = dir.join("s.toml");
+    std::fs::write(
+        &file,
+        "scene = \"base.toml\"\nrun = \"wind-locked\"\n[[cases]]\nt_end = 0.2\n",
+    )
+    .expect("written");
+    let out = dir.join("out");
+    let args = [
+        "sweep",
+        file.to_str().expect("path"),
+        "--quiet",
+        "--out",
+        out.to_str().expect("path"),
+    ];
+    ok(&args);
+    assert!(ok(&args).contains("0 run now"), "the same files resume");
+    // the variant's first mass 1 % larger: the old results are another sweep's
+    std::fs::write(
+        &variant,
+        locked.replacen("mass = 46300.0", "mass = 46763.0", 1),
+    )
+    .expect("written");
+    let again = stewart(&args);
+    assert!(!again.status.success());
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(stderr.contains("another sweep"), "{stderr}");
+}
+
+#[test]
+fn the_cases_start_longest_first_and_merge_in_sweep_order() {
+    let dir = out_dir("sweep-longest-first");
+    std::fs::create_dir_all(&dir).expect("a folder");
+    let file = dir.join("s.toml");
+    // estimated costs (t_end / period): 10, 25, 50, 40 controller samples
+    std::fs::write(
+        &file,
+        "scene = \"fast-cabin\"\nrun = \"wind-fast\"\n\
+         [[cases]]\nt_end = 0.5\nperiod = 0.05\n\
+         [[cases]]\nt_end = 0.5\nperiod = 0.02\n\
+         [[cases]]\nt_end = 1.0\nperiod = 0.02\n\
+         [[cases]]\nt_end = 0.8\nperiod = 0.02\n",
+    )
+    .expect("written");
+    let out = dir.join("out");
+    let d = out.to_str().expect("path");
+    ok(&[
+        "sweep",
+        file.to_str().expect("path"),
+        "--quiet",
+        "--jobs",
+        "1",
+        "--out",
+        d,
+    ]);
+    let order: Vec<u64> = lines(&out.join("results.jsonl"))
+        .iter()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).expect("JSON")["index"]
+                .as_u64()
+                .expect("index")
+        })
+        .collect();
+    assert_eq!(order, [2, 3, 1, 0], "one job runs the longest first");
+    ok(&["sweep", "merge", d]);
+    let merged: Vec<u64> = lines(&out.join("merged.jsonl"))
+        .iter()
+        .map(|l| {
+            serde_json::from_str::<Value>(l).expect("JSON")["index"]
+                .as_u64()
+                .expect("index")
+        })
+        .collect();
+    assert_eq!(merged, [0, 1, 2, 3]);
+}

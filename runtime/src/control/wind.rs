@@ -27,6 +27,8 @@
 //! (34 µs for docs/plant.md's 3 × 1 024 in a release build), or, after [`Wind::tabulated`], a cubic
 //! Hermite look-up (13 ns; 0.17 s to tabulate 200 s every 0.01 s, error about 1e-4 N).
 
+use std::sync::{Arc, Mutex, OnceLock};
+
 use model_spec::settings::WindSpec;
 use model_spec::BodyRef;
 use nalgebra::Vector3;
@@ -138,8 +140,9 @@ pub struct Wind {
     ramp: Option<f64>,
     /// Factor on the whole force (1 by default; 10 for a storm).
     scale: f64,
-    /// The fluctuations tabulated on `[0, duration]`, if asked for ([`Wind::tabulated`]).
-    table: Option<Table>,
+    /// The fluctuations tabulated on `[0, duration]`, if asked for ([`Wind::tabulated`]); clones
+    /// share it.
+    table: Option<Arc<Table>>,
 }
 
 /// The three fluctuations and their rates at nodes `j h`, j = 0 … n, for piecewise cubic Hermite
@@ -210,6 +213,53 @@ impl Table {
         Some(std::array::from_fn(|a| {
             h00 * y0[a] + h01 * y1[a] + self.step * (h10 * m0[a] + h11 * m1[a])
         }))
+    }
+}
+
+/// Tabulated winds shared by the runs of one job (a sweep's cases): the table of a wind
+/// ([`Wind::tabulated`]) is built once per settings, duration and step, and the runs get clones
+/// that share it. Building it is most of a case's set-up (about 1.8 G instructions for
+/// docs/plant.md's wind over 200 s at 0.01 s), and it does not depend on the run's scale factor.
+/// The last [`WindTables::KEPT`] winds are kept (a sweep over seeds builds each one once anyway).
+#[derive(Debug, Default)]
+pub struct WindTables {
+    /// Settings, duration and step of each kept wind, with the wind once built, most recent last.
+    kept: Mutex<Vec<TableKey>>,
+}
+
+/// A wind of [`WindTables`]: what it was built from, and the wind (or why it could not be).
+type TableKey = (WindSpec, f64, f64, Arc<OnceLock<Result<Wind, WindError>>>);
+
+impl WindTables {
+    /// How many winds are kept.
+    pub const KEPT: usize = 8;
+
+    /// `Wind::new(settings)?.tabulated(duration, step)`, built by the first caller that asks for
+    /// these values and shared with the others (who wait for it, while callers of other winds go
+    /// on).
+    pub fn tabulated(
+        &self,
+        settings: &WindSpec,
+        duration: f64,
+        step: f64,
+    ) -> Result<Wind, WindError> {
+        let cell = {
+            let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+            let found = kept
+                .iter()
+                .find(|(s, d, h, _)| s == settings && *d == duration && *h == step)
+                .map(|(.., cell)| Arc::clone(cell));
+            found.unwrap_or_else(|| {
+                if kept.len() == Self::KEPT {
+                    kept.remove(0);
+                }
+                let cell = Arc::new(OnceLock::new());
+                kept.push((settings.clone(), duration, step, Arc::clone(&cell)));
+                cell
+            })
+        };
+        cell.get_or_init(|| Wind::new(settings)?.tabulated(duration, step))
+            .clone()
     }
 }
 
@@ -315,7 +365,7 @@ impl Wind {
             "0 < step ≤ duration, s",
         )?;
         let nodes = (duration / step).ceil() as usize + 1;
-        self.table = Some(Table::build(&self.components, step, nodes));
+        self.table = Some(Arc::new(Table::build(&self.components, step, nodes)));
         Ok(self)
     }
 
@@ -670,6 +720,36 @@ mod tests {
         assert!(largest < 1e-3, "table error {largest} N");
         assert_eq!(direct.force(75.0), table.force(75.0));
         assert!(scene_wind(8).tabulated(10.0, 20.0).is_err());
+    }
+
+    #[test]
+    fn shared_tables_are_built_once_per_wind_and_equal_a_table_of_its_own() {
+        let tables = WindTables::default();
+        let own = Wind::new(&settings(8))
+            .and_then(|w| w.tabulated(30.0, 0.01))
+            .expect("valid wind");
+        let first = tables.tabulated(&settings(8), 30.0, 0.01).expect("valid");
+        let second = tables.tabulated(&settings(8), 30.0, 0.01).expect("valid");
+        assert_eq!(first, own);
+        let table = |w: &Wind| Arc::clone(w.table.as_ref().expect("a table"));
+        assert!(Arc::ptr_eq(&table(&first), &table(&second)), "built once");
+        let other = tables.tabulated(&settings(9), 30.0, 0.01).expect("valid");
+        assert!(!Arc::ptr_eq(&table(&first), &table(&other)), "another seed");
+        let longer = tables.tabulated(&settings(8), 40.0, 0.01).expect("valid");
+        assert!(
+            !Arc::ptr_eq(&table(&first), &table(&longer)),
+            "another duration"
+        );
+        assert!(tables.tabulated(&settings(8), 10.0, 20.0).is_err());
+        for seed in 10..10 + WindTables::KEPT as u64 {
+            tables.tabulated(&settings(seed), 1.0, 0.01).expect("valid");
+        }
+        let rebuilt = tables.tabulated(&settings(8), 30.0, 0.01).expect("valid");
+        assert!(
+            !Arc::ptr_eq(&table(&first), &table(&rebuilt)),
+            "only the last kept"
+        );
+        assert_eq!(rebuilt, own);
     }
 
     #[test]

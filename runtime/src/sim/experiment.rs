@@ -24,7 +24,7 @@ use super::setup::{prepare_run, State};
 use crate::control::controller::{
     ConstantForces, Controller, ControllerError, EventKind, FeedforwardError, StaticForces,
 };
-use crate::control::wind::{Wind, WindError};
+use crate::control::wind::{Wind, WindError, WindTables};
 use crate::model::{Model, ModelError};
 use crate::state::{leg_length_and_rate, Pose};
 use crate::statics::HeldStatics;
@@ -262,6 +262,17 @@ pub fn prepare_experiment<'m>(
     scene: &Scene,
     run: &Run,
 ) -> Result<Experiment<'m>, ExperimentError> {
+    prepare_experiment_sharing(model, scene, run, &WindTables::default())
+}
+
+/// [`prepare_experiment`] with the wind's table taken from `winds` (built there when it is not
+/// yet), for many runs of the same wind.
+pub fn prepare_experiment_sharing<'m>(
+    model: &'m dyn Model,
+    scene: &Scene,
+    run: &Run,
+    winds: &WindTables,
+) -> Result<Experiment<'m>, ExperimentError> {
     let misfit = |message: String| ExperimentError::Scene {
         run: run.name.clone(),
         message,
@@ -276,9 +287,9 @@ pub fn prepare_experiment<'m>(
                 )));
             }
             Some(
-                Wind::new(settings)?
-                    .scaled(run.wind_scale)?
-                    .tabulated(run.t_end, WIND_TABLE_STEP)?,
+                winds
+                    .tabulated(settings, run.t_end, WIND_TABLE_STEP)?
+                    .scaled(run.wind_scale)?,
             )
         }
         None => None,

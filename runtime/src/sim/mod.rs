@@ -51,7 +51,9 @@ mod state_events;
 mod tests;
 
 pub use diagnostics::{Diagnostics, EnergyDrift, StateEvent, StrokeReport};
-pub use experiment::{prepare_experiment, Experiment, ExperimentError, ExperimentInputs};
+pub use experiment::{
+    prepare_experiment, prepare_experiment_sharing, Experiment, ExperimentError, ExperimentInputs,
+};
 pub use inputs::{ConstantInputs, Events, InputError, Inputs, StrokeSide};
 pub use observer::{NoOutput, Observer, Sample};
 pub use ode::MechanismOde;

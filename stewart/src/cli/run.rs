@@ -25,12 +25,13 @@ use crate::report::{
     AXES, REPORT_HTML_FILE,
 };
 use runtime::constraints::ConstraintHandling;
+use runtime::control::wind::WindTables;
 use runtime::integrate::Method;
 use runtime::model::Model;
 use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::sim::{
-    prepare_experiment, simulate, Experiment, Observer, RunState, Sample, SimulationFailure,
-    SimulationSettings,
+    prepare_experiment_sharing, simulate, Experiment, Observer, RunState, Sample,
+    SimulationFailure, SimulationSettings,
 };
 
 /// Arguments of `stewart run`.
@@ -287,17 +288,33 @@ pub(crate) fn with_prepared<T>(
         }
         None => scene_of_runs,
     };
+    let settings = SimulationSettings {
+        t_end: t_end.unwrap_or(run.t_end),
+        ..*settings
+    };
+    let winds = WindTables::default();
+    with_prepared_on(scene_of_runs, scene, run, asked, &settings, &winds, body)
+}
+
+/// [`with_prepared`] on `scene` (the variant `run` names, already loaded, or `scene_of_runs`)
+/// with `settings` as they are (their end time included) and the wind's table from `winds`.
+pub(crate) fn with_prepared_on<T>(
+    scene_of_runs: &Scene,
+    scene: &Scene,
+    run: &Run,
+    asked: Option<ModelKind>,
+    settings: &SimulationSettings,
+    winds: &WindTables,
+    body: impl FnOnce(Prepared<'_>) -> Result<T, CliError>,
+) -> Result<T, CliError> {
     let models = SceneModels::of(scene);
     let (model, kind) = choose_model(&models, asked)?;
-    let mut experiment = prepare_experiment(model, scene, run)
+    let mut experiment = prepare_experiment_sharing(model, scene, run, winds)
         .map_err(|e| CliError::Input(format!("{}: {e}", scene_of_runs.name)))?;
     if run.controller.is_some() {
         experiment.inputs.stop_outside_stroke(scene);
     }
-    let settings = SimulationSettings {
-        t_end: t_end.unwrap_or(experiment.t_end),
-        ..*settings
-    };
+    let settings = *settings;
     body(Prepared {
         scene,
         model,

@@ -8,16 +8,17 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use model_spec::sweep::{Case, Shard, Sweep};
 use model_spec::SpecErrors;
+use runtime::control::wind::WindTables;
 use runtime::model_choice::ModelKind;
 use runtime::sim::SimulationSettings;
 
-use super::run::{handling_named, method_named, set_numbers, with_prepared};
+use super::run::{handling_named, method_named, set_numbers, with_prepared_on};
 use super::{io_error, CliError};
 use crate::output::{Outcome, TrajectoryCsv};
 use crate::report::{ReportOptions, Trajectory};
@@ -215,7 +216,10 @@ pub(crate) struct SweepRun {
 }
 
 /// Runs the cases of `shard` of `sweep` that `dir`'s results file lacks, `jobs` at a time (0:
-/// every core), appending each result as it finishes.
+/// every core), appending each result as it finishes. The cases start longest first
+/// ([`Case::estimated_cost`], ties in sweep order), each worker taking the next case of that
+/// list when it is free (longest-processing-time-first list scheduling), so that no long case
+/// starts last and the workers finish together; the lines do not depend on that order.
 pub(crate) fn run_sweep(
     sweep: &Sweep,
     dir: &Path,
@@ -226,11 +230,16 @@ pub(crate) fn run_sweep(
     let (settings, model) = sweep_settings(sweep)?;
     let (log, done) = ResultsLog::resume(dir, sweep, shard)?;
     let in_shard: Vec<&Case> = sweep.cases.iter().filter(|c| shard.contains(c)).collect();
-    let todo: Vec<&Case> = in_shard
+    let mut todo: Vec<&Case> = in_shard
         .iter()
         .copied()
         .filter(|c| !done.contains(&c.id))
         .collect();
+    todo.sort_by(|a, b| {
+        b.estimated_cost()
+            .total_cmp(&a.estimated_cost())
+            .then(a.index.cmp(&b.index))
+    });
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = ProgressBar::new(todo.len() as u64);
         bar.set_style(
@@ -245,13 +254,22 @@ pub(crate) fn run_sweep(
         .num_threads(jobs)
         .build()
         .map_err(|e| CliError::Input(format!("--jobs {jobs}: {e}")))?;
-    let failed = std::sync::atomic::AtomicUsize::new(0);
-    pool.install(|| {
-        todo.par_iter().with_max_len(1).try_for_each(|case| {
-            let result = run_case(sweep, case, &settings, model);
-            log.append(&result)?;
+    let winds = WindTables::default();
+    let failed = AtomicUsize::new(0);
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let worker = || -> Result<(), CliError> {
+        while !stop.load(Ordering::Relaxed) {
+            let Some(case) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                break;
+            };
+            let result = run_case(sweep, case, &settings, model, &winds);
+            if let Err(e) = log.append(&result) {
+                stop.store(true, Ordering::Relaxed);
+                return Err(e.into());
+            }
             if result.status == CaseStatus::Failed {
-                failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                failed.fetch_add(1, Ordering::Relaxed);
             }
             let line = case_line(&result);
             match &bar {
@@ -262,9 +280,12 @@ pub(crate) fn run_sweep(
                 None if !quiet => eprintln!("{line}"),
                 None => {}
             }
-            Ok::<(), CliError>(())
-        })
-    })?;
+        }
+        Ok(())
+    };
+    pool.broadcast(|_| worker())
+        .into_iter()
+        .collect::<Result<(), CliError>>()?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
@@ -291,39 +312,54 @@ fn case_line(r: &CaseResult) -> String {
 }
 
 /// Runs `case` as `stewart run` runs its run with `settings`, its trajectory kept in memory and
-/// judged as `stewart report` judges it; any problem is the case's failure.
+/// judged as `stewart report` judges it, its wind's table shared through `winds`; any problem is
+/// the case's failure.
 fn run_case(
     sweep: &Sweep,
     case: &Case,
     settings: &SimulationSettings,
     model: Option<ModelKind>,
+    winds: &WindTables,
 ) -> CaseResult {
-    let attempt = with_prepared(&sweep.scene, &case.run, model, settings, None, |mut run| {
-        let memory = |source| CliError::Io {
-            path: PathBuf::from(format!("<trajectory of case {}>", case.index)),
-            source,
-        };
-        let wind = run.experiment.inputs.wind().cloned();
-        let mut csv = TrajectoryCsv::with_wind(Vec::new(), run.scene, wind).map_err(memory)?;
-        let result = run.simulate(&mut csv);
-        let (outcome, diagnostics) = match &result {
-            Ok(done) => (Outcome::Completed, &done.diagnostics),
-            Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
-        };
-        let text =
-            String::from_utf8(csv.into_inner()).map_err(|e| memory(std::io::Error::other(e)))?;
-        let trajectory = Trajectory::parse(&case.label(), &text)?;
-        let mut options = ReportOptions::for_scene(run.scene);
-        options.platform_step = run.experiment.step;
-        Ok(CaseResult::simulated(
-            sweep,
-            case,
-            &trajectory,
-            outcome,
-            diagnostics,
-            &options,
-            diagnostics.wall_time_s,
-        )?)
-    });
+    let scene = sweep.scene_of(case);
+    let settings = SimulationSettings {
+        t_end: case.run.t_end,
+        ..*settings
+    };
+    let attempt = with_prepared_on(
+        &sweep.scene,
+        scene,
+        &case.run,
+        model,
+        &settings,
+        winds,
+        |mut run| {
+            let memory = |source| CliError::Io {
+                path: PathBuf::from(format!("<trajectory of case {}>", case.index)),
+                source,
+            };
+            let wind = run.experiment.inputs.wind().cloned();
+            let mut csv = TrajectoryCsv::with_wind(Vec::new(), run.scene, wind).map_err(memory)?;
+            let result = run.simulate(&mut csv);
+            let (outcome, diagnostics) = match &result {
+                Ok(done) => (Outcome::Completed, &done.diagnostics),
+                Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
+            };
+            let text = String::from_utf8(csv.into_inner())
+                .map_err(|e| memory(std::io::Error::other(e)))?;
+            let trajectory = Trajectory::parse(&case.label(), &text)?;
+            let mut options = ReportOptions::for_scene(run.scene);
+            options.platform_step = run.experiment.step;
+            Ok(CaseResult::simulated(
+                sweep,
+                case,
+                &trajectory,
+                outcome,
+                diagnostics,
+                &options,
+                diagnostics.wall_time_s,
+            )?)
+        },
+    );
     attempt.unwrap_or_else(|e| CaseResult::failed(sweep, case, e.to_string()))
 }
