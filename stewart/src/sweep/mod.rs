@@ -14,6 +14,7 @@
 //! case gives the same line whatever the number of jobs, the order of completion or the shard.
 
 pub mod report;
+pub mod views;
 
 use std::collections::{BTreeMap, HashSet};
 use std::fs::File;

@@ -5,7 +5,9 @@
 //! `seed` is an axis, gives per group of the other axes' values the distribution of each
 //! reduction factor over the seeds (whole run): mean, standard deviation, the 5–95 % range and
 //! where the paper's "more than 15" lies against it, drawn as box plots in `reductions.svg`; that
-//! section is also written alone to `seed-distributions.md` (a fragment for a README).
+//! section is also written alone to `seed-distributions.md` (a fragment for a README). Over
+//! numeric axes, a heat map or lines ([`super::views`]). `index.html` is `sweep.md` as one page
+//! with its plots embedded.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -14,9 +16,10 @@ use std::path::Path;
 use plotters::prelude::*;
 use serde_json::Value;
 
+use super::views::View;
 use super::{CaseResult, CaseVerdict, Merged, SweepError};
 use crate::plot_style::{line_color, PlotError};
-use crate::report::{AXES, PAPER_REDUCTION};
+use crate::report::{report_html, AXES, PAPER_REDUCTION};
 
 /// The report file.
 pub const SWEEP_REPORT: &str = "sweep.md";
@@ -24,6 +27,10 @@ pub const SWEEP_REPORT: &str = "sweep.md";
 pub const REDUCTIONS_PLOT: &str = "reductions.svg";
 /// The seed section of the report alone.
 pub const SEED_SECTION: &str = "seed-distributions.md";
+/// `sweep.md` as a page to open in a browser, its plots embedded. A sweep keeps no files per case
+/// (each case's trajectory is judged in memory and dropped), so the page holds the case table and
+/// the plots, with nothing per case to link to.
+pub const INDEX_PAGE: &str = "index.html";
 
 /// The distribution of one reduction factor over a group's cases.
 #[derive(Clone, Debug, PartialEq)]
@@ -85,7 +92,7 @@ impl Distribution {
 }
 
 /// The axes of the results: `run` and the overrides whose values differ between cases.
-fn axes(results: &[CaseResult]) -> Vec<String> {
+pub(super) fn axes(results: &[CaseResult]) -> Vec<String> {
     let mut values: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for r in results {
         let mut push = |name: &str, value: String| {
@@ -112,7 +119,7 @@ fn axes(results: &[CaseResult]) -> Vec<String> {
 }
 
 /// The value of axis `name` in a result, as text (`-`: the base run's).
-fn axis_value(r: &CaseResult, name: &str) -> String {
+pub(super) fn axis_value(r: &CaseResult, name: &str) -> String {
     if name == "run" {
         return r.run.clone();
     }
@@ -141,8 +148,8 @@ fn verdict_text(r: &CaseResult) -> String {
     }
 }
 
-/// Writes `dir/sweep.md` (and, for a seed axis, `seed-distributions.md` and `reductions.svg`)
-/// from `merged`; returns the files written.
+/// Writes `dir/sweep.md` (and, for a seed axis, `seed-distributions.md` and `reductions.svg`; over
+/// numeric axes the view's plot) and `index.html` from `merged`; returns the files written.
 pub fn write_report(dir: &Path, merged: &Merged) -> Result<Vec<String>, SweepError> {
     let write = |name: &str, text: &str| {
         let path = dir.join(name);
@@ -192,8 +199,23 @@ pub fn write_report(dir: &Path, merged: &Merged) -> Result<Vec<String>, SweepErr
         md += &format!("![reduction factors over the seeds]({REDUCTIONS_PLOT})\n\n");
         written.extend([SEED_SECTION.to_string(), REDUCTIONS_PLOT.to_string()]);
     }
+    if let Some(view) = View::of(results, &axes) {
+        let path = dir.join(view.file());
+        view.plot(&path).map_err(|e| SweepError::Io {
+            path: path.clone(),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+        md += &format!(
+            "## Over the axes\n\n{}\n\n![the sweep over its axes]({})\n\n",
+            view.describe(),
+            view.file()
+        );
+        written.push(view.file().to_string());
+    }
     md += &case_table(results, &axes);
     write(SWEEP_REPORT, &md)?;
+    write(INDEX_PAGE, &report_html(dir, &md, None))?;
+    written.push(INDEX_PAGE.to_string());
     Ok(written)
 }
 
