@@ -64,6 +64,10 @@ impl Mark {
     }
 }
 
+/// A cell of a heat map: the place of its values on the horizontal and vertical axes, and its
+/// mark.
+pub type Cell = (usize, usize, Mark);
+
 /// A heat map: the cases by the values of two numeric axes, in panels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeatMap {
@@ -77,7 +81,7 @@ pub struct HeatMap {
     pub ys: Vec<f64>,
     /// One panel per combination of the other axes' values (`all` without others), in case
     /// order: its name and its cells `(x index, y index, mark)`.
-    pub panels: Vec<(String, Vec<(usize, usize, Mark)>)>,
+    pub panels: Vec<(String, Vec<Cell>)>,
 }
 
 /// Lines over one numeric axis.
