@@ -19,7 +19,7 @@ use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
 use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, WindSpec};
-use crate::validate::{body_properties, initial_pose};
+use crate::validate::{body_properties, initial_pose, zero_lengths};
 use toml::Spanned;
 
 /// The reserved name of the fixed world body.
@@ -53,7 +53,7 @@ impl Scene {
         }
         .scene(raw, default_name);
         if c.is_empty() {
-            for message in initial_pose(&scene) {
+            for message in zero_lengths(&scene).into_iter().chain(initial_pose(&scene)) {
                 c.error(message);
             }
         }

@@ -11,7 +11,8 @@
 //!
 //! [settings]                     # how every case is simulated: `stewart run`'s options, same
 //! integrator = "dopri5"          # names and defaults: integrator, constraints, model, tol or
-//! tol = 1e-6                     # step (not both), output_interval
+//! tol = 1e-6                     # step (not both), output_interval, baumgarte_alpha and
+//!                                # baumgarte_beta (1/s, with constraints = "baumgarte")
 //!
 //! [[cases]]                      # a block: every combination of its axes' values (a grid)
 //! reference = ["extrapolate", "hold"]
@@ -223,13 +224,16 @@ pub struct SweepSettings {
     pub step: Option<f64>,
     /// `output_interval`: interval of the output samples, s (> 0).
     pub output_interval: Option<f64>,
+    /// `baumgarte_alpha`, `baumgarte_beta`: Baumgarte's feedbacks α and β, 1/s (≥ 0; with
+    /// `constraints = "baumgarte"`, which the program running the sweep checks).
+    pub baumgarte: [Option<f64>; 2],
 }
 
 impl SweepSettings {
     /// The values without their places: what the fingerprint hashes.
     fn canonical(&self) -> String {
         let name = |v: &Option<Located<String>>| v.as_ref().map(|v| v.value.clone());
-        format!(
+        let text = format!(
             "integrator={:?} constraints={:?} model={:?} tol={:?} step={:?} output_interval={:?}",
             name(&self.integrator),
             name(&self.constraints),
@@ -237,7 +241,12 @@ impl SweepSettings {
             self.tol,
             self.step,
             self.output_interval
-        )
+        );
+        // only when given, so that a sweep without them keeps its fingerprint
+        match self.baumgarte {
+            [None, None] => text,
+            [alpha, beta] => format!("{text} baumgarte={alpha:?},{beta:?}"),
+        }
     }
 }
 
@@ -445,6 +454,21 @@ fn settings(c: &mut Collector, raw: &RawSettings, file: &str, source: &str) -> S
             "settings: give tol (adaptive steps) or step (fixed step), not both",
         );
     }
+    let mut gain = |key: &str, v: &Option<Spanned<f64>>| {
+        let v = v.as_ref()?;
+        let value = *v.get_ref();
+        if !(value >= 0.0 && value.is_finite()) {
+            c.at(
+                v.span(),
+                format!("settings: {key} must be finite and ≥ 0, got {value}"),
+            );
+        }
+        Some(value)
+    };
+    let baumgarte = [
+        gain("baumgarte_alpha", &raw.baumgarte_alpha),
+        gain("baumgarte_beta", &raw.baumgarte_beta),
+    ];
     SweepSettings {
         integrator: located(&raw.integrator),
         constraints: located(&raw.constraints),
@@ -452,6 +476,7 @@ fn settings(c: &mut Collector, raw: &RawSettings, file: &str, source: &str) -> S
         tol,
         step,
         output_interval,
+        baumgarte,
     }
 }
 
@@ -914,6 +939,8 @@ struct RawSettings {
     tol: Option<Spanned<f64>>,
     step: Option<Spanned<f64>>,
     output_interval: Option<Spanned<f64>>,
+    baumgarte_alpha: Option<Spanned<f64>>,
+    baumgarte_beta: Option<Spanned<f64>>,
 }
 
 /// A `[[cases]]` block: axis name → values (and `zip`).

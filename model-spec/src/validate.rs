@@ -4,7 +4,8 @@
 
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen};
 
-use crate::residuals::constraint_residuals;
+use crate::mechanism::BodyRef;
+use crate::residuals::{constraint_residuals, pose};
 use crate::scene::Scene;
 
 /// Largest joint residual accepted at the initial pose.
@@ -13,6 +14,8 @@ pub const INITIAL_RESIDUAL_TOLERANCE: f64 = 1e-9;
 pub const RANK_TOLERANCE: f64 = 1e-8;
 /// Step of the central differences of Φ.
 const FD_STEP: f64 = 1e-6;
+/// Shortest spring or actuator accepted at the initial pose, m.
+pub const MIN_LINE_LENGTH: f64 = 1e-9;
 /// Relative slack of the triangle inequality of the principal moments.
 const TRIANGLE_SLACK: f64 = 1e-12;
 
@@ -147,4 +150,43 @@ pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
         ));
     }
     errors
+}
+
+/// Springs and actuators whose two points coincide at the initial pose: their direction, and so
+/// their force, is undefined there (the generated code would divide by their zero length).
+pub(crate) fn zero_lengths(scene: &Scene) -> Vec<String> {
+    let q = scene.initial_coordinates();
+    let point = |body: BodyRef, s: &nalgebra::Vector3<f64>| {
+        let (r, a) = pose(&q, body);
+        r + a * s
+    };
+    let springs = scene.springs.iter().map(|s| {
+        (
+            "spring",
+            &s.name,
+            (s.body_i, &s.point_i),
+            (s.body_j, &s.point_j),
+        )
+    });
+    let actuators = scene.actuators.iter().map(|a| {
+        (
+            "actuator",
+            &a.name,
+            (a.body_i, &a.point_i),
+            (a.body_j, &a.point_j),
+        )
+    });
+    springs
+        .chain(actuators)
+        .filter_map(|(kind, name, (bi, pi), (bj, pj))| {
+            let length = (point(bi, pi) - point(bj, pj)).norm();
+            (!(length > MIN_LINE_LENGTH)).then(|| {
+                format!(
+                    "{kind} \"{name}\": its two points coincide at the initial pose (length \
+                     {length:.3e} m ≤ {MIN_LINE_LENGTH:e} m), so its direction and force are \
+                     undefined; move one of its points"
+                )
+            })
+        })
+        .collect()
 }

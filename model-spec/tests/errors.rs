@@ -457,3 +457,34 @@ fn wind_overrides_of_a_run_need_the_wind_and_stay_in_range() {
         ["t.toml: run \"go\": wind = true, but the scene has no [wind] section"]
     );
 }
+
+#[test]
+fn a_spring_or_actuator_of_zero_length_is_an_error() {
+    // both points at the body's centre of mass, at the origin
+    let line = |kind: &str| {
+        format!(
+            "\n[[{kind}]]\nname = \"short\"\nbody_i = \"ground\"\npoint_i = [0, 0, 0]\n\
+             body_j = \"b\"\npoint_j = [0, 0, 0]\n{}",
+            if kind == "springs" {
+                "stiffness = 1.0\ndamping = 0.0\nrest_length = 1.0\n"
+            } else {
+                ""
+            }
+        )
+    };
+    for (kind, name) in [("springs", "spring"), ("actuators", "actuator")] {
+        let e = errors(&with_body(&line(kind)));
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert!(
+            e[0].starts_with(&format!(
+                "t.toml: {name} \"short\": its two points coincide"
+            )),
+            "{}",
+            e[0]
+        );
+    }
+    // a millimetre is a length
+    ok(&with_body(
+        &line("springs").replace("point_i = [0, 0, 0]", "point_i = [0, 0, 1e-3]"),
+    ));
+}

@@ -254,8 +254,8 @@ fn run_writes_the_animation_and_the_report_page_and_prints_the_page_to_open() {
 }
 
 #[test]
-fn run_animates_a_scene_that_the_report_does_not_apply_to() {
-    // the pendulum has no base and no platform: no report, but its animation
+fn run_animates_a_scene_without_a_hexapod() {
+    // the pendulum has no base and no platform: a mechanism's report, and its animation
     let dir = out_dir("run-pendulum-page");
     let output = stewart(&[
         "run",
@@ -266,7 +266,7 @@ fn run_animates_a_scene_that_the_report_does_not_apply_to() {
         dir.to_str().unwrap(),
     ]);
     assert!(output.status.success());
-    assert!(!dir.join("report.md").exists());
+    assert!(dir.join("report.md").exists());
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(
         stdout.contains("open in a browser: ") && stdout.contains("animation.html"),

@@ -90,6 +90,8 @@ fn run_and_report(run: &Run, settings: &SimulationSettings) -> (PathBuf, RunRepo
             settings,
             outcome,
             diagnostics,
+            setup: None,
+            final_state: None,
         },
     )
     .expect("summary");

@@ -1,12 +1,13 @@
 //! `stewart eval SCENE`: one evaluation of Eq. (3) at a state given in a JSON file (or the initial
 //! state at rest): accelerations, multipliers, constraint residual and joint reactions.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use super::{choose_model, load_scene, model_arg, print_json, CliError};
+use crate::state_file::StateFile;
 use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::reactions::{joint_reactions, JointReaction};
 
@@ -15,8 +16,9 @@ use runtime::reactions::{joint_reactions, JointReaction};
 pub struct Args {
     /// Scene file, or the name of a scene in model-spec/scenes/ (e.g. fast-cabin).
     scene: String,
-    /// State file `{"t": .., "q": [..], "qd": [..], "u": [..]}`; every key optional (default: the
-    /// initial pose at rest, zero actuator forces).
+    /// State file `{"t": .., "q": [..], "qd": [..], "u": [..]}` (as `--print-state` prints and
+    /// `summary.json` holds under `final_state`); every key optional (default: the initial pose at
+    /// rest, zero actuator forces).
     #[arg(long, conflicts_with = "print_state")]
     state: Option<PathBuf>,
     /// Print the initial state in the `--state` format instead of evaluating.
@@ -29,18 +31,6 @@ pub struct Args {
     /// Output is always JSON; accepted for symmetry with the other commands.
     #[arg(long)]
     json: bool,
-}
-
-/// A state in the format of `--state` and `--print-state`: per body `x y z e0 e1 e2 e3` in spec
-/// order (m, unit Euler parameters), velocities likewise (m/s, 1/s), actuator forces in N.
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StateFile {
-    #[serde(default)]
-    t: f64,
-    q: Option<Vec<f64>>,
-    qd: Option<Vec<f64>>,
-    u: Option<Vec<f64>>,
 }
 
 /// Acceleration of one body, in the body order of the scene.
@@ -91,17 +81,16 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     }
 
     let state = match &args.state {
-        Some(path) => read_state(path)?,
-        None => StateFile {
-            t: 0.0,
-            q: None,
-            qd: None,
-            u: None,
-        },
+        Some(path) => {
+            let state = StateFile::read(path)?;
+            state.check(path, n, k)?;
+            state
+        }
+        None => StateFile::default(),
     };
-    let q = sized("q", state.q, n)?.unwrap_or_else(|| scene.initial_coordinates());
-    let qd = sized("qd", state.qd, n)?.unwrap_or_else(|| vec![0.0; n]);
-    let u = sized("u", state.u, k)?.unwrap_or_else(|| vec![0.0; k]);
+    let q = state.q.unwrap_or_else(|| scene.initial_coordinates());
+    let qd = state.qd.unwrap_or_else(|| vec![0.0; n]);
+    let u = state.u.unwrap_or_else(|| vec![0.0; k]);
     let t = state.t;
 
     let mut forces = vec![0.0; n];
@@ -132,32 +121,4 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     };
     print_json(&report)?;
     Ok(ExitCode::SUCCESS)
-}
-
-fn read_state(path: &Path) -> Result<StateFile, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|source| CliError::Json {
-        path: path.to_owned(),
-        source,
-    })
-}
-
-/// Checks that an optional input vector has the model's length and only finite entries.
-fn sized(what: &str, v: Option<Vec<f64>>, len: usize) -> Result<Option<Vec<f64>>, CliError> {
-    match v {
-        Some(v) if v.len() != len => Err(CliError::Input(format!(
-            "state: `{what}` has {} entries, the scene needs {len}",
-            v.len()
-        ))),
-        Some(v) => match v.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(CliError::Input(format!(
-                "state: `{what}[{i}]` is not finite"
-            ))),
-            None => Ok(Some(v)),
-        },
-        None => Ok(None),
-    }
 }

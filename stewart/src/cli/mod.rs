@@ -116,17 +116,12 @@ pub enum CliError {
         /// What went wrong.
         source: std::io::Error,
     },
-    /// A JSON input did not parse.
-    #[error("{path}: {source}")]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong, with line and column.
-        source: serde_json::Error,
-    },
     /// A linear analysis failed.
     #[error(transparent)]
     Linear(#[from] runtime::linear::LinearError),
+    /// A state file could not be used.
+    #[error(transparent)]
+    State(#[from] crate::state_file::StateFileError),
     /// An input did not fit the scene (wrong length, …).
     #[error("{0}")]
     Input(String),

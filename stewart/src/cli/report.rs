@@ -1,7 +1,9 @@
 //! `stewart report DIR`: the report of a finished run: reads `DIR/trajectory.csv` (and
 //! `DIR/summary.json`), writes `DIR/report.md`, the SVG plots and `DIR/report.html` (linking to
 //! `DIR/animation.html` when there is one), stores the report in `summary.json` under `report`,
-//! and prints the RMS table (or, with `--json`, the report).
+//! and prints the RMS table (or, with `--json`, the report). A trajectory without the platform's
+//! columns (a scene without a hexapod) gets the report of a mechanism instead: the bodies'
+//! motion, the constraint residual and the energy.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,8 +11,8 @@ use std::process::ExitCode;
 use super::{load_scene, open_hint, print_json, CliError};
 use crate::animation::ANIMATION_FILE;
 use crate::report::{
-    console_table, write_report_html, write_run_report, ReportOptions, REPORT_FILE,
-    REPORT_HTML_FILE,
+    console_table, write_mechanism_report, write_report_html, write_run_report, ReportOptions,
+    Trajectory, REPORT_FILE, REPORT_HTML_FILE,
 };
 
 /// Arguments of `stewart report`.
@@ -64,12 +66,26 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             .map_err(|_| CliError::Input("--step takes X,Y,Z".to_string()))?;
         options.platform_step = Some(step);
     }
-    let report = write_run_report(&args.dir, &options)?;
     let animation = args
         .dir
         .join(ANIMATION_FILE)
         .is_file()
         .then_some(ANIMATION_FILE);
+    let trajectory = Trajectory::load(&args.dir.join("trajectory.csv"))?;
+    if !trajectory.has_body(&options.platform) {
+        // a scene without the hexapod's platform: the report of a mechanism
+        let report = write_mechanism_report(&args.dir)?;
+        write_report_html(&args.dir, animation)?;
+        if args.json {
+            print_json(&report)?;
+        } else {
+            println!("{}", report.describe());
+            println!("wrote {}", args.dir.join(REPORT_FILE).display());
+            println!("{}", open_hint(&args.dir.join(REPORT_HTML_FILE)));
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let report = write_run_report(&args.dir, &options)?;
     write_report_html(&args.dir, animation)?;
     if args.json {
         print_json(&report)?;

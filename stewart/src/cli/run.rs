@@ -4,12 +4,14 @@
 //! open. Without `--run` or `--all`, the runs marked `default` (for fast-cabin `wind` and
 //! `wind-fast`: the paper's setting and the one that holds), else the first. A run that
 //! diverges is reported as such (when, and what grew) and the next one goes on; the exit code is
-//! non-zero only for bad input. With `--summary FILE`, the overview of all the runs
+//! non-zero only for bad input, and 130 after Ctrl-C, which stops the run at its next output
+//! sample with a valid CSV and a `summary.json` whose outcome is `interrupted`. With `--summary FILE`, the overview of all the runs
 //! ([`crate::report::runs_summary`]) goes to that file too.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -24,6 +26,8 @@ use crate::report::{
     self, analyse_divergence, runs_summary, write_report_html, ReportOptions, RunLine, Verdict,
     AXES, REPORT_HTML_FILE,
 };
+use crate::run_setup::RunSetup;
+use crate::state_file::StateFile;
 use runtime::constraints::ConstraintHandling;
 use runtime::integrate::Method;
 use runtime::model::Model;
@@ -85,24 +89,57 @@ pub struct Args {
     /// No progress bar and no summary table.
     #[arg(long)]
     quiet: bool,
+    /// Also write every body's velocity and angular velocity to trajectory.csv (columns
+    /// `BODY.vx …` and `BODY.wx …`, world frame).
+    #[arg(long)]
+    output_velocities: bool,
+    /// Continue from this state file (`summary.json`'s `final_state`, or the format of `stewart
+    /// eval --state`) instead of the run's initial state: the run starts at its `t` with its `q`
+    /// and `qd`; the actuator forces are the run's. Not for a run with a controller, whose memory
+    /// (its samples, its prediction) the file does not hold.
+    #[arg(long)]
+    initial_state: Option<PathBuf>,
+    /// Baumgarte's velocity feedback α, 1/s (with `--constraints baumgarte`).
+    #[arg(long)]
+    baumgarte_alpha: Option<f64>,
+    /// Baumgarte's position feedback β, 1/s (with `--constraints baumgarte`).
+    #[arg(long)]
+    baumgarte_beta: Option<f64>,
     /// Do not write animation.html (the 3D animation of the run; `stewart animate DIR` writes it
     /// later).
     #[arg(long)]
     no_animation: bool,
 }
 
-/// Passes samples to the CSV and moves the progress bar.
+/// Passes samples to the CSV, moves the progress bar and keeps the last sample's time and
+/// actuator forces (for the final state).
 struct WithProgress<'a, O: Observer> {
     inner: &'a mut O,
     bar: Option<ProgressBar>,
     t_start: f64,
+    last_forces: Option<(f64, Vec<f64>)>,
+}
+
+/// Set by Ctrl-C (SIGINT): the run in progress stops at its next output sample.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Whether Ctrl-C was pressed.
+fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
 }
 
 impl<O: Observer> Observer for WithProgress<'_, O> {
     fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+        if interrupted() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::Interrupted,
+                "interrupted (Ctrl-C)",
+            ));
+        }
         if let Some(bar) = &self.bar {
             bar.set_position(((sample.t - self.t_start) * 1000.0) as u64);
         }
+        self.last_forces = Some((sample.t, sample.u.to_vec()));
         self.inner.sample(sample)
     }
 }
@@ -142,6 +179,9 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let runs = select_runs(&scene, args)?;
     let settings = settings_of(args)?;
     let several = runs.len() > 1;
+    // Ctrl-C ends the run at its next sample, with its files complete
+    ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst))
+        .map_err(|e| CliError::Input(format!("cannot catch Ctrl-C: {e}")))?;
     let mut outcomes = Vec::new();
     for run in runs {
         let dir = match &args.out {
@@ -150,6 +190,15 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             None => PathBuf::from("out").join(&scene.name).join(&run.name),
         };
         outcomes.push(run_one(&scene, run, args, &settings, &dir)?);
+        if interrupted() {
+            eprintln!(
+                "{} / {}: interrupted (Ctrl-C); {} holds what it reached",
+                scene.name,
+                run.name,
+                dir.display()
+            );
+            return Ok(ExitCode::from(130));
+        }
     }
     if several && !args.quiet {
         println!("\nsummary (RMS over the whole run; platform, and the reduction base/platform):");
@@ -193,6 +242,8 @@ fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
     if let Some(name) = &args.constraints {
         settings.handling = handling_named(name).map_err(CliError::Input)?;
     }
+    set_baumgarte(&mut settings, args.baumgarte_alpha, args.baumgarte_beta)
+        .map_err(CliError::Input)?;
     if let Some(h) = args.max_step {
         settings.step.max_step = h;
     }
@@ -213,6 +264,40 @@ pub(crate) fn handling_named(name: &str) -> Result<ConstraintHandling, String> {
     ConstraintHandling::from_name(name).ok_or_else(|| {
         format!("unknown constraint handling {name:?} (partitioning, projection, baumgarte, none)")
     })
+}
+
+/// Applies `--baumgarte-alpha` and `--baumgarte-beta` (and a sweep's `baumgarte_alpha`,
+/// `baumgarte_beta`) to `settings`: finite and ≥ 0, and only with Baumgarte's handling.
+pub(crate) fn set_baumgarte(
+    settings: &mut SimulationSettings,
+    alpha: Option<f64>,
+    beta: Option<f64>,
+) -> Result<(), String> {
+    if alpha.is_none() && beta.is_none() {
+        return Ok(());
+    }
+    let ConstraintHandling::Baumgarte {
+        alpha: old_alpha,
+        beta: old_beta,
+    } = settings.handling
+    else {
+        return Err(format!(
+            "Baumgarte's gains are set, but the constraint handling is {} (they need baumgarte)",
+            settings.handling.name()
+        ));
+    };
+    let gain = |name: &str, value: Option<f64>, old: f64| match value {
+        Some(v) if !(v.is_finite() && v >= 0.0) => Err(format!(
+            "Baumgarte's {name} is {v}: it must be finite and ≥ 0 (1/s)"
+        )),
+        Some(v) => Ok(v),
+        None => Ok(old),
+    };
+    settings.handling = ConstraintHandling::Baumgarte {
+        alpha: gain("alpha", alpha, old_alpha)?,
+        beta: gain("beta", beta, old_beta)?,
+    };
+    Ok(())
 }
 
 /// Applies `--tol`, `--step` and `--output-interval` (and a sweep's `tol`, `step`,
@@ -322,8 +407,46 @@ fn run_one(
         args.model,
         settings,
         args.t_end,
-        |prepared| write_run(scene_of_runs, run, args, prepared, dir),
+        |mut prepared| {
+            if let Some(path) = &args.initial_state {
+                continue_from(&mut prepared, run, path)?;
+            }
+            write_run(scene_of_runs, run, args, prepared, dir)
+        },
     )
+}
+
+/// Starts `prepared` from the state file at `path` (its `t`, `q`, `qd`; the run's actuator
+/// forces), for a run without a controller.
+fn continue_from(prepared: &mut Prepared<'_>, run: &Run, path: &Path) -> Result<(), CliError> {
+    if run.controller.is_some() {
+        return Err(CliError::Input(format!(
+            "{}: run {} has a controller, whose memory (its samples, its prediction) a state file \
+             does not hold: it cannot continue from one",
+            path.display(),
+            run.name
+        )));
+    }
+    let state = StateFile::read(path)?;
+    let layout = prepared.model.layout();
+    state.check(path, layout.coordinates(), layout.actuators())?;
+    if state.t >= prepared.settings.t_end {
+        return Err(CliError::Input(format!(
+            "{}: the state's t = {} s is not before the end time {} s (--t-end)",
+            path.display(),
+            state.t,
+            prepared.settings.t_end
+        )));
+    }
+    let start = &mut prepared.experiment.start;
+    start.t = state.t;
+    if let Some(q) = state.q {
+        start.q = q;
+    }
+    if let Some(qd) = state.qd {
+        start.qd = qd;
+    }
+    Ok(())
 }
 
 /// Simulates the prepared run into `dir` and reports on it.
@@ -343,7 +466,8 @@ fn write_run(
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let (csv_path, summary_path) = output_files(dir);
     let mut csv =
-        TrajectoryCsv::create_with_wind(&csv_path, scene, wind).map_err(io_error(&csv_path))?;
+        TrajectoryCsv::create_with_options(&csv_path, scene, wind, args.output_velocities)
+            .map_err(io_error(&csv_path))?;
     let bar = (!args.quiet && std::io::stderr().is_terminal()).then(|| {
         let bar = ProgressBar::new(((settings.t_end - t_start) * 1000.0) as u64);
         bar.set_style(
@@ -359,9 +483,18 @@ fn write_run(
         inner: &mut csv,
         bar,
         t_start,
+        last_forces: None,
     };
     // a summary from the start, so that an interrupted run still says what it was
     let nothing_yet = runtime::sim::Diagnostics::default();
+    let scene_file = model_spec::find_scene(&args.scene)?;
+    let setup = RunSetup::of(
+        &scene_file,
+        scene_of_runs,
+        run,
+        scene,
+        args.initial_state.as_deref(),
+    );
     let running = Summary {
         scene: &scene_of_runs.name,
         run: &run.name,
@@ -370,16 +503,35 @@ fn write_run(
         settings: &settings,
         outcome: Outcome::Running,
         diagnostics: &nothing_yet,
+        setup: Some(&setup),
+        final_state: None,
     };
     write_summary(&summary_path, &running).map_err(io_error(&summary_path))?;
     let result = prepared.simulate(&mut observer);
     if let Some(bar) = &observer.bar {
         bar.finish_and_clear();
     }
+    let last_forces = observer.last_forces.take();
     drop(csv);
-    let (outcome, diagnostics) = match &result {
-        Ok(done) => (Outcome::Completed, &done.diagnostics),
-        Err(failure) => (Outcome::failed(failure), &failure.last_good.diagnostics),
+    let (outcome, reached) = match &result {
+        Ok(done) => (Outcome::Completed, done),
+        Err(failure) if interrupted() => (
+            Outcome::Interrupted {
+                t: failure.last_good.state.t,
+            },
+            &failure.last_good,
+        ),
+        Err(failure) => (Outcome::failed(failure), &failure.last_good),
+    };
+    let diagnostics = &reached.diagnostics;
+    let final_state = StateFile {
+        t: reached.state.t,
+        q: Some(reached.state.q.clone()),
+        qd: Some(reached.state.qd.clone()),
+        // the forces of the last sample, when it is the state reached
+        u: last_forces
+            .filter(|(t, _)| *t == reached.state.t)
+            .map(|(_, u)| u),
     };
     let mut line = RunLine {
         run: run.name.clone(),
@@ -393,9 +545,17 @@ fn write_run(
     let summary = Summary {
         outcome: outcome.clone(),
         diagnostics,
+        final_state: Some(final_state),
         ..running
     };
     write_summary(&summary_path, &summary).map_err(io_error(&summary_path))?;
+    if interrupted() {
+        // no report nor animation: the user asked to stop
+        return Ok(RunOutcome {
+            verdict: outcome.describe().to_string(),
+            line,
+        });
+    }
     if !args.quiet {
         let d = diagnostics;
         let s = &d.integrator;
@@ -440,14 +600,16 @@ fn write_run(
             }
         }
     };
+    if scene.hexapod.is_none() {
+        return mechanism_report(scene_of_runs, run, args, dir, animation.as_deref(), line);
+    }
     // the report: RMS table, reduction factors, verdict, plots, report.md
     let mut options = ReportOptions::for_scene(scene);
     options.platform_step = platform_step;
     let report = match report::write_run_report(dir, &options) {
         Ok(report) => report,
         Err(e) => {
-            // a run that stopped at once, or a scene without the report's base and platform:
-            // say so and go on
+            // a run that stopped at once: say so and go on
             let verdict = format!("no report: {e}; outcome {}", outcome.describe());
             eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
             if let (Some(path), false) = (&animation, args.quiet) {
@@ -491,6 +653,50 @@ fn write_run(
         println!("  {}", open_hint(&dir.join(REPORT_HTML_FILE)));
     }
     line.report = Some(report);
+    Ok(RunOutcome { verdict, line })
+}
+
+/// Reports on the run in `dir` of a scene without a hexapod ([`report::write_mechanism_report`]):
+/// the bodies' motion, the constraint residual and the energy.
+fn mechanism_report(
+    scene_of_runs: &Scene,
+    run: &Run,
+    args: &Args,
+    dir: &Path,
+    animation: Option<&Path>,
+    line: RunLine,
+) -> Result<RunOutcome, CliError> {
+    let animation_file = animation.and_then(|path| path.file_name()?.to_str());
+    if let Outcome::Failed { message, .. } = &line.outcome {
+        eprintln!("{} / {}: {message}", scene_of_runs.name, run.name);
+    }
+    let verdict = match report::write_mechanism_report(dir) {
+        Ok(report) => {
+            write_report_html(dir, animation_file)?;
+            if !args.quiet {
+                println!("  {}", report.describe());
+                println!(
+                    "  wrote {} and {} plots",
+                    dir.join(report::REPORT_FILE).display(),
+                    report.plots.len()
+                );
+                if let Some(path) = animation {
+                    println!("  wrote {}", path.display());
+                }
+                println!("  {}", open_hint(&dir.join(REPORT_HTML_FILE)));
+            }
+            report.describe()
+        }
+        Err(e) => {
+            // a run that stopped at once: say so and go on
+            let verdict = format!("no report: {e}; outcome {}", line.outcome.describe());
+            eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
+            if let (Some(path), false) = (animation, args.quiet) {
+                println!("  wrote {}\n  {}", path.display(), open_hint(path));
+            }
+            verdict
+        }
+    };
     Ok(RunOutcome { verdict, line })
 }
 

@@ -17,7 +17,7 @@ use model_spec::SpecErrors;
 use runtime::model_choice::ModelKind;
 use runtime::sim::SimulationSettings;
 
-use super::run::{handling_named, method_named, set_numbers, with_prepared};
+use super::run::{handling_named, method_named, set_baumgarte, set_numbers, with_prepared};
 use super::{io_error, CliError};
 use crate::output::{Outcome, TrajectoryCsv};
 use crate::report::{ReportOptions, Trajectory};
@@ -191,6 +191,13 @@ fn sweep_settings(sweep: &Sweep) -> Result<(SimulationSettings, Option<ModelKind
         settings.handling = handling_named(&name.value).map_err(|e| name.error(e))?;
     }
     set_numbers(&mut settings, s.tol, s.step, s.output_interval);
+    set_baumgarte(&mut settings, s.baumgarte[0], s.baumgarte[1]).map_err(|e| {
+        let message = format!("settings: {e}");
+        match &s.constraints {
+            Some(name) => name.error(message),
+            None => SpecErrors::single(sweep.file.display().to_string(), message),
+        }
+    })?;
     let model = match &s.model {
         Some(name) => Some(
             name.value

@@ -231,6 +231,8 @@ fn write_output(
         settings: &timed.settings,
         outcome: crate::output::Outcome::Completed,
         diagnostics: &timed.diagnostics,
+        setup: None,
+        final_state: None,
     };
     crate::output::write_summary(&summary_path, &summary).map_err(io)?;
     let mut options = ReportOptions::for_scene(scene);

@@ -25,7 +25,7 @@ pub(super) fn sig(value: f64, digits: usize) -> String {
 }
 
 /// A time in s: up to 4 decimals, trailing zeros dropped.
-fn seconds(t: f64) -> String {
+pub(super) fn seconds(t: f64) -> String {
     let text = format!("{t:.4}");
     text.trim_end_matches('0').trim_end_matches('.').to_string()
 }
@@ -96,7 +96,7 @@ fn flatten(prefix: &str, value: &Value, out: &mut Vec<(String, String)>) {
     }
 }
 
-fn key_value_table(out: &mut String, title: &str, value: Option<&Value>) {
+pub(super) fn key_value_table(out: &mut String, title: &str, value: Option<&Value>) {
     let Some(value) = value else {
         return;
     };

@@ -11,6 +11,7 @@
 mod divergence;
 mod html;
 mod markdown;
+mod mechanism;
 mod plots;
 mod runs;
 mod stats;
@@ -28,6 +29,7 @@ use crate::plot_style::PlotError;
 pub use divergence::{analyse_divergence, Growth};
 pub use html::{report_html, write_report_html, REPORT_HTML_FILE};
 pub use markdown::{console_table, report_markdown};
+pub use mechanism::{write_mechanism_report, BodyMotion, MechanismReport};
 pub use runs::{runs_summary, RunLine};
 pub use stats::{
     deviations, extremes, rms, wind_stats, Extreme, Extremes, IdealPose, LegExtremes, LegLimits,
@@ -246,6 +248,9 @@ impl RunReport {
         let failure = match outcome_of(summary, Path::new("summary.json"))? {
             None | Some(Outcome::Completed) => None,
             Some(Outcome::Failed { t, message, .. }) => Some((t, message)),
+            Some(Outcome::Interrupted { t }) => {
+                Some((t, "the run was interrupted (Ctrl-C)".to_string()))
+            }
             Some(Outcome::Running) => {
                 // `stewart run` writes this at the start and replaces it at the end
                 let t_final = summary
@@ -306,33 +311,43 @@ pub const REPORT_FILE: &str = "report.md";
 pub fn write_run_report(dir: &Path, options: &ReportOptions) -> Result<RunReport, ReportError> {
     let trajectory = Trajectory::load(&dir.join("trajectory.csv"))?;
     let summary_path = dir.join("summary.json");
-    let mut summary = read_summary(&summary_path)?;
-    let dir_name = dir
-        .canonicalize()
-        .ok()
-        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .unwrap_or_else(|| "run".to_string());
-    let mut report = RunReport::compute(&trajectory, summary.as_ref(), &dir_name, options)?;
+    let summary = read_summary(&summary_path)?;
+    let mut report = RunReport::compute(&trajectory, summary.as_ref(), &dir_name(dir), options)?;
     report.plots = plots::write_plots(dir, &trajectory, &report, options)?;
     let markdown = report_markdown(&report, summary.as_ref());
     write(&dir.join(REPORT_FILE), markdown)?;
+    store_report(&summary_path, summary, &report)?;
+    Ok(report)
+}
 
-    let value = serde_json::to_value(&report).map_err(|e| ReportError::Summary {
-        path: summary_path.clone(),
+/// The name of the output directory `dir` (`run` when it has none): a run's name when its
+/// `summary.json` gives none.
+fn dir_name(dir: &Path) -> String {
+    dir.canonicalize()
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "run".to_string())
+}
+
+/// Writes `summary` (a run's `summary.json`, or nothing) to `path` with `report` under the key
+/// `report`, keeping its other keys.
+fn store_report(
+    path: &Path,
+    summary: Option<Value>,
+    report: &impl Serialize,
+) -> Result<(), ReportError> {
+    let summary_error = |e: serde_json::Error| ReportError::Summary {
+        path: path.to_path_buf(),
         message: e.to_string(),
-    })?;
-    let mut object = match summary.take() {
+    };
+    let value = serde_json::to_value(report).map_err(summary_error)?;
+    let mut object = match summary {
         Some(Value::Object(map)) => map,
         _ => serde_json::Map::new(),
     };
     object.insert("report".to_string(), value);
-    let text =
-        serde_json::to_string_pretty(&Value::Object(object)).map_err(|e| ReportError::Summary {
-            path: summary_path.clone(),
-            message: e.to_string(),
-        })?;
-    write(&summary_path, text + "\n")?;
-    Ok(report)
+    let text = serde_json::to_string_pretty(&Value::Object(object)).map_err(summary_error)?;
+    write(path, text + "\n")
 }
 
 /// The run's `summary.json`, `None` when there is none; an error when it is not a JSON object.

@@ -20,28 +20,28 @@ use super::trajectory::Trajectory;
 use super::{ReportError, ReportOptions, RunReport};
 
 /// One line of a panel.
-struct Series {
-    label: String,
-    points: Vec<(f64, f64)>,
-    color: RGBColor,
+pub(super) struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
     /// Dashed: a limit or a target rather than a response.
-    dashed: bool,
+    pub dashed: bool,
 }
 
 /// One set of axes, with time along x.
-struct Panel {
-    title: String,
-    y_label: String,
-    series: Vec<Series>,
+pub(super) struct Panel {
+    pub title: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
 }
 
 /// One SVG file.
-struct Figure {
-    file: &'static str,
-    title: String,
+pub(super) struct Figure {
+    pub file: &'static str,
+    pub title: String,
     /// Panels per row (panels fill the rows in order).
-    columns: usize,
-    panels: Vec<Panel>,
+    pub columns: usize,
+    pub panels: Vec<Panel>,
 }
 
 const BASE_COLOR: RGBColor = PALETTE[0];
@@ -255,7 +255,7 @@ fn figures(
 
 /// `(t, scale · v)` points; past [`MAX_POINTS`] samples only each bucket's minimum and maximum, in
 /// time order.
-fn thin(t: &[f64], values: &[f64], scale: f64) -> Vec<(f64, f64)> {
+pub(super) fn thin(t: &[f64], values: &[f64], scale: f64) -> Vec<(f64, f64)> {
     let point = |k: usize| (t[k], scale * values[k]);
     if values.len() <= MAX_POINTS {
         return (0..values.len()).map(point).collect();
@@ -319,7 +319,7 @@ fn tick_label(value: f64, span: f64) -> String {
     }
 }
 
-fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
+pub(super) fn draw(path: &Path, figure: &Figure) -> Result<(), ReportError> {
     let fail = |e: &dyn std::fmt::Display| ReportError::from(PlotError::at(path, e));
     let rows = figure.panels.len().div_ceil(figure.columns);
     let size = (

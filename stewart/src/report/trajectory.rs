@@ -10,7 +10,7 @@ use super::ReportError;
 
 /// Output samples of a run: a time column `t` (s) and further named columns of equal length, all
 /// finite. Column names follow `stewart run`'s CSV: `BODY.x BODY.y BODY.z` (m), `BODY.rx BODY.ry
-/// BODY.rz` (rotation vector of `A(t)`, rad), `LEG.length` (m), `LEG.rate` (m/s), `LEG.force` (N),
+/// BODY.rz` (a rotation vector of `A(t)`, rad, unwrapped or not), `LEG.length` (m), `LEG.rate` (m/s), `LEG.force` (N),
 /// `wind.x wind.y wind.z` (N), `SPRING.tension` (N), `ACTUATOR.force` (N), `phi_max`, `energy`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectory {
