@@ -60,6 +60,7 @@ fn fast_cabin_counts() {
             "stiff-servo",
             "storm",
             "long",
+            "wind-soft",
             "held",
             "free",
             "held-wind"

@@ -7,7 +7,11 @@
 //! A case is *bounded* when its verdict is: the run reaches its end without a solver failure,
 //! every leg stays in its stroke (a leg leaving it stops the run at once) and the platform's
 //! centre of mass stays within the sweep's `deviation_bound` of its ideal position (a case that
-//! leaves it is diverged from the first output sample beyond it; the run itself goes on).
+//! leaves it is diverged from the first output sample beyond it; the run itself goes on), and
+//! its motion does not grow: a mode that grows by 0.1 % per period stays within any bound over a
+//! 200 s run, so a case whose platform motion's envelope grows by more than
+//! [`crate::sweep::GROWTH_TOLERANCE`] per period over the run's second half
+//! ([`crate::sweep::GrowthCheck`]) is *growing*, not bounded.
 
 use std::path::Path;
 
@@ -45,6 +49,12 @@ pub struct Case {
     pub base_rms: [f64; 3],
     /// Largest platform deviation (norm), m, when the sweep has a deviation bound.
     pub max_platform_deviation: Option<f64>,
+    /// The growth of the platform's motion per period over the run's second half
+    /// ([`crate::sweep::GrowthCheck`]), when the result has it.
+    pub growth_per_period: Option<f64>,
+    /// Within its bounds to its end, but growing faster than the tolerance (then not
+    /// [`Case::bounded`]).
+    pub growing: bool,
     /// Wall-clock time, s, when the sweep keeps it.
     pub wall_s: Option<f64>,
 }
@@ -142,9 +152,18 @@ impl Study {
                 .verdict
                 .as_ref()
                 .ok_or_else(|| unfit("no verdict kept"))?;
-            let (bounded, failure, t_final) = match verdict {
-                CaseVerdict::Bounded => (true, None, case.run.t_end),
-                CaseVerdict::Diverged { t, reason, .. } => (false, Some(reason.clone()), *t),
+            let growing = result.growth.as_ref().filter(|g| g.growing);
+            let (bounded, failure, t_final) = match (verdict, growing) {
+                (CaseVerdict::Bounded, None) => (true, None, case.run.t_end),
+                (CaseVerdict::Bounded, Some(g)) => (
+                    false,
+                    Some(format!(
+                        "growing {:.4} per period over {:.0}–{:.0} s",
+                        g.per_period, g.span[0], g.span[1]
+                    )),
+                    case.run.t_end,
+                ),
+                (CaseVerdict::Diverged { t, reason, .. }, _) => (false, Some(reason.clone()), *t),
             };
             let study_case = Case {
                 ideal: controller.ideal.name().to_string(),
@@ -158,6 +177,8 @@ impl Study {
                 platform_rms: std::array::from_fn(|a| rms.rms.platform[a]),
                 base_rms: std::array::from_fn(|a| rms.rms.base[a]),
                 max_platform_deviation: result.platform_deviation.as_ref().map(|d| d.max),
+                growth_per_period: result.growth.as_ref().map(|g| g.per_period),
+                growing: growing.is_some() && matches!(verdict, CaseVerdict::Bounded),
                 wall_s: result.wall_s,
             };
             if study_case.noise > 0.0 {
@@ -241,6 +262,8 @@ fn cell(case: &Case) -> String {
     if case.bounded {
         let [x, y, z] = case.platform_rms.map(|v| v * 1e3);
         format!("{x:.2} / {y:.2} / {z:.3}")
+    } else if let (true, Some(g)) = (case.growing, case.growth_per_period) {
+        format!("growing {g:.4} per period")
     } else {
         format!("diverged at {:.1} s", case.t_final)
     }
@@ -251,13 +274,16 @@ impl Study {
     pub fn markdown(&self) -> String {
         let mut out = format!(
             "# Stability study: {} / {}\n\nEach cell: the run bounded (no solver failure, \
-             legs within the stroke, platform within {} m of its ideal position) with the \
-             platform's RMS deviation X / Y / Z in mm, or the time it diverged. Settings: {}; \
+             legs within the stroke, platform within {} m of its ideal position, the envelope \
+             of its motion over the run's second half growing by at most {} per period) with \
+             the platform's RMS deviation X / Y / Z in mm, or the time it diverged, or the growth \
+             per period of a bounded run that grows. Settings: {}; \
              each case's lag is in study.json. {}\n\n| reference / servo |",
             self.scene,
             self.run,
             self.deviation_bound
                 .map_or("no bound".to_string(), |b| b.to_string()),
+            1.0 + crate::sweep::GROWTH_TOLERANCE,
             self.settings,
             self.conditions
                 .as_ref()
@@ -597,6 +623,8 @@ measurement_noise = 0.001
             platform_rms: rms,
             base_rms: [0.2; 3],
             max_platform_deviation: Some(0.05),
+            growth_per_period: None,
+            growing: false,
             wall_s: Some(1.0),
         }
     }

@@ -124,6 +124,46 @@ pub fn dominant_pole(y: &[f64], order: usize) -> Result<Complex<f64>, LinearErro
         .ok_or_else(|| LinearError::NotApplicable("the record does not oscillate".into()))
 }
 
+/// The growth rate of a record's envelope, 1/s: the largest `|y|` in each of the consecutive
+/// windows of `window` s that fit in the record (times `t`, s, increasing), and the least-squares
+/// slope of their logarithms against the windows' mid-times. A mode that grows by `g` per period
+/// `T` gives `ln g / T` once it carries the record; a bounded forced response gives a slope about
+/// 0 whose spread is that of its peaks. Needs at least four windows of samples.
+pub fn envelope_growth(t: &[f64], y: &[f64], window: f64) -> Result<f64, LinearError> {
+    let (Some(&first), Some(&last)) = (t.first(), t.last()) else {
+        return Err(LinearError::NotApplicable(
+            "an empty record has no envelope".into(),
+        ));
+    };
+    let count = ((last - first) / window).floor() as usize;
+    let mut points = Vec::new();
+    for w in 0..count {
+        let (from, to) = (first + w as f64 * window, first + (w + 1) as f64 * window);
+        let peak = t
+            .iter()
+            .zip(y)
+            .filter(|(&s, _)| s >= from && s < to)
+            .fold(0.0_f64, |m, (_, v)| m.max(v.abs()));
+        if peak > 0.0 {
+            points.push((0.5 * (from + to), peak.ln()));
+        }
+    }
+    if points.len() < 4 {
+        return Err(LinearError::NotApplicable(format!(
+            "an envelope needs four windows of {window} s with samples, the record has {}",
+            points.len()
+        )));
+    }
+    let n = points.len() as f64;
+    let (mean_t, mean_l) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (s, l)| (a + s / n, b + l / n));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(xy, xx), (s, l)| {
+        (xy + (s - mean_t) * (l - mean_l), xx + (s - mean_t).powi(2))
+    });
+    Ok(sxy / sxx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,5 +205,27 @@ mod tests {
                 .fold(f64::MAX, f64::min);
             assert!(nearest < 1e-8, "{expected} not among {found:?}");
         }
+    }
+
+    #[test]
+    fn the_envelope_of_a_growing_oscillation_under_a_bounded_one_grows_at_its_rate() {
+        let h = 0.02;
+        let (t, y): (Vec<f64>, Vec<f64>) = (0..5000)
+            .map(|k| {
+                let t = k as f64 * h;
+                (
+                    t,
+                    0.01 * (0.02 * t).exp() * (4.2 * t).sin() + 1e-4 * (1.1 * t).cos(),
+                )
+            })
+            .unzip();
+        let rate = envelope_growth(&t, &y, 10.0).unwrap();
+        assert!((rate - 0.02).abs() < 1e-3, "{rate}");
+        let bounded: Vec<f64> = t
+            .iter()
+            .map(|t| (1.3 * t).sin() + 0.5 * (0.7 * t).cos())
+            .collect();
+        assert!(envelope_growth(&t, &bounded, 10.0).unwrap().abs() < 2e-3);
+        assert!(envelope_growth(&t[..100], &y[..100], 10.0).is_err());
     }
 }

@@ -31,13 +31,21 @@
 //! multipliers are such a cluster (at 8 Hz for T = 0.02 s), and its spectral radius holds to about
 //! 0.5 %.
 
-use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Servo};
+use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Run, Servo};
 use model_spec::{BodyRef, Scene};
-use nalgebra::{Complex, DMatrix, Vector4};
+use nalgebra::{Complex, DMatrix, DVector, Vector3, Vector4};
 
 use super::eigen::eigenvalues;
 use super::linearize::LinearModel;
+use super::trim::steady_run;
 use super::LinearError;
+use crate::control::controller::estimate::{BasePrediction, History, Quadratic};
+use crate::control::controller::Memory;
+use crate::integrate::StepSettings;
+use crate::model::Model;
+use crate::sim::{
+    prepare_experiment, simulate, Events, ExperimentInputs, NoOutput, SimulationSettings, State,
+};
 use crate::state::{world_point, Pose};
 
 /// Central-difference step of the ideal legs' Jacobian, m or rad.
@@ -58,6 +66,9 @@ pub struct LoopParts {
     pub lengths: DMatrix<f64>,
     /// `C_l̇` (legs × 2dof).
     pub rates: DMatrix<f64>,
+    /// Which states of the linear model's `x` these matrices keep (indices, increasing): all but
+    /// the idle freedoms.
+    pub states: Vec<usize>,
 }
 
 /// The loop's multipliers at one period.
@@ -157,6 +168,7 @@ impl LoopParts {
             ideal_legs,
             lengths,
             rates,
+            states: kept,
         })
     }
 
@@ -343,6 +355,22 @@ struct Slots {
 }
 
 impl Slots {
+    /// The scale of state `j` before a sample, for the steps of [`LoopParts::simulated_period_map`]
+    /// (`None` for the states that are always zero there).
+    fn scale(&self, j: usize, spec: &ControllerSpec) -> Option<f64> {
+        let t = spec.period;
+        let s2 = self.signal + 12;
+        match j {
+            _ if j < self.v1 => Some(1.0),
+            _ if j < self.signal => Some(1.0 / t),
+            _ if j < self.signal + 6 => Some(1.0),
+            _ if j < s2 => Some(1.0 / t),
+            _ if j < self.held => (spec.ideal == IdealMode::Extrapolate).then_some(1.0 / (t * t)),
+            _ if j < self.pending => (spec.servo == Servo::Sampled).then_some(spec.kp),
+            _ => None,
+        }
+    }
+
     fn new(x: usize, legs: usize) -> Self {
         let r1 = x;
         let held = r1 + 3 * 6 + 18;
@@ -403,15 +431,310 @@ pub fn critical_period(
     Ok(None)
 }
 
+/// Relative step of the simulated period map's central differences: the step of a state is this
+/// times its scale (m or rad for positions, per `T` for rates, per `T²` for accelerations, times
+/// `Kp` for forces). Large enough that the integrator's error (tolerances 1e-12) stays ~1e-7 of
+/// the response, small enough that the third-order terms central differences leave are ~1e-10.
+const STEP_MAP: f64 = 1e-5;
+
+/// Integrator tolerance (relative and absolute) of the simulated period map's runs.
+const MAP_TOLERANCE: f64 = 1e-12;
+
+/// The closed-loop trim as the nonlinear simulation sees it: the state increments of the period
+/// map are taken from it.
+struct Trim {
+    q: Vec<f64>,
+    base: Pose,
+    /// `G(p)` of the base's Euler parameters: `δp = ½ Gᵀ δθ`, `δθ = 2 G δp`.
+    g: nalgebra::Matrix3x4<f64>,
+    /// The actuator forces, N, in leg order.
+    forces: Vec<f64>,
+}
+
+impl Trim {
+    /// The position and the Euler parameters of a pose increment `r` (6: position, rotation about
+    /// the base's own axes), added to `(position, orientation)`.
+    fn pose_of(
+        &self,
+        r: &[f64],
+        position: Vector3<f64>,
+        orientation: Vector4<f64>,
+    ) -> (Vector3<f64>, Vector4<f64>) {
+        let turn = 0.5 * self.g.transpose() * Vector3::new(r[3], r[4], r[5]);
+        (
+            position + Vector3::new(r[0], r[1], r[2]),
+            orientation + turn,
+        )
+    }
+
+    /// The 6-vector of `(position, Euler parameters)` increments.
+    fn increment_of(&self, position: Vector3<f64>, orientation: Vector4<f64>) -> [f64; 6] {
+        let turn = 2.0 * self.g * orientation;
+        [
+            position[0],
+            position[1],
+            position[2],
+            turn[0],
+            turn[1],
+            turn[2],
+        ]
+    }
+}
+
+impl LoopParts {
+    /// The period map by simulation (route (b); route (a) is [`LoopParts::period_map`], which this
+    /// checks): the run `run` of `scene` with its wind's mean as a constant load and the controller
+    /// `spec`, from the state `v` of the period map about the closed-loop trim of `linear` just before
+    /// a sample — the plant's increments through the chart of the independent coordinates, the
+    /// controller's memory set through [`crate::control::controller::Controller::set_memory`] —
+    /// simulated over one period with the full nonlinear model, read back the same way just before
+    /// the next sample; a column per state by central differences ([`STEP_MAP`]). The slots that
+    /// are empty before a sample (the pending polynomial, the measured legs) have zero columns, as
+    /// in route (a), and so has the acceleration of a held polynomial (always zero there).
+    pub fn simulated_period_map(
+        &self,
+        model: &dyn Model,
+        scene: &Scene,
+        run: &Run,
+        linear: &LinearModel,
+        spec: &ControllerSpec,
+    ) -> Result<DMatrix<f64>, LinearError> {
+        let (experiment, trim, layout) = self.nonlinear(model, scene, run, linear, spec)?;
+        let settings = SimulationSettings {
+            t_end: spec.period,
+            output_interval: spec.period,
+            step: StepSettings {
+                rtol: MAP_TOLERANCE,
+                atol: MAP_TOLERANCE,
+                ..StepSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        let period = |v: &DVector<f64>| -> Result<DVector<f64>, LinearError> {
+            let mut inputs = experiment.clone();
+            let start = self.start_of(model, linear, &layout, &trim, spec, v, &mut inputs)?;
+            let mut end = simulate(model, scene, &mut inputs, &start, &settings, &mut NoOutput)
+                .map_err(|e| LinearError::Simulation(e.to_string()))?
+                .state;
+            if inputs.controller().is_some_and(|c| c.memory().is_none()) {
+                // a lag equal to the period: its event is due at the end, before the next sample
+                let State { t, q, qd } = &mut end;
+                inputs
+                    .apply_time_event(*t, q, qd)
+                    .map_err(|e| LinearError::Simulation(e.to_string()))?;
+            }
+            let memory = inputs
+                .controller()
+                .and_then(|c| c.memory())
+                .ok_or_else(|| {
+                    LinearError::NotApplicable("the controller has no memory after a period".into())
+                })?;
+            Ok(self.state_of(linear, &layout, &trim, spec, &end, &memory))
+        };
+        let mut map = DMatrix::zeros(layout.total, layout.total);
+        for j in 0..layout.pending {
+            let Some(scale) = layout.scale(j, spec) else {
+                continue;
+            };
+            let step = STEP_MAP * scale;
+            let mut v = DVector::zeros(layout.total);
+            v[j] = step;
+            let plus = period(&v)?;
+            v[j] = -step;
+            let minus = period(&v)?;
+            map.set_column(j, &((plus - minus) / (2.0 * step)));
+        }
+        Ok(map)
+    }
+
+    /// The nonlinear closed loop about the closed-loop trim of `linear`: the inputs of `run` with
+    /// its wind's mean as a constant load and the controller `spec`, the trim, the slots.
+    fn nonlinear<'m>(
+        &self,
+        model: &'m dyn Model,
+        scene: &Scene,
+        run: &Run,
+        linear: &LinearModel,
+        spec: &ControllerSpec,
+    ) -> Result<(ExperimentInputs<'m>, Trim, Slots), LinearError> {
+        let hexapod = scene.hexapod.as_ref().ok_or_else(|| {
+            LinearError::NotApplicable(format!("scene {} has no hexapod", scene.name))
+        })?;
+        let mut steady = steady_run(run);
+        steady.controller = Some(spec.clone());
+        let experiment = prepare_experiment(model, scene, &steady)
+            .map_err(|e| LinearError::NotApplicable(e.to_string()))?;
+        let q = linear.point.q.clone();
+        let base = Pose::of_body(&q, hexapod.base);
+        let trim = Trim {
+            g: model_spec::kinematics::g_matrix(&base.orientation),
+            base,
+            forces: hexapod
+                .actuators
+                .iter()
+                .map(|&a| linear.point.u[a])
+                .collect(),
+            q,
+        };
+        let layout = Slots::new(self.a.nrows(), self.lengths.nrows());
+        Ok((experiment.inputs, trim, layout))
+    }
+
+    /// The start of one simulated period from the period map's state `v`: the plant's state
+    /// (returned) and the controller's memory (set in `inputs`), the last sample at `−T`.
+    #[allow(clippy::too_many_arguments)]
+    fn start_of(
+        &self,
+        model: &dyn Model,
+        linear: &LinearModel,
+        s: &Slots,
+        trim: &Trim,
+        spec: &ControllerSpec,
+        v: &DVector<f64>,
+        inputs: &mut ExperimentInputs<'_>,
+    ) -> Result<State, LinearError> {
+        let dof = linear.coordinates.dof();
+        let (mut z, mut zd) = (vec![0.0; dof], vec![0.0; dof]);
+        for (i, &k) in self.states.iter().enumerate() {
+            if k < dof {
+                z[k] = v[i];
+            } else {
+                zd[k - dof] = v[i];
+            }
+        }
+        let n = trim.q.len();
+        let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+        linear.coordinates.position(model, &z, &mut q)?;
+        linear.coordinates.velocity(model, &q, &zd, &mut qd)?;
+        let t = spec.period;
+        let r = |slot: usize| v.rows(slot, 6).iter().copied().collect::<Vec<f64>>();
+        let (p0, o0) = (trim.base.position, trim.base.orientation);
+        let zero = (Vector3::zeros(), Vector4::zeros());
+        let (last, before_last, last_rate) = (
+            trim.pose_of(&r(s.r1), p0, o0),
+            trim.pose_of(&r(s.r2), p0, o0),
+            trim.pose_of(&r(s.v1), zero.0, zero.1),
+        );
+        // the polynomial in effect is given by its value, rate and acceleration at τ = T
+        let (s0, s1, s2) = (r(s.signal), r(s.signal + 6), r(s.signal + 12));
+        let acceleration: Vec<f64> = match spec.ideal {
+            IdealMode::Extrapolate => s2,
+            IdealMode::Hold => vec![0.0; 6],
+        };
+        let rate: Vec<f64> = (0..6).map(|k| s1[k] - acceleration[k] * t).collect();
+        let value: Vec<f64> = (0..6)
+            .map(|k| s0[k] - rate[k] * t - 0.5 * acceleration[k] * t * t)
+            .collect();
+        let (value, rate, acceleration) = (
+            trim.pose_of(&value, p0, o0),
+            trim.pose_of(&rate, zero.0, zero.1),
+            trim.pose_of(&acceleration, zero.0, zero.1),
+        );
+        let legs = self.lengths.nrows();
+        let memory = Memory {
+            position: History {
+                last: last.0,
+                before_last: before_last.0,
+                last_rate: last_rate.0,
+            },
+            orientation: History {
+                last: last.1,
+                before_last: before_last.1,
+                last_rate: last_rate.1,
+            },
+            prediction: BasePrediction {
+                sample_time: -t,
+                position: Quadratic {
+                    value: value.0,
+                    rate: rate.0,
+                    acceleration: acceleration.0,
+                },
+                orientation: Quadratic {
+                    value: value.1,
+                    rate: rate.1,
+                    acceleration: acceleration.1,
+                },
+            },
+            held_force: (0..legs).map(|i| trim.forces[i] + v[s.held + i]).collect(),
+        };
+        inputs
+            .controller_mut()
+            .ok_or_else(|| LinearError::NotApplicable("the run has no controller".into()))?
+            .set_memory(&memory)?;
+        Ok(State { t: 0.0, q, qd })
+    }
+
+    /// The period map's state of the plant's `state` and the controller's `memory` just before a
+    /// sample at `T`.
+    fn state_of(
+        &self,
+        linear: &LinearModel,
+        s: &Slots,
+        trim: &Trim,
+        spec: &ControllerSpec,
+        state: &State,
+        memory: &Memory,
+    ) -> DVector<f64> {
+        let dof = linear.coordinates.dof();
+        let z = linear.coordinates.of_position(&state.q);
+        let zd = linear.coordinates.of_velocity(&state.qd);
+        let mut v = DVector::zeros(s.total);
+        for (i, &k) in self.states.iter().enumerate() {
+            v[i] = if k < dof { z[k] } else { zd[k - dof] };
+        }
+        let (p0, o0) = (trim.base.position, trim.base.orientation);
+        let mut put = |slot: usize, r: [f64; 6]| v.rows_mut(slot, 6).copy_from_slice(&r);
+        let (position, orientation) = (&memory.position, &memory.orientation);
+        put(
+            s.r1,
+            trim.increment_of(position.last - p0, orientation.last - o0),
+        );
+        put(
+            s.r2,
+            trim.increment_of(position.before_last - p0, orientation.before_last - o0),
+        );
+        put(
+            s.v1,
+            trim.increment_of(position.last_rate, orientation.last_rate),
+        );
+        let t = spec.period;
+        let prediction = &memory.prediction;
+        let (pv, pr, pa) = (
+            trim.increment_of(
+                prediction.position.value - p0,
+                prediction.orientation.value - o0,
+            ),
+            trim.increment_of(prediction.position.rate, prediction.orientation.rate),
+            trim.increment_of(
+                prediction.position.acceleration,
+                prediction.orientation.acceleration,
+            ),
+        );
+        put(
+            s.signal,
+            std::array::from_fn(|k| pv[k] + pr[k] * t + 0.5 * pa[k] * t * t),
+        );
+        put(s.signal + 6, std::array::from_fn(|k| pr[k] + pa[k] * t));
+        if spec.ideal == IdealMode::Extrapolate {
+            put(s.signal + 12, pa);
+        }
+        if spec.servo == Servo::Sampled {
+            for (i, (&held, &trimmed)) in memory.held_force.iter().zip(&trim.forces).enumerate() {
+                v[s.held + i] = held - trimmed;
+            }
+        }
+        v
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::StepSettings;
     use crate::linear::fit::dominant_pole;
     use crate::linear::linearize::linearize;
-    use crate::linear::trim::{closed_loop_trim, steady_run};
+    use crate::linear::trim::closed_loop_trim;
     use crate::reference::ReferenceModel;
-    use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings, State};
+    use crate::sim::{Observer, Sample};
     use crate::test_scenes::fast_cabin;
 
     /// The platform's x at every output sample.
@@ -473,6 +796,206 @@ mod tests {
             z.norm(),
             z.arg().abs() / (std::f64::consts::TAU * spec.period),
         )
+    }
+
+    /// The four reference/servo combinations of the wind run's controller at `period` (the lag
+    /// capped at it).
+    fn combination(
+        run: &model_spec::settings::Run,
+        ideal: IdealMode,
+        servo: Servo,
+        period: f64,
+    ) -> ControllerSpec {
+        let spec = run.controller.clone().unwrap();
+        ControllerSpec {
+            period,
+            lag: spec.lag.min(period),
+            ideal,
+            servo,
+            ..spec
+        }
+    }
+
+    #[test]
+    fn the_period_map_by_simulation_agrees_with_the_matrix_exponentials() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        // continuous servos below and above their T* (0.064–0.074 s), sampled ones below theirs
+        // (0.015 s): one period each is a short run
+        for (ideal, servo, period) in [
+            (IdealMode::Extrapolate, Servo::Continuous, 0.08),
+            (IdealMode::Hold, Servo::Continuous, 0.05),
+            (IdealMode::Extrapolate, Servo::Sampled, 0.01),
+            (IdealMode::Hold, Servo::Sampled, 0.01),
+        ] {
+            let spec = combination(&run, ideal, servo, period);
+            let exact = parts.period_map(&spec).unwrap();
+            let simulated = parts
+                .simulated_period_map(&model, &scene, &run, &linear, &spec)
+                .unwrap();
+            let radius = |m: &DMatrix<f64>| {
+                eigenvalues(m)
+                    .unwrap()
+                    .iter()
+                    .fold(0.0_f64, |a, z| a.max(z.norm()))
+            };
+            let (a, b) = (radius(&exact), radius(&simulated));
+            let difference = (&exact - &simulated).amax() / exact.amax();
+            eprintln!(
+                "{ideal:?}/{servo:?} T = {period}: ρ {a} (exponentials) vs {b} (simulation), largest entry difference {difference:e} of the largest entry"
+            );
+            assert!((a - b).abs() < 1e-4, "{ideal:?}/{servo:?}: {a} vs {b}");
+            assert!(
+                difference < 1e-6,
+                "{ideal:?}/{servo:?}: entries differ by {difference:e}"
+            );
+        }
+    }
+
+    /// The sum of the base's and the platform's pose increments (m, rad) at every output sample: a
+    /// signal in which any mode of the loop shows.
+    struct PoseSum<'a>(&'a crate::linear::coordinates::Coordinates, Vec<f64>);
+
+    impl Observer for PoseSum<'_> {
+        fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+            self.1
+                .push(self.0.of_position(sample.q).iter().take(12).sum());
+            Ok(())
+        }
+    }
+
+    /// The growth per period and the frequency of a nonlinear run of `spec` over `periods` periods,
+    /// kicked along the mode of the multiplier `mu`: the period map's state `kick · Re v / max |Re v|`
+    /// (`v` its eigenvector) as the start of the plant and the controller's memory.
+    #[allow(clippy::too_many_arguments)]
+    fn along_mode(
+        model: &dyn Model,
+        scene: &Scene,
+        run: &model_spec::settings::Run,
+        linear: &LinearModel,
+        parts: &LoopParts,
+        spec: &ControllerSpec,
+        mu: Complex<f64>,
+        (periods, kick): (usize, f64),
+    ) -> (f64, f64) {
+        let v = crate::linear::eigen::eigenvector(&parts.period_map(spec).unwrap(), mu).unwrap();
+        let re = v.map(|c| c.re);
+        let direction = if re.amax() > 0.1 * v.amax() {
+            re
+        } else {
+            v.map(|c| c.im)
+        };
+        let state = &direction * (kick / direction.amax());
+        let (mut inputs, trim, layout) = parts.nonlinear(model, scene, run, linear, spec).unwrap();
+        let start = parts
+            .start_of(model, linear, &layout, &trim, spec, &state, &mut inputs)
+            .unwrap();
+        let settings = SimulationSettings {
+            t_end: periods as f64 * spec.period,
+            output_interval: spec.period,
+            step: StepSettings {
+                rtol: 1e-3 * kick,
+                atol: 1e-3 * kick,
+                ..StepSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        let mut record = PoseSum(&linear.coordinates, Vec::new());
+        simulate(model, scene, &mut inputs, &start, &settings, &mut record).unwrap();
+        let z = dominant_pole(&record.1, 4).unwrap();
+        (
+            z.norm(),
+            z.arg().abs() / (std::f64::consts::TAU * spec.period),
+        )
+    }
+
+    #[test]
+    fn just_below_and_above_each_critical_period_a_long_run_decays_and_grows_as_predicted() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        let grid = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
+        for (ideal, servo) in [
+            (IdealMode::Extrapolate, Servo::Continuous),
+            (IdealMode::Hold, Servo::Continuous),
+            (IdealMode::Extrapolate, Servo::Sampled),
+            (IdealMode::Hold, Servo::Sampled),
+        ] {
+            let spec = combination(&run, ideal, servo, 0.1);
+            let critical = critical_period(&parts, &spec, &grid, 1e-6)
+                .unwrap()
+                .unwrap();
+            // the multiplier that crosses the unit circle at T*, followed to either side by its
+            // frequency
+            let crossing = parts
+                .multipliers(&combination(&run, ideal, servo, critical * 1.001))
+                .unwrap();
+            let mut periods = vec![critical * 0.95, critical * 1.05];
+            if (ideal, servo) == (IdealMode::Extrapolate, Servo::Continuous) {
+                // the study's grid period that its 200 s runs call bounded
+                periods.push(0.08);
+            }
+            for period in periods {
+                let side = (period - critical).signum();
+                let at = combination(&run, ideal, servo, period);
+                let multipliers = parts.multipliers(&at).unwrap();
+                let frequency_of =
+                    |z: &Complex<f64>| z.arg().abs() / (std::f64::consts::TAU * period);
+                let mu = multipliers
+                    .values
+                    .iter()
+                    .copied()
+                    .filter(|z| z.im >= 0.0 && z.norm() > 0.5)
+                    .min_by(|a, b| {
+                        (frequency_of(a) - crossing.frequency)
+                            .abs()
+                            .total_cmp(&(frequency_of(b) - crossing.frequency).abs())
+                    })
+                    .unwrap();
+                // some 7 s of a continuous servo's slow oscillation, 60 periods of a sampled one's
+                let count = match servo {
+                    Servo::Continuous => (7.0 / period).round() as usize,
+                    Servo::Sampled => 60,
+                };
+                let (growth, frequency) = along_mode(
+                    &model,
+                    &scene,
+                    &run,
+                    &linear,
+                    &parts,
+                    &at,
+                    mu,
+                    (count, 1e-5),
+                );
+                eprintln!(
+                    "{ideal:?}/{servo:?}: T* = {critical:.5} s; T = {period:.5} s: the crossing multiplier {:.6} at {:.4} Hz (ρ = {:.6}); a run of {count} periods {growth:.6} per period at {frequency:.4} Hz",
+                    mu.norm(),
+                    frequency_of(&mu),
+                    multipliers.spectral_radius,
+                );
+                // decays below T*, grows above, at the multiplier's rate
+                assert_eq!(
+                    (growth - 1.0).signum(),
+                    side,
+                    "{ideal:?}/{servo:?} T = {period}"
+                );
+                assert!(
+                    ((growth - 1.0) / (mu.norm() - 1.0) - 1.0).abs() < 0.05,
+                    "{ideal:?}/{servo:?} T = {period}: run {growth} per period, multiplier {}",
+                    mu.norm()
+                );
+                if side > 0.0 {
+                    assert!((mu.norm() - multipliers.spectral_radius).abs() < 1e-9);
+                }
+            }
+        }
     }
 
     #[test]

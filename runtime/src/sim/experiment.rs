@@ -104,7 +104,18 @@ pub struct ExperimentInputs<'m> {
     last_event: f64,
 }
 
-impl ExperimentInputs<'_> {
+impl<'m> ExperimentInputs<'m> {
+    /// The run's controller, if it has one.
+    pub fn controller(&self) -> Option<&Controller<impl StaticForces + 'm>> {
+        self.control.as_ref().map(|c| &c.controller)
+    }
+
+    /// The run's controller, to read or set its memory between events
+    /// ([`Controller::set_memory`]).
+    pub fn controller_mut(&mut self) -> Option<&mut Controller<impl StaticForces + 'm>> {
+        self.control.as_mut().map(|c| &mut c.controller)
+    }
+
     /// The wind of the run, if any.
     pub fn wind(&self) -> Option<&Wind> {
         self.wind.as_ref()

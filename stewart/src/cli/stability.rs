@@ -2,8 +2,10 @@
 //! ([`runtime::linear::sampled`]): for each reference × servo combination asked for, the spectral
 //! radius of the period map (the growth of an increment per period) and the dominant multiplier's
 //! frequency over a grid of periods (and the study's), and the critical period `T*` where the
-//! radius crosses 1, by bisection. Writes `stability.md` and `stability.json` to the output
-//! directory (default `out/<scene>/stability/`).
+//! radius crosses 1, by bisection. Writes `stability.md`, `stability.json`, `stability.svg`
+//! (the spectral radius against the period, `T*` marked) and `multipliers.svg` (the multipliers at
+//! the run's own period in the complex plane, with the unit circle) to the output directory
+//! (default `out/<scene>/stability/`).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -11,9 +13,12 @@ use std::process::ExitCode;
 
 use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 use model_spec::sweep::{sweeps_dir, Sweep};
+use nalgebra::Complex;
+use plotters::prelude::*;
 use serde::Serialize;
 
 use super::{io_error, load_scene, print_json, print_text, CliError};
+use crate::plot_style::{draw_legend, legend_line, line_color, PlotError, BOLD_GRID, LIGHT_GRID};
 use runtime::linear::linearize::linearize;
 use runtime::linear::sampled::{critical_period, LoopParts};
 use runtime::linear::trim::closed_loop_trim;
@@ -153,6 +158,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         .collect();
     let study_periods = study_periods()?;
     let mut combinations = Vec::new();
+    let mut own_period = Vec::new();
     for &ideal in &references {
         for &servo in &servos {
             let spec = ControllerSpec {
@@ -160,6 +166,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 servo,
                 ..spec.clone()
             };
+            own_period.push((
+                format!("{} / {}", ideal.name(), servo.name()),
+                parts.multipliers(&spec)?.values,
+            ));
             combinations.push(Combination {
                 reference: ideal.name(),
                 servo: servo.name(),
@@ -193,11 +203,13 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("stability.json"), json + "\n")
         .map_err(io_error(&dir.join("stability.json")))?;
+    plot_radius(&report, &dir.join("stability.svg"))?;
+    plot_multipliers(&own_period, spec.period, &dir.join("multipliers.svg"))?;
     if args.json {
         print_json(&report)?;
     } else {
         print_text(&format!(
-            "{markdown}\nwrote {}/stability.md, stability.json\n",
+            "{markdown}\nwrote {}/stability.md, stability.json, stability.svg, multipliers.svg\n",
             dir.display()
         ))?;
     }
@@ -250,4 +262,135 @@ fn markdown(r: &StabilityJson) -> String {
         s.push('\n');
     }
     s
+}
+
+/// Draws the spectral radius (log scale) against the period per combination, the stability limit
+/// 1 and each `T*` (a dashed vertical line in the combination's colour).
+fn plot_radius(r: &StabilityJson, path: &std::path::Path) -> Result<(), PlotError> {
+    let fail = |e: &dyn std::fmt::Display| PlotError::at(path, e);
+    let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let radii = r
+        .combinations
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.spectral_radius));
+    let (lo, hi) = radii.fold((1.0_f64, 1.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "{} / {}: growth per period of the sampled loop against the period",
+                r.scene, r.run
+            ),
+            ("sans-serif", 18),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..r.range[1] * 1.02, (lo * 0.995..hi * 1.1).log_scale())
+        .map_err(|e| fail(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("sampling period T (s)")
+        .y_desc("spectral radius of the period map")
+        .light_line_style(LIGHT_GRID)
+        .bold_line_style(BOLD_GRID)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, 1.0), (r.range[1] * 1.02, 1.0)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(|e| fail(&e))?
+        .label("1: stability limit")
+        .legend(legend_line(BLACK.stroke_width(1)));
+    for (k, c) in r.combinations.iter().enumerate() {
+        let color = line_color(k);
+        let label = match c.critical_period {
+            Some(t) => format!("{} / {} (T* = {t:.4} s)", c.reference, c.servo),
+            None => format!("{} / {}", c.reference, c.servo),
+        };
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|p| (p.period, p.spectral_radius)),
+                color.stroke_width(2),
+            ))
+            .map_err(|e| fail(&e))?
+            .label(label)
+            .legend(legend_line(color.stroke_width(2)));
+        if let Some(t) = c.critical_period {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(t, lo * 0.995), (t, hi * 1.1)],
+                    6,
+                    4,
+                    color.stroke_width(1),
+                ))
+                .map_err(|e| fail(&e))?;
+            chart
+                .draw_series([Circle::new((t, 1.0), 5, color.filled())])
+                .map_err(|e| fail(&e))?;
+        }
+    }
+    draw_legend(&mut chart, 13).map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))
+}
+
+/// Draws the multipliers of each combination at `period` (s) in the complex plane, with the unit
+/// circle: a multiplier outside it grows.
+fn plot_multipliers(
+    combinations: &[(String, Vec<Complex<f64>>)],
+    period: f64,
+    path: &std::path::Path,
+) -> Result<(), PlotError> {
+    let fail = |e: &dyn std::fmt::Display| PlotError::at(path, e);
+    let root = SVGBackend::new(path, (640, 640)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fail(&e))?;
+    let reach = combinations
+        .iter()
+        .flat_map(|(_, values)| values.iter().map(|z| z.norm()))
+        .fold(1.0_f64, f64::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("multipliers of the sampled loop at T = {period} s"),
+            ("sans-serif", 18),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-reach..reach, -reach..reach)
+        .map_err(|e| fail(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("real part")
+        .y_desc("imaginary part")
+        .light_line_style(LIGHT_GRID)
+        .bold_line_style(BOLD_GRID)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    let circle = (0..=360).map(|d| {
+        let a = (d as f64).to_radians();
+        (a.cos(), a.sin())
+    });
+    chart
+        .draw_series(LineSeries::new(circle, BLACK.stroke_width(1)))
+        .map_err(|e| fail(&e))?
+        .label("unit circle")
+        .legend(legend_line(BLACK.stroke_width(1)));
+    for (k, (name, values)) in combinations.iter().enumerate() {
+        let color = line_color(k);
+        chart
+            .draw_series(
+                values
+                    .iter()
+                    .filter(|z| z.norm() > 1e-9)
+                    .map(|z| Cross::new((z.re, z.im), 5, color.stroke_width(2))),
+            )
+            .map_err(|e| fail(&e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Cross::new((x + 12, y), 5, color.stroke_width(2)));
+    }
+    draw_legend(&mut chart, 13).map_err(|e| fail(&e))?;
+    root.present().map_err(|e| fail(&e))
 }

@@ -9,7 +9,8 @@
 //! overrides, and what [`Keep`] asks for: `rms` (the RMS table of base and platform, whole run
 //! and `t ≥ 50 s`, and the reduction factors), `verdict` (bounded, or diverged with the time, the
 //! reason and the frequency of the growing oscillation; with a `deviation_bound`, also
-//! `platform_deviation`), `extremes` (the legs'), `steps` (accepted, rejected, right-hand-side
+//! `platform_deviation`; for a controlled run, `growth`: the growth per sampling period of the
+//! platform's motion over the run's second half, [`GrowthCheck`]), `extremes` (the legs'), `steps` (accepted, rejected, right-hand-side
 //! evaluations) and `wall_s`. Everything but `wall_s` depends on the sweep file alone: the same
 //! case gives the same line whatever the number of jobs, the order of completion or the shard.
 
@@ -82,6 +83,10 @@ pub struct CaseResult {
     /// The platform's largest deviation against the sweep's `deviation_bound` (with `verdict`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub platform_deviation: Option<DeviationCheck>,
+    /// The growth of the platform's motion over the run's second half, per sampling period
+    /// (with `verdict`, for a controlled run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub growth: Option<GrowthCheck>,
     /// The legs' extremes (`keep` has `extremes`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub extremes: Option<Extremes>,
@@ -146,6 +151,28 @@ pub struct DeviationCheck {
     pub beyond_at: Option<f64>,
 }
 
+/// Width of the windows whose peaks make the envelope of [`GrowthCheck`], s: a few periods of the
+/// slowest oscillation the controller leaves (the base's sway, about 0.2 Hz).
+pub const GROWTH_WINDOW: f64 = 10.0;
+/// A case grows when its envelope grows by more than this per sampling period.
+pub const GROWTH_TOLERANCE: f64 = 5e-4;
+
+/// The growth of the platform's motion: the envelope of its centre of mass's distance from its
+/// mean position over the second half of the recorded run ([`runtime::linear::fit::envelope_growth`],
+/// windows of [`GROWTH_WINDOW`]). A slowly growing mode stays within any bound over a finite run;
+/// its growth per period shows it ("growing" even when bounded).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GrowthCheck {
+    /// The fit's span, s: `[from, to]`.
+    pub span: [f64; 2],
+    /// The envelope's growth rate, 1/s.
+    pub rate: f64,
+    /// Its growth per sampling period, `exp(rate T)`.
+    pub per_period: f64,
+    /// Whether `per_period > 1 + GROWTH_TOLERANCE`.
+    pub growing: bool,
+}
+
 /// The integrator's counters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Steps {
@@ -178,6 +205,7 @@ impl CaseResult {
             rms: None,
             verdict: None,
             platform_deviation: None,
+            growth: None,
             extremes: None,
             steps: None,
             wall_s: None,
@@ -233,6 +261,11 @@ impl CaseResult {
                 }
             }
         };
+        let growth = case
+            .run
+            .controller
+            .as_ref()
+            .and_then(|c| growth_check(trajectory, options, c.period));
         let kept = |k: Keep| sweep.keep.contains(&k);
         let s = &diagnostics.integrator;
         Ok(CaseResult {
@@ -247,6 +280,7 @@ impl CaseResult {
             }),
             verdict: kept(Keep::Verdict).then_some(verdict),
             platform_deviation: deviation.filter(|_| kept(Keep::Verdict)),
+            growth: growth.filter(|_| kept(Keep::Verdict)),
             extremes: report.extremes.filter(|_| kept(Keep::Extremes)),
             steps: kept(Keep::Steps).then_some(Steps {
                 accepted: s.accepted,
@@ -307,6 +341,41 @@ fn deviation_check(
         }
     }
     Ok(check)
+}
+
+/// The [`GrowthCheck`] of `trajectory` for sampling period `period` (s); `None` when the second
+/// half of the record is too short for four windows or the platform's columns are missing.
+fn growth_check(
+    trajectory: &Trajectory,
+    options: &ReportOptions,
+    period: f64,
+) -> Option<GrowthCheck> {
+    let platform = &options.platform;
+    let t = trajectory.time();
+    let end = *t.last()?;
+    let from = t.iter().position(|&s| s >= 0.5 * end)?;
+    let columns = ["x", "y", "z"].map(|c| trajectory.column(&format!("{platform}.{c}")));
+    let [Some(x), Some(y), Some(z)] = columns else {
+        return None;
+    };
+    let half = |c: &[f64]| {
+        let part = c[from..].to_vec();
+        let mean = part.iter().sum::<f64>() / part.len() as f64;
+        part.into_iter().map(move |v| v - mean)
+    };
+    let distance: Vec<f64> = half(x)
+        .zip(half(y))
+        .zip(half(z))
+        .map(|((a, b), c)| (a * a + b * b + c * c).sqrt())
+        .collect();
+    let rate = runtime::linear::fit::envelope_growth(&t[from..], &distance, GROWTH_WINDOW).ok()?;
+    let per_period = (rate * period).exp();
+    Some(GrowthCheck {
+        span: [t[from], end],
+        rate,
+        per_period,
+        growing: per_period > 1.0 + GROWTH_TOLERANCE,
+    })
 }
 
 /// Why results could not be read, written or merged.

@@ -40,13 +40,13 @@ impl<const N: usize> Quadratic<N> {
 
 /// What Eqs. (21) and (22) need from earlier samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct History<const N: usize> {
+pub struct History<const N: usize> {
     /// `r(k−1)`.
-    last: SVector<f64, N>,
+    pub last: SVector<f64, N>,
     /// `r(k−2)`.
-    before_last: SVector<f64, N>,
+    pub before_last: SVector<f64, N>,
     /// `v̂(k−1)`.
-    last_rate: SVector<f64, N>,
+    pub last_rate: SVector<f64, N>,
 }
 
 /// Backward differences of a signal sampled every `period` (s):
@@ -72,6 +72,16 @@ impl<const N: usize> Differentiator<N> {
     /// The previous sample `r(k−1)`, if any.
     pub fn last(&self) -> Option<&SVector<f64, N>> {
         self.history.as_ref().map(|h| &h.last)
+    }
+
+    /// What the next [`Differentiator::push`] differences against (`None` before the first sample).
+    pub fn history(&self) -> Option<&History<N>> {
+        self.history.as_ref()
+    }
+
+    /// Replaces the earlier samples the next [`Differentiator::push`] differences against.
+    pub fn set_history(&mut self, history: History<N>) {
+        self.history = Some(history);
     }
 
     /// Takes the sample `r(k)` and returns the prediction polynomial about it.

@@ -724,3 +724,47 @@ fn with_no_lag_a_sample_takes_effect_at_once() {
     let (l, _) = geometry(&quadratic_motion(0.35));
     assert!(max_difference(&ideal_at(&c, 0.35).0, &l) < 1e-12);
 }
+
+#[test]
+fn a_memory_set_from_another_controller_makes_it_act_as_that_one() {
+    for (mode, servo) in [
+        (IdealMode::Extrapolate, Servo::Continuous),
+        (IdealMode::Hold, Servo::Sampled),
+    ] {
+        // two controllers on the same schedule, one of a swaying base, one of a base at rest
+        let (mut swaying, mut resting) = (controller(mode, servo), controller(mode, servo));
+        drive(&mut swaying, swaying_motion, 5);
+        drive(&mut resting, |_| quadratic_motion(0.0), 5);
+        let memory = swaying.memory().expect("between a lag event and a sample");
+        let (lengths, rates) = geometry(&swaying_motion(4.0 * T + LAG));
+        let forces = |c: &Controller<ConstantForces>, t: f64| {
+            let mut u = [0.0; 6];
+            c.force(t, &lengths, &rates, &mut u).expect("in the window");
+            u
+        };
+        let t = 4.0 * T + 0.05;
+        assert!(max_difference(&forces(&swaying, t), &forces(&resting, t)) > 1.0);
+        resting
+            .set_memory(&memory)
+            .expect("between a lag event and a sample");
+        assert_eq!(resting.memory().as_ref(), Some(&memory));
+        assert!(max_difference(&forces(&swaying, t), &forces(&resting, t)) < 1e-9);
+        assert_eq!(ideal_at(&swaying, t), ideal_at(&resting, t));
+        // the next sample is differenced against the memory: both go on alike
+        let next = swaying_motion(5.0 * T);
+        let (l, r) = geometry(&next);
+        for c in [&mut swaying, &mut resting] {
+            c.on_sample(5.0 * T, &next.pose, &l, &r)
+                .expect("on schedule");
+            assert!(c.memory().is_none(), "a result waits for its lag event");
+            assert!(matches!(
+                c.set_memory(&memory),
+                Err(ControllerError::MemoryWhilePending { .. })
+            ));
+            c.on_lag(5.0 * T + LAG).expect("on schedule");
+        }
+        let t = 5.0 * T + 0.05;
+        assert!(max_difference(&forces(&swaying, t), &forces(&resting, t)) < 1e-9);
+        assert_eq!(swaying.memory(), resting.memory());
+    }
+}
