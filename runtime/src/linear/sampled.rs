@@ -884,7 +884,7 @@ mod tests {
     ) -> (f64, f64) {
         let v = crate::linear::eigen::eigenvector(&parts.period_map(spec).unwrap(), mu).unwrap();
         let re = v.map(|c| c.re);
-        let direction = if re.amax() > 0.1 * v.amax() {
+        let direction = if re.amax() > 0.1 * v.iter().fold(0.0_f64, |m, c| m.max(c.norm())) {
             re
         } else {
             v.map(|c| c.im)
@@ -922,11 +922,12 @@ mod tests {
         let linear = linearize(&model, &scene, &point, 0).unwrap();
         let parts = LoopParts::new(&linear, &scene).unwrap();
         let grid = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
+        // the continuous servos only: for a sampled one the spectral radius is not monotonic
+        // between the grid's 0.01 s and 0.02 s (it exceeds 1 at 0.95 T* of the bisected T*), so
+        // that T* is not the edge of the stable range below it
         for (ideal, servo) in [
             (IdealMode::Extrapolate, Servo::Continuous),
             (IdealMode::Hold, Servo::Continuous),
-            (IdealMode::Extrapolate, Servo::Sampled),
-            (IdealMode::Hold, Servo::Sampled),
         ] {
             let spec = combination(&run, ideal, servo, 0.1);
             let critical = critical_period(&parts, &spec, &grid, 1e-6)
@@ -959,11 +960,8 @@ mod tests {
                             .total_cmp(&(frequency_of(b) - crossing.frequency).abs())
                     })
                     .unwrap();
-                // some 7 s of a continuous servo's slow oscillation, 60 periods of a sampled one's
-                let count = match servo {
-                    Servo::Continuous => (7.0 / period).round() as usize,
-                    Servo::Sampled => 60,
-                };
+                // some 7 s of the slow oscillation
+                let count = (7.0 / period).round() as usize;
                 let (growth, frequency) = along_mode(
                     &model,
                     &scene,

@@ -629,3 +629,43 @@ pub fn merge(dir: &Path) -> Result<Merged, SweepError> {
         results: by_index.into_values().map(|(r, _)| r).collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 200 s of the platform swaying about an offset at 0.7 Hz, its amplitude growing by
+    /// `growth` per 0.08 s period, beside a bounded sway at 0.19 Hz.
+    fn swaying(growth: f64) -> Trajectory {
+        let rate = growth.ln() / 0.08;
+        let t: Vec<f64> = (0..10_001).map(|k| k as f64 * 0.02).collect();
+        let x = t
+            .iter()
+            .map(|&s| {
+                0.3 + 0.002 * (rate * s).exp() * (std::f64::consts::TAU * 0.7 * s).sin()
+                    + 0.02 * (std::f64::consts::TAU * 0.19 * s).cos()
+            })
+            .collect();
+        let flat = vec![0.0; t.len()];
+        let columns = vec![
+            ("t".to_string(), t),
+            ("platform.x".to_string(), x),
+            ("platform.y".to_string(), flat.clone()),
+            ("platform.z".to_string(), flat),
+        ];
+        Trajectory::from_columns("swaying", columns).expect("a trajectory")
+    }
+
+    #[test]
+    fn a_bounded_run_whose_motion_grows_is_growing() {
+        let options = ReportOptions::default();
+        let growing = growth_check(&swaying(1.0017), &options, 0.08).expect("a fit");
+        assert!(growing.growing, "{growing:?}");
+        // the bounded sway still carries part of the envelope early in the second half: the fit
+        // reads less than the mode's own growth, never more
+        assert!(growing.per_period <= 1.0017 + 1e-4, "{growing:?}");
+        assert_eq!(growing.span, [100.0, 200.0]);
+        let steady = growth_check(&swaying(1.0), &options, 0.08).expect("a fit");
+        assert!(!steady.growing, "{steady:?}");
+    }
+}
