@@ -58,6 +58,11 @@ pub enum Arg {
     U,
     /// Generalized applied forces given to `accelerations`.
     Forces,
+    /// Multipliers `λ, λᵖ` given to the geometric stiffness `(Φ_qᵀλ)_q`.
+    Lambda,
+    /// A coordinate-sized vector `a` (an acceleration) given to the derivatives of the products
+    /// `Φ_q a` and `M a`.
+    Vector,
 }
 
 impl Arg {
@@ -68,6 +73,8 @@ impl Arg {
             Arg::Qd => "qd",
             Arg::U => "u",
             Arg::Forces => "forces",
+            Arg::Lambda => "lambda",
+            Arg::Vector => "a",
         }
     }
 }
@@ -95,8 +102,11 @@ pub enum Op {
     Sqrt(Node),
     /// `1 / a`.
     Recip(Node),
-    /// `max(a, b)`: not differentiable here (used for tension-only cables, after all derivatives).
+    /// `max(a, b)` (tension-only cables); its partials are [`Op::Step`]s.
     Max(Node, Node),
+    /// `1` where `a > 0`, else `0`: the derivative of `max(a, 0)`, piecewise constant (its own
+    /// derivative is zero).
+    Step(Node),
 }
 
 impl Op {
@@ -104,7 +114,9 @@ impl Op {
     pub fn children(&self) -> impl Iterator<Item = Node> {
         let (a, b) = match *self {
             Op::Const(_) | Op::Var(_) => (None, None),
-            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Recip(a) => (Some(a), None),
+            Op::Neg(a) | Op::Powi(a, _) | Op::Sqrt(a) | Op::Recip(a) | Op::Step(a) => {
+                (Some(a), None)
+            }
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) | Op::Max(a, b) => {
                 (Some(a), Some(b))
             }
@@ -124,7 +136,7 @@ pub struct OpCounts {
     pub divs: usize,
     /// Square roots.
     pub sqrts: usize,
-    /// Negations, maxima and comparisons (sign flips and selects, not arithmetic).
+    /// Negations, maxima and steps (sign flips and selects, not arithmetic).
     pub others: usize,
 }
 
@@ -146,7 +158,7 @@ impl OpCounts {
             }
             Op::Div(..) | Op::Recip(_) => self.divs += 1,
             Op::Sqrt(_) => self.sqrts += 1,
-            Op::Neg(_) | Op::Max(..) => self.others += 1,
+            Op::Neg(_) | Op::Max(..) | Op::Step(_) => self.others += 1,
         }
     }
 }
@@ -411,6 +423,14 @@ impl Graph {
         }
     }
 
+    /// `1` where `a > 0`, else `0`.
+    pub fn step(&mut self, a: Node) -> Node {
+        match self.value(a) {
+            Some(x) => self.constant(if x > 0.0 { 1.0 } else { 0.0 }),
+            None => self.intern(Op::Step(a)),
+        }
+    }
+
     /// `Σ aₖ bₖ`, skipping the terms that fold to zero.
     pub fn dot(&mut self, a: &[Node], b: &[Node]) -> Node {
         let mut sum = self.zero();
@@ -432,9 +452,6 @@ impl Graph {
 
     /// The partial derivative `∂node/∂var`, memoized. One table of local partials per operation
     /// (`Graph::local_partials`) feeds this one chain rule.
-    ///
-    /// # Panics
-    /// On a `max` node that depends on `var` (the generator never differentiates through one).
     pub fn derivative(&mut self, node: Node, var: Var) -> Node {
         if let Some(&d) = self.derivatives.get(&(node, var)) {
             return d;
@@ -450,9 +467,6 @@ impl Graph {
                     if self.is_zero(dchild) {
                         continue;
                     }
-                    let partial = partial.unwrap_or_else(|| {
-                        panic!("derivative through max node {node} is not defined")
-                    });
                     let term = self.mul(partial, dchild);
                     total = self.add(total, term);
                 }
@@ -467,9 +481,6 @@ impl Graph {
     /// `forces` held constant (so applied twice to Φ it gives `−γ`: the `q̈` term is left
     /// out). Forward mode through the same table of local partials as [`Graph::derivative`],
     /// memoized per node.
-    ///
-    /// # Panics
-    /// On a `max` node that depends on `q`.
     pub fn time_derivative(&mut self, node: Node) -> Node {
         if let Some(&d) = self.rates.get(&node) {
             return d;
@@ -478,7 +489,7 @@ impl Graph {
             Op::Const(_) => self.zero(),
             Op::Var(v) => match v.arg {
                 Arg::Q => self.var(Arg::Qd, v.index as usize),
-                Arg::Qd | Arg::U | Arg::Forces => self.zero(),
+                Arg::Qd | Arg::U | Arg::Forces | Arg::Lambda | Arg::Vector => self.zero(),
             },
             _ => {
                 let mut total = self.zero();
@@ -487,9 +498,6 @@ impl Graph {
                     if self.is_zero(dchild) {
                         continue;
                     }
-                    let partial = partial.unwrap_or_else(|| {
-                        panic!("time derivative through max node {node} is not defined")
-                    });
                     let term = self.mul(partial, dchild);
                     total = self.add(total, term);
                 }
@@ -500,51 +508,60 @@ impl Graph {
         d
     }
 
-    /// The local partial derivative of `node` with respect to each child, in child order (`None` for
-    /// `max`, which has none here). The one place that knows the calculus of each operation.
-    fn local_partials(&mut self, node: Node) -> Vec<(Node, Option<Node>)> {
+    /// The local partial derivative of `node` with respect to each child, in child order (none for
+    /// a step, which is piecewise constant). The one place that knows the calculus of each
+    /// operation.
+    fn local_partials(&mut self, node: Node) -> Vec<(Node, Node)> {
         match self.op(node) {
             Op::Const(_) | Op::Var(_) => Vec::new(),
             Op::Add(a, b) => {
                 let one = self.constant(1.0);
-                vec![(a, Some(one)), (b, Some(one))]
+                vec![(a, one), (b, one)]
             }
             Op::Sub(a, b) => {
                 let one = self.constant(1.0);
                 let minus_one = self.constant(-1.0);
-                vec![(a, Some(one)), (b, Some(minus_one))]
+                vec![(a, one), (b, minus_one)]
             }
-            Op::Mul(a, b) => vec![(a, Some(b)), (b, Some(a))],
+            Op::Mul(a, b) => vec![(a, b), (b, a)],
             Op::Div(a, b) => {
                 // ∂(a/b)/∂a = 1/b, ∂(a/b)/∂b = −(a/b)/b
                 let rb = self.recip(b);
                 let q = self.div(node, b);
                 let nq = self.neg(q);
-                vec![(a, Some(rb)), (b, Some(nq))]
+                vec![(a, rb), (b, nq)]
             }
             Op::Neg(a) => {
                 let minus_one = self.constant(-1.0);
-                vec![(a, Some(minus_one))]
+                vec![(a, minus_one)]
             }
             Op::Powi(a, n) => {
                 let p = self.powi(a, n - 1);
                 let c = self.constant(f64::from(n));
                 let d = self.mul(p, c);
-                vec![(a, Some(d))]
+                vec![(a, d)]
             }
             Op::Sqrt(a) => {
                 // ∂√a/∂a = 0.5 / √a
                 let half = self.constant(0.5);
                 let d = self.div(half, node);
-                vec![(a, Some(d))]
+                vec![(a, d)]
             }
             Op::Recip(a) => {
                 // ∂(1/a)/∂a = −(1/a)²
                 let sq = self.mul(node, node);
                 let d = self.neg(sq);
-                vec![(a, Some(d))]
+                vec![(a, d)]
             }
-            Op::Max(a, b) => vec![(a, None), (b, None)],
+            Op::Max(a, b) => {
+                // ∂max(a, b)/∂a = step(a − b), ∂max(a, b)/∂b = step(b − a) (0 for both at a tie)
+                let ab = self.sub(a, b);
+                let ba = self.sub(b, a);
+                let da = self.step(ab);
+                let db = self.step(ba);
+                vec![(a, da), (b, db)]
+            }
+            Op::Step(_) => Vec::new(),
         }
     }
 
@@ -567,6 +584,13 @@ impl Graph {
                 Op::Sqrt(a) => v(a).sqrt(),
                 Op::Recip(a) => 1.0 / v(a),
                 Op::Max(a, b) => v(a).max(v(b)),
+                Op::Step(a) => {
+                    if v(a) > 0.0 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
             };
             values.push(x);
         }

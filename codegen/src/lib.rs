@@ -16,6 +16,9 @@
 //! - [`solve`]: the structured solve of Eq. (3), as expressions in the same graph (per-body
 //!   elimination, then the joint-row Schur complement factored by a sparse `L D Lᵀ` in a
 //!   minimum-degree order chosen at generation time);
+//! - [`derivatives`]: the first derivatives of those terms that a linearization and an implicit
+//!   integrator's Newton matrix need (applied forces, velocity terms and γ in `q` and `q̇`, the
+//!   geometric stiffness `(Φ_qᵀλ)_q`, `(Φ_q a)_q`, `(M a)_q`), as sparse Jacobians;
 //! - [`emit`]: straight-line Rust with `let`s for shared nodes, formatted with prettyplease, each
 //!   output row named;
 //! - [`generate`](mod@generate): one scene's file (metadata constants, kernels, `KERNELS`).
@@ -64,6 +67,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod derivatives;
 pub mod emit;
 pub mod expr;
 pub mod generate;

@@ -1,7 +1,8 @@
 //! `generated` holds the kernels of Eq. (3) that `codegen` emits at build time, one module per scene
 //! (every `*.toml` of `model-spec/scenes/` and the files listed in `STEWART_SCENES`): Φ, Φ_q, γ,
 //! mass blocks, velocity terms, applied forces and a structured solve for `q̈` and `λ`, unrolled and
-//! specialised to the scene. [`SCENES`] lists them as [`Kernels`] tables; `runtime::generated_model`
+//! specialised to the scene, and the first derivatives of those terms as sparse Jacobians
+//! ([`Derivatives`]). [`SCENES`] lists them as [`Kernels`] tables; `runtime::generated_model`
 //! wraps one into a `runtime::Model`. This crate has no dependencies so that it compiles fast.
 //!
 //! Conventions are those of `runtime::model`: `q`, `q̇` with 7 entries per moving body, constraint
@@ -46,6 +47,62 @@ pub type AppliedForcesFn = fn(&[f64], &[f64], &[f64], &mut [f64]);
 /// `accelerations(q, qd, forces, qdd, lambda)`.
 pub type AccelerationsFn =
     fn(&[f64], &[f64], &[f64], &mut [f64], &mut [f64]) -> Result<(), Singular>;
+
+/// Where the values of a sparse Jacobian kernel go: entry `k` is at `(rows[k], cols[k])`.
+#[derive(Clone, Copy, Debug)]
+pub struct Pattern {
+    /// Row of each value.
+    pub rows: &'static [usize],
+    /// Column (a coordinate) of each value.
+    pub cols: &'static [usize],
+}
+
+/// `f(q, qd, u, dq, dqd)`: the derivatives of the applied forces.
+pub type AppliedForcesDerivativesFn = fn(&[f64], &[f64], &[f64], &mut [f64], &mut [f64]);
+
+/// `f(q, qd, dq, dqd)`: the derivatives of a term of `q` and `q̇`.
+pub type StateDerivativesFn = fn(&[f64], &[f64], &mut [f64], &mut [f64]);
+
+/// `f(q, x, dq)`: the derivative in `q` of a product with a given vector `x`.
+pub type ProductDerivativeFn = fn(&[f64], &[f64], &mut [f64]);
+
+/// The first derivatives of the terms of Eq. (3), as sparse Jacobians (only the structurally
+/// non-zero entries, at the pattern beside each): what a linearization and an implicit
+/// integrator's Newton matrix need (`codegen::derivatives` says why and how).
+#[derive(Debug)]
+pub struct Derivatives {
+    /// `applied_forces(q, qd, u, dq, dqd)`: `∂Q/∂q` and `∂Q/∂q̇` (rows: coordinates).
+    pub applied_forces: AppliedForcesDerivativesFn,
+    /// Where `applied_forces` writes `∂Q/∂q`.
+    pub applied_forces_q: Pattern,
+    /// Where `applied_forces` writes `∂Q/∂q̇`.
+    pub applied_forces_qd: Pattern,
+    /// `velocity_terms(q, qd, dq, dqd)`: `∂v/∂q` and `∂v/∂q̇` (rows: 4 per body).
+    pub velocity_terms: StateDerivativesFn,
+    /// Where `velocity_terms` writes `∂v/∂q`.
+    pub velocity_terms_q: Pattern,
+    /// Where `velocity_terms` writes `∂v/∂q̇`.
+    pub velocity_terms_qd: Pattern,
+    /// `gamma(q, qd, dq, dqd)`: `∂γ/∂q` and `∂γ/∂q̇` (rows: constraint rows).
+    pub gamma: StateDerivativesFn,
+    /// Where `gamma` writes `∂γ/∂q`.
+    pub gamma_q: Pattern,
+    /// Where `gamma` writes `∂γ/∂q̇`.
+    pub gamma_qd: Pattern,
+    /// `constraint_forces(q, lambda, dq)`: the geometric stiffness `∂(Φ_qᵀλ)/∂q` (rows:
+    /// coordinates).
+    pub constraint_forces: ProductDerivativeFn,
+    /// Where `constraint_forces` writes.
+    pub constraint_forces_q: Pattern,
+    /// `jacobian_product(q, a, dq)`: `∂(Φ_q a)/∂q` (rows: constraint rows).
+    pub jacobian_product: ProductDerivativeFn,
+    /// Where `jacobian_product` writes.
+    pub jacobian_product_q: Pattern,
+    /// `mass_product(q, a, dq)`: `∂(M a)/∂q` (rows: coordinates; only rotational rows).
+    pub mass_product: ProductDerivativeFn,
+    /// Where `mass_product` writes.
+    pub mass_product_q: Pattern,
+}
 
 /// The kernels and metadata of one generated scene. Slices passed to the functions must have at
 /// least the sizes given here (`n` = `coordinates`, `m` = `constraint_rows`); they panic on shorter
@@ -100,6 +157,8 @@ pub struct Kernels {
     pub applied_forces: AppliedForcesFn,
     /// `accelerations(q, qd, forces, qdd, lambda)`: `q̈` (`n`) and `λ, λᵖ` (`m`) of Eq. (3).
     pub accelerations: AccelerationsFn,
+    /// The first derivatives of the terms above.
+    pub derivatives: &'static Derivatives,
 }
 
 include!(concat!(env!("OUT_DIR"), "/scenes.rs"));

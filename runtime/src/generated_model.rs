@@ -6,6 +6,7 @@
 
 use generated::Kernels;
 
+use crate::derivatives::ModelDerivatives;
 use crate::model::{Layout, Model, ModelError};
 
 /// A compiled scene's generated kernels as a [`Model`].
@@ -95,6 +96,10 @@ impl Model for GeneratedModel {
 
     fn applied_forces(&self, q: &[f64], qd: &[f64], _t: f64, u: &[f64], out: &mut [f64]) {
         (self.kernels.applied_forces)(q, qd, u, out);
+    }
+
+    fn derivatives(&self) -> Option<ModelDerivatives> {
+        Some(ModelDerivatives::new(self.kernels))
     }
 
     fn accelerations(

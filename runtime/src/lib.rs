@@ -5,7 +5,8 @@
 //! assembler implements it at run time from Haug's closed forms, and the generated kernels (crate
 //! `generated`, through [`GeneratedModel`]) implement it for each compiled scene.
 //!
-//! The modules, in dependency order: [`model`] (the trait, sizes and names), [`state`] (reading a
+//! The modules, in dependency order: [`derivatives`] (the generated first derivatives of Eq. 3's
+//! terms and the derivatives of the accelerations from them), [`model`] (the trait, sizes and names), [`state`] (reading a
 //! state: positions, Euler parameters, world points, line lengths, poses), [`forces`] (point
 //! forces, torques, loads and potentials, energy), [`reference`](mod@reference) and
 //! [`generated_model`] (the two models), [`model_choice`] (which of the two a scene runs on),
@@ -18,6 +19,7 @@
 
 pub mod constraints;
 pub mod control;
+pub mod derivatives;
 pub mod forces;
 pub mod generated_model;
 pub mod integrate;

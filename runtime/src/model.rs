@@ -11,6 +11,8 @@ use std::ops::Range;
 
 use nalgebra::DMatrix;
 
+use crate::derivatives::ModelDerivatives;
+
 /// Why a model could not produce accelerations.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ModelError {
@@ -183,6 +185,13 @@ pub trait Model {
         qdd: &mut [f64],
         lambda: &mut [f64],
     ) -> Result<(), ModelError>;
+
+    /// The generated first derivatives of the terms of Eq. (3), when the model is a compiled
+    /// scene's generated kernels (none for the reference, whose derivatives are taken by
+    /// differences).
+    fn derivatives(&self) -> Option<ModelDerivatives> {
+        None
+    }
 
     /// Φ_q as a dense `m × n` matrix (for checks and for the dense routes).
     fn jacobian_dense(&self, q: &[f64], t: f64) -> DMatrix<f64> {

@@ -47,6 +47,17 @@ pub struct KernelTiming {
     pub over_limit: Option<f64>,
 }
 
+/// One generated derivative kernel's timing (the reference has none: it takes differences).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DerivativeTiming {
+    /// Kernel name (`applied_forces_derivatives`, …).
+    pub kernel: String,
+    /// Floating-point operations (adds, muls, divs, sqrts).
+    pub flops: usize,
+    /// ns per call.
+    pub generated_ns: f64,
+}
+
 /// What [`compare`] measured.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BenchReport {
@@ -56,6 +67,8 @@ pub struct BenchReport {
     pub flop_rate: f64,
     /// Per kernel, in the order of the `Model` trait, then `accelerations`.
     pub kernels: Vec<KernelTiming>,
+    /// The generated derivative kernels (none without generated kernels).
+    pub derivatives: Vec<DerivativeTiming>,
     /// Where and under what load it was measured.
     pub conditions: Conditions,
 }
@@ -207,6 +220,73 @@ fn full_evaluation(
     black_box(model.accelerations(q, qd, 0.0, forces, qdd, lambda)).ok();
 }
 
+/// Times the generated derivative kernels of `kernels` at `state` (`generated::Derivatives`).
+fn time_derivatives(
+    kernels: &generated::Kernels,
+    state: &BenchState,
+    budget: Duration,
+) -> Vec<DerivativeTiming> {
+    let d = kernels.derivatives;
+    let (q, qd, u) = (&state.q[..], &state.qd[..], &state.u[..]);
+    let (n, m) = (kernels.coordinates, kernels.constraint_rows);
+    let lambda: Vec<f64> = (0..m).map(|i| 1_000.0 * ((i % 5) as f64 - 2.0)).collect();
+    let a: Vec<f64> = (0..n).map(|i| 0.1 * ((i % 3) as f64 - 1.0)).collect();
+    let values = |p: &generated::Pattern| vec![0.0; p.rows.len()];
+    let (mut f_q, mut f_qd) = (values(&d.applied_forces_q), values(&d.applied_forces_qd));
+    let (mut v_q, mut v_qd) = (values(&d.velocity_terms_q), values(&d.velocity_terms_qd));
+    let (mut g_q, mut g_qd) = (values(&d.gamma_q), values(&d.gamma_qd));
+    let mut stiffness = values(&d.constraint_forces_q);
+    let mut product = values(&d.jacobian_product_q);
+    let mut mass = values(&d.mass_product_q);
+    let budget = budget / 6;
+    let times = [
+        (
+            "applied_forces_derivatives",
+            time_per_call(budget, || {
+                (d.applied_forces)(black_box(q), qd, u, &mut f_q, &mut f_qd)
+            }),
+        ),
+        (
+            "velocity_terms_derivatives",
+            time_per_call(budget, || {
+                (d.velocity_terms)(black_box(q), qd, &mut v_q, &mut v_qd)
+            }),
+        ),
+        (
+            "gamma_derivatives",
+            time_per_call(budget, || (d.gamma)(black_box(q), qd, &mut g_q, &mut g_qd)),
+        ),
+        (
+            "constraint_forces_derivative",
+            time_per_call(budget, || {
+                (d.constraint_forces)(black_box(q), &lambda, &mut stiffness)
+            }),
+        ),
+        (
+            "jacobian_product_derivative",
+            time_per_call(budget, || {
+                (d.jacobian_product)(black_box(q), &a, &mut product)
+            }),
+        ),
+        (
+            "mass_product_derivative",
+            time_per_call(budget, || (d.mass_product)(black_box(q), &a, &mut mass)),
+        ),
+    ];
+    times
+        .into_iter()
+        .map(|(kernel, generated_ns)| DerivativeTiming {
+            kernel: kernel.to_string(),
+            flops: kernels
+                .op_counts
+                .iter()
+                .find(|c| c.kernel == kernel)
+                .map_or(0, OpCount::flops),
+            generated_ns,
+        })
+        .collect()
+}
+
 /// The time of one full evaluation (applied forces and accelerations) of `model` at the
 /// coordinates `q` (the state of [`compare`]), ns per call, measured for about `budget`.
 pub fn evaluation_ns(model: &dyn Model, q: &[f64], budget: Duration) -> f64 {
@@ -230,6 +310,9 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
     let state = BenchState::new(reference, q);
     let flop_rate = flop_rate(budget / 10);
     let generated_times = generated.map(|g| (g, time_model(g, &state, budget * 2 / 10)));
+    let derivatives = generated.map_or_else(Vec::new, |g| {
+        time_derivatives(g.kernels(), &state, budget / 20)
+    });
     let reference_budget = if generated.is_some() { 7 } else { 9 };
     let reference_times = time_model(reference, &state, budget * reference_budget / 10);
     let kernels = reference_times
@@ -274,6 +357,7 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
         scene: reference.layout().scene.clone(),
         flop_rate,
         kernels,
+        derivatives,
         conditions: conditions.finish(),
     }
 }
@@ -344,7 +428,25 @@ impl BenchReport {
             }
             _ => out += " Without generated kernels the targets cannot be judged.",
         }
-        out + "\n"
+        out += "\n";
+        if !self.derivatives.is_empty() {
+            out += "\nThe generated derivative kernels (sparse Jacobians of the terms above; the \
+                    reference takes differences instead):\n\n\
+                    | kernel | flops | generated | × op-count limit |\n|---|---|---|---|\n";
+            for k in &self.derivatives {
+                let over_limit = match k.flops {
+                    0 => "–".to_string(),
+                    flops => format!("{:.2}", k.generated_ns * self.flop_rate / flops as f64),
+                };
+                out += &format!(
+                    "| {} | {} | {} | {over_limit} |\n",
+                    k.kernel,
+                    k.flops,
+                    duration(k.generated_ns),
+                );
+            }
+        }
+        out
     }
 }
 
@@ -373,6 +475,13 @@ impl std::fmt::Display for BenchReport {
                 cell(k.speedup.map(|v| format!("{v:.1}"))),
                 cell(k.limit_ns.map(|v| format!("{v:.0}"))),
                 cell(k.over_limit.map(|v| format!("{v:.2}")))
+            )?;
+        }
+        for k in &self.derivatives {
+            writeln!(
+                f,
+                "{:<29} {:>7} {:>12.0}",
+                k.kernel, k.flops, k.generated_ns
             )?;
         }
         Ok(())
@@ -417,6 +526,8 @@ mod tests {
             .iter()
             .all(|k| k.generated_ns.is_some_and(|ns| ns > 0.0) && k.reference_ns > 0.0));
         assert!(report.flop_rate > 0.0);
+        assert_eq!(report.derivatives.len(), 6);
+        assert!(report.derivatives.iter().all(|k| k.generated_ns > 0.0));
     }
 
     /// A scene whose kernels are stale (a moved joint point) is timed on the reference alone.
@@ -437,6 +548,7 @@ mod tests {
             Duration::from_millis(20),
         );
         assert_eq!(report.kernels.len(), 7);
+        assert!(report.derivatives.is_empty());
         assert!(report
             .kernels
             .iter()

@@ -395,6 +395,7 @@ fn take_outputs(kernel: &Kernel) -> Vec<TokenStream> {
     kernel
         .outputs
         .iter()
+        .filter(|output| !output.values.is_empty())
         .map(|output| {
             let name = ident(&output.name);
             let len = index(output.values.len());
@@ -429,7 +430,12 @@ fn signature(kernel: &Kernel, refs: &Refs, body: Vec<TokenStream>) -> TokenStrea
         quote! { #name: &[f64] }
     });
     let outputs = kernel.outputs.iter().map(|output| {
-        let name = ident(&output.name);
+        // an output with no entries (a derivative that is zero for this scene) is not written
+        let name = if output.values.is_empty() {
+            ident(&format!("_{}", output.name))
+        } else {
+            ident(&output.name)
+        };
         quote! { #name: &mut [f64] }
     });
     let (returns, ok) = if kernel.fallible {
@@ -641,6 +647,14 @@ impl Plan {
                 let a = child(a, PREC_ATOM);
                 let b = child(b, 0);
                 atom(quote! { #a.max(#b) })
+            }
+            Op::Step(a) => {
+                // the lowest precedence: an operand gets parentheses, a definition none
+                let a = child(a, 0);
+                Emitted {
+                    tokens: quote! { if #a > 0.0 { 1.0 } else { 0.0 } },
+                    precedence: 0,
+                }
             }
         }
     }

@@ -1,5 +1,5 @@
-//! The linear model of a mechanism at an operating point, by central differences of the full
-//! nonlinear evaluation:
+//! The linear model of a mechanism at an operating point, from the generated derivatives of a
+//! compiled scene or by central differences of the full nonlinear evaluation:
 //!
 //! ```text
 //! ẋ = A x + B u + E w,     y = C x + D u,     x = (z, ż)
@@ -14,8 +14,18 @@
 //! constraint forces' geometric stiffness (the terms from `(Φ_qᵀλ)_q`) and the curvature of the
 //! constraints (`γ`) are in `A`, as are the cables' and legs' stiffness and damping.
 //!
-//! Steps: 1e-6 m or rad in `z`, 1e-6 m/s or rad/s in `ż` (truncation ~1e-12 relative, round-off
-//! ~1e-9 relative), 1 N in `u` and `w` (the accelerations are affine in them).
+//! Two routes to `A`, `B` and `E` ([`Derivation`]): on a model with generated derivatives
+//! ([`Model::derivatives`]), `∂q̈/∂q` and `∂q̈/∂q̇` come from them by one solve with
+//! `[M Φ_qᵀ; Φ_q 0]` ([`crate::derivatives`]), and `A = [0 I; S q̈_q T, S q̈_q̇ T]` with the tangent
+//! `T = ∂q/∂z = ∂q̇/∂ż` (the operating point is at rest, so `∂q̇/∂z = 0`); `B` and `E` are the
+//! same solve's response to the generalized forces of a unit actuator force (the applied forces are
+//! affine in `u`) and of a unit force at the wind body's centre. The run's own loads are not the
+//! scene's, so the generator does not know them: their (small) derivative in `q` is taken by
+//! central differences of their generalized forces. On the reference model, and as the check of the
+//! first route, everything is central differences of the full evaluation: steps 1e-6 m or rad in
+//! `z`, 1e-6 m/s or rad/s in `ż` (truncation ~1e-12 relative, round-off ~1e-9 relative), 1 N in
+//! `u` and `w` (the accelerations are affine in them). `C` (kinematics only) is always by
+//! differences.
 
 use model_spec::{BodyRef, Scene};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -32,10 +42,31 @@ const STEP_STATE: f64 = 1e-6;
 /// Central-difference step in `u` and `w`, N.
 const STEP_FORCE: f64 = 1.0;
 
+/// Where `A`, `B` and `E` come from (module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Derivation {
+    /// The scene's generated derivatives.
+    Generated,
+    /// Central differences of the full nonlinear evaluation.
+    Differences,
+}
+
+impl Derivation {
+    /// `generated derivatives` or `central differences`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Derivation::Generated => "generated derivatives",
+            Derivation::Differences => "central differences",
+        }
+    }
+}
+
 /// `ẋ = A x + B u + E w`, `y = C x + D u` with the names of rows and columns (module
 /// documentation).
 #[derive(Clone, Debug)]
 pub struct LinearModel {
+    /// Where `A`, `B` and `E` come from.
+    pub derivation: Derivation,
     /// The independent coordinates `z` (the first half of `x`).
     pub coordinates: Coordinates,
     /// The operating point.
@@ -113,6 +144,80 @@ impl<M: Model + ?Sized> Evaluation<'_, M> {
     }
 }
 
+impl<M: Model + ?Sized> Evaluation<'_, M> {
+    /// `A`, `B` and `E` from the model's generated derivatives (module documentation).
+    fn from_derivatives(&self) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), LinearError> {
+        let derivatives = self.model.derivatives().ok_or_else(|| {
+            LinearError::NotApplicable("the model has no generated derivatives".into())
+        })?;
+        let dof = self.coordinates.dof();
+        let (q, qd) = self.state(&vec![0.0; 2 * dof])?;
+        let (n, m) = (q.len(), self.model.layout().constraints());
+        let u = &self.point.u;
+        let mut applied = vec![0.0; n];
+        self.model.applied_forces(&q, &qd, 0.0, u, &mut applied);
+        let mut forces = applied.clone();
+        for (f, l) in forces.iter_mut().zip(self.point.load_forces(&q)) {
+            *f += l;
+        }
+        let (mut qdd, mut lambda) = (vec![0.0; n], vec![0.0; m]);
+        self.model
+            .accelerations(&q, &qd, 0.0, &forces, &mut qdd, &mut lambda)?;
+        let loads_q = central(n, STEP_STATE, |dq| {
+            let shifted: Vec<f64> = q.iter().zip(dq).map(|(a, b)| a + b).collect();
+            Ok(DVector::from_vec(self.point.load_forces(&shifted)))
+        })?;
+        let extra = [loads_q, DMatrix::zeros(n, n)];
+        let response = derivatives
+            .accelerations((&q, &qd, u), &extra, &qdd, &lambda)
+            .map_err(|e| LinearError::Singular(e.to_string()))?;
+        let t = self.coordinates.tangent(self.model)?;
+        let s = self.coordinates.selection();
+        let mut a = DMatrix::zeros(2 * dof, 2 * dof);
+        a.view_mut((0, dof), (dof, dof)).fill_with_identity();
+        a.view_mut((dof, 0), (dof, dof))
+            .copy_from(&(s * &response.qdd_q * &t));
+        a.view_mut((dof, dof), (dof, dof))
+            .copy_from(&(s * &response.qdd_qd * &t));
+        // the applied forces are affine in u: each column is Q(u + e_k) − Q(u)
+        let mut unit_forces = DMatrix::zeros(n, u.len() + 3);
+        for k in 0..u.len() {
+            let mut shifted = u.clone();
+            shifted[k] += 1.0;
+            let mut column = vec![0.0; n];
+            self.model
+                .applied_forces(&q, &qd, 0.0, &shifted, &mut column);
+            for (i, (c, a0)) in column.iter().zip(&applied).enumerate() {
+                unit_forces[(i, k)] = c - a0;
+            }
+        }
+        for axis in 0..3 {
+            let mut column = vec![0.0; n];
+            let force = Vector3::ith(axis, 1.0);
+            add_point_force(
+                &q,
+                BodyRef::Body(self.wind_body),
+                &Vector3::zeros(),
+                &force,
+                &mut column,
+            );
+            unit_forces
+                .column_mut(u.len() + axis)
+                .copy_from_slice(&column);
+        }
+        let qdd_f = s * response
+            .force_response(&unit_forces)
+            .map_err(|e| LinearError::Singular(e.to_string()))?;
+        let input_matrix = |start: usize, k: usize| {
+            let mut out = DMatrix::zeros(2 * dof, k);
+            out.view_mut((dof, 0), (dof, k))
+                .copy_from(&qdd_f.columns(start, k));
+            out
+        };
+        Ok((a, input_matrix(0, u.len()), input_matrix(u.len(), 3)))
+    }
+}
+
 /// The outputs `y` of a state (absolute values; the model takes their changes).
 fn outputs(scene: &Scene, q: &[f64], qd: &[f64]) -> DVector<f64> {
     let mut y = Vec::new();
@@ -163,13 +268,28 @@ where
     Ok(DMatrix::from_columns(&columns))
 }
 
-/// The linear model of `model` (built from `scene`) at `point`, with `w` on `wind_body` (module
-/// documentation).
+/// The linear model of `model` (built from `scene`) at `point`, with `w` on `wind_body`, from the
+/// generated derivatives when `model` has them, else by differences (module documentation).
 pub fn linearize<M: Model + ?Sized>(
     model: &M,
     scene: &Scene,
     point: &OperatingPoint,
     wind_body: usize,
+) -> Result<LinearModel, LinearError> {
+    let derivation = match model.derivatives() {
+        Some(_) => Derivation::Generated,
+        None => Derivation::Differences,
+    };
+    linearize_by(model, scene, point, wind_body, derivation)
+}
+
+/// [`linearize`] by the route `derivation` (generated derivatives need a model that has them).
+pub fn linearize_by<M: Model + ?Sized>(
+    model: &M,
+    scene: &Scene,
+    point: &OperatingPoint,
+    wind_body: usize,
+    derivation: Derivation,
 ) -> Result<LinearModel, LinearError> {
     let coordinates = Coordinates::choose(model, &point.q, 0.0)?;
     let dof = coordinates.dof();
@@ -182,11 +302,16 @@ pub fn linearize<M: Model + ?Sized>(
     };
     let (zero_u, zero_w) = (vec![0.0; actuators], Vector3::zeros());
     let zero_x = vec![0.0; 2 * dof];
-    let a = central(2 * dof, STEP_STATE, |x| eval.rate(x, &zero_u, &zero_w))?;
-    let b = central(actuators, STEP_FORCE, |u| eval.rate(&zero_x, u, &zero_w))?;
-    let e = central(3, STEP_FORCE, |w| {
-        eval.rate(&zero_x, &zero_u, &Vector3::from_column_slice(w))
-    })?;
+    let (a, b, e) = match derivation {
+        Derivation::Generated => eval.from_derivatives()?,
+        Derivation::Differences => (
+            central(2 * dof, STEP_STATE, |x| eval.rate(x, &zero_u, &zero_w))?,
+            central(actuators, STEP_FORCE, |u| eval.rate(&zero_x, u, &zero_w))?,
+            central(3, STEP_FORCE, |w| {
+                eval.rate(&zero_x, &zero_u, &Vector3::from_column_slice(w))
+            })?,
+        ),
+    };
     let c = central(2 * dof, STEP_STATE, |x| {
         let (q, qd) = eval.state(x)?;
         Ok(outputs(scene, &q, &qd))
@@ -196,6 +321,7 @@ pub fn linearize<M: Model + ?Sized>(
     let mut states = coordinates.names().to_vec();
     states.extend(coordinates.names().iter().map(|s| format!("d/dt {s}")));
     Ok(LinearModel {
+        derivation,
         a,
         b,
         e,

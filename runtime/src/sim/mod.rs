@@ -56,6 +56,6 @@ pub use inputs::{ConstantInputs, Events, InputError, Inputs, StrokeSide};
 pub use observer::{NoOutput, Observer, Sample};
 pub use ode::MechanismOde;
 pub use outcome::{BudgetExceeded, FailureKind, RunState, SimulationError, SimulationFailure};
-pub use settings::{Budget, SimulationSettings};
+pub use settings::{Budget, NewtonMatrix, SimulationSettings};
 pub use setup::{prepare_run, PreparedRun, State};
 pub use simulation::simulate;

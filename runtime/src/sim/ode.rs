@@ -3,10 +3,13 @@
 //! (see [`crate::constraints`]).
 
 use crate::constraints::{Baumgarte, ConstraintHandling, Partitioning, Projector};
-use crate::integrate::{OdeSystem, StepError};
+use crate::integrate::{forward_differences, OdeSystem, StepError};
 use crate::Model;
 
 use super::inputs::{InputError, Inputs};
+use super::settings::NewtonMatrix;
+
+mod jacobian;
 
 /// The right-hand side's workspaces: actuator forces, applied forces, accelerations, multipliers;
 /// and why the inputs failed, when they did (the integrator only hears of [`StepError::Inputs`]).
@@ -55,6 +58,7 @@ pub struct MechanismOde<'a, M: Model + ?Sized, I: Inputs + ?Sized> {
     /// The projection after every accepted step, for projection.
     projector: Projector,
     evaluation: Evaluation,
+    newton_matrix: NewtonMatrix,
 }
 
 impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
@@ -94,7 +98,14 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
                 lambda: vec![0.0; m],
                 input_error: None,
             },
+            newton_matrix: NewtonMatrix::default(),
         })
+    }
+
+    /// The ODE with its Jacobian (an implicit method's Newton matrix) from `source`.
+    pub fn with_newton_matrix(mut self, source: NewtonMatrix) -> Self {
+        self.newton_matrix = source;
+        self
     }
 
     /// The run's inputs.
@@ -205,6 +216,32 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> OdeSystem for MechanismOde<'_, M, I>
             }
         }
         Ok(())
+    }
+
+    /// From the generated derivatives when asked ([`NewtonMatrix::Generated`]), the model has
+    /// them and the constraints are projected, partitioned or not handled (see [`jacobian`]);
+    /// else forward differences.
+    fn jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        f0: &[f64],
+        jac: &mut [f64],
+        work: &mut [f64],
+    ) -> Result<usize, StepError> {
+        let derivatives = match self.newton_matrix {
+            NewtonMatrix::Generated => self.model.derivatives(),
+            NewtonMatrix::Differences => None,
+        };
+        match (derivatives, self.handling) {
+            (Some(_), ConstraintHandling::Baumgarte { .. }) | (None, _) => {
+                forward_differences(self, t, y, f0, jac, work)
+            }
+            (Some(derivatives), _) => {
+                self.generated_jacobian(&derivatives, t, y, jac)?;
+                Ok(1)
+            }
+        }
     }
 
     fn project(&mut self, t: f64, y: &mut [f64]) -> Result<bool, StepError> {

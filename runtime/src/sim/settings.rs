@@ -27,6 +27,37 @@ pub struct SimulationSettings {
     /// are those of a run without limits).
     #[serde(skip_serializing_if = "Budget::is_unlimited")]
     pub budget: Budget,
+    /// Where an implicit method's Newton matrix comes from. Default
+    /// [`NewtonMatrix::Generated`] (and then left out of the serialized settings).
+    #[serde(skip_serializing_if = "NewtonMatrix::is_default")]
+    pub newton_matrix: NewtonMatrix,
+}
+
+/// Where an implicit integrator's Newton matrix `∂f/∂y` comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NewtonMatrix {
+    /// The scene's generated derivatives when the model has them (and the constraints are
+    /// projected or partitioned), else forward differences.
+    #[default]
+    Generated,
+    /// Forward differences of the right-hand side (one evaluation per state).
+    Differences,
+}
+
+impl NewtonMatrix {
+    /// Whether this is the default.
+    pub fn is_default(&self) -> bool {
+        *self == NewtonMatrix::default()
+    }
+
+    /// `generated` or `differences`.
+    pub fn name(self) -> &'static str {
+        match self {
+            NewtonMatrix::Generated => "generated",
+            NewtonMatrix::Differences => "differences",
+        }
+    }
 }
 
 /// Limits on a run's cost, so that a method that cannot cope stops cleanly (a
@@ -58,6 +89,7 @@ impl Default for SimulationSettings {
             output_interval: 0.02,
             event_tolerance: 1e-10,
             budget: Budget::default(),
+            newton_matrix: NewtonMatrix::default(),
         }
     }
 }

@@ -110,8 +110,9 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         let State { q, qd, .. } = &mut reached.state;
         projector.project(model, t0, q, qd).map_err(not_started)?;
         let functions = StateFunctions::new(scene, &*events, (t0, q, qd));
-        let ode =
-            MechanismOde::new(model, events, settings.handling, q, t0).map_err(not_started)?;
+        let ode = MechanismOde::new(model, events, settings.handling, q, t0)
+            .map_err(not_started)?
+            .with_newton_matrix(settings.newton_matrix);
         let dim = ode.state_len();
         let n = model.layout().coordinates();
         Ok(Simulation {

@@ -12,12 +12,12 @@ use model_spec::Scene;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use super::{io_error, load_scene, print_json, print_text, CliError};
+use super::{choose_model, io_error, load_scene, model_arg, print_json, print_text, CliError};
 use runtime::linear::linearize::{linearize, LinearModel};
 use runtime::linear::trim::{default_run, OperatingPoint};
 use runtime::linear::{operating_point, wind_body};
 use runtime::model::Model;
-use runtime::model_choice::SceneModels;
+use runtime::model_choice::{ModelKind, SceneModels};
 
 /// Arguments of `stewart linearize`.
 #[derive(Debug, clap::Args)]
@@ -33,6 +33,10 @@ pub struct Args {
     /// Print linear.json instead of the summary.
     #[arg(long)]
     json: bool,
+    /// The model: `generated` takes A, B, E from the scene's generated derivatives, `reference`
+    /// by central differences of the reference model (default: generated when compiled in).
+    #[arg(long, value_parser = model_arg())]
+    model: Option<ModelKind>,
 }
 
 /// What `linear.json` holds; the key names are stable.
@@ -40,6 +44,8 @@ pub struct Args {
 struct LinearJson<'a> {
     scene: &'a str,
     run: &'a str,
+    /// Where A, B and E come from: `generated derivatives` or `central differences`.
+    derivation: &'static str,
     /// Names of `x`, `u`, `w`, `y`.
     states: &'a [String],
     inputs: &'a [String],
@@ -99,7 +105,8 @@ pub(super) fn linearized_run(
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let scene = load_scene(&args.scene)?;
     let models = SceneModels::of(&scene);
-    let (run, point, linear) = linearized_run(models.reference(), &scene, args.run.as_deref())?;
+    let (model, _) = choose_model(&models, args.model)?;
+    let (run, point, linear) = linearized_run(model, &scene, args.run.as_deref())?;
     let dir = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("out")
             .join(&scene.name)
@@ -124,7 +131,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     } else {
         print_text(&format!(
             "{} / {}: {} states ({}), {} inputs, {} disturbances, {} outputs; \
-             operating point residual {:.1e}\nwrote {}/A.csv … E.csv, linear.json\n",
+             operating point residual {:.1e}; A, B, E from {}\nwrote {}/A.csv … E.csv, linear.json\n",
             scene.name,
             run.name,
             linear.states.len(),
@@ -133,6 +140,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             linear.disturbances.len(),
             linear.outputs.len(),
             point.residual,
+            linear.derivation.name(),
             dir.display()
         ))?;
     }
@@ -144,6 +152,7 @@ fn to_json<'a>(linear: &'a LinearModel, scene: &'a str, run: &'a str) -> LinearJ
     LinearJson {
         scene,
         run,
+        derivation: linear.derivation.name(),
         states: &linear.states,
         inputs: &linear.inputs,
         disturbances: &linear.disturbances,

@@ -29,8 +29,8 @@ use runtime::integrate::Method;
 use runtime::model::Model;
 use runtime::model_choice::{ModelKind, SceneModels};
 use runtime::sim::{
-    prepare_experiment, simulate, Experiment, Observer, RunState, Sample, SimulationFailure,
-    SimulationSettings,
+    prepare_experiment, simulate, Experiment, NewtonMatrix, Observer, RunState, Sample,
+    SimulationFailure, SimulationSettings,
 };
 
 /// Arguments of `stewart run`.
@@ -65,6 +65,11 @@ pub struct Args {
     /// Largest step of the integrators, s (default: the simulation settings').
     #[arg(long)]
     max_step: Option<f64>,
+    /// Newton matrix of radau5: generated (from the scene's generated derivatives, when the
+    /// generated model runs and the constraints are projected or partitioned) or differences
+    /// (forward differences, one evaluation per state).
+    #[arg(long, value_parser = ["generated", "differences"])]
+    newton_matrix: Option<String>,
     /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
     /// reference).
     #[arg(long, value_parser = model_arg())]
@@ -195,6 +200,9 @@ fn settings_of(args: &Args) -> Result<SimulationSettings, CliError> {
     }
     if let Some(h) = args.max_step {
         settings.step.max_step = h;
+    }
+    if args.newton_matrix.as_deref() == Some("differences") {
+        settings.newton_matrix = NewtonMatrix::Differences;
     }
     set_numbers(&mut settings, args.tol, args.step, args.output_interval);
     Ok(settings)
@@ -412,6 +420,15 @@ fn write_run(
             "  steps {} accepted, {} rejected; {} evaluations; step {:.3e} … {:.3e} s; {} time events; wall {:.2} s",
             s.accepted, s.rejected, s.rhs_evaluations, s.min_step, s.max_step, d.time_events, d.wall_time_s
         );
+        if s.jacobian_evaluations > 0 {
+            println!(
+                "  {} Newton iterations, {} Newton matrices ({}), {} factorizations",
+                s.newton_iterations,
+                s.jacobian_evaluations,
+                settings.newton_matrix.name(),
+                s.factorizations
+            );
+        }
         println!(
             "  max |Φ| {:.2e}, max |Φq q̇| {:.2e}, max |pᵀp − 1| {:.2e}, {} state events, {} restarts",
             d.max_constraint_residual,
