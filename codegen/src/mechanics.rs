@@ -140,35 +140,45 @@ impl<'s> Builder<'s> {
         std::array::from_fn(|k| self.g.sub(a[k], b[k]))
     }
 
+    /// Φ: the joint rows (without the rows validation found redundant) then the normalizations.
     fn constraints(&mut self) -> Vec<Node> {
         let scene = self.scene;
         let mut phi = Vec::with_capacity(scene.constraint_equations());
+        let mut written = Vec::new();
         for joint in &scene.joints {
             self.g.mark();
             let (bi, bj) = (joint.body_i, joint.body_j);
+            written.clear();
             for prim in &joint.primitives {
                 match prim {
                     Primitive::Dot1 { a_i, a_j } => {
                         let ai = self.rotate(bi, a_i);
                         let aj = self.rotate(bj, a_j);
-                        phi.push(self.g.dot(&ai, &aj));
+                        written.push(self.g.dot(&ai, &aj));
                     }
                     Primitive::Dot2 { a_i, s_i, s_j } => {
                         let ai = self.rotate(bi, a_i);
                         let d = self.separation(bi, s_i, bj, s_j);
-                        phi.push(self.g.dot(&ai, &d));
+                        written.push(self.g.dot(&ai, &d));
                     }
                     Primitive::Spherical { s_i, s_j } => {
-                        phi.extend(self.separation(bi, s_i, bj, s_j));
+                        written.extend(self.separation(bi, s_i, bj, s_j));
                     }
                     Primitive::Distance { s_i, s_j, length } => {
                         let d = self.separation(bi, s_i, bj, s_j);
                         let dd = self.g.dot(&d, &d);
                         let l2 = self.g.constant(length * length);
-                        phi.push(self.g.sub(dd, l2));
+                        written.push(self.g.sub(dd, l2));
                     }
                 }
             }
+            phi.extend(
+                written
+                    .iter()
+                    .enumerate()
+                    .filter(|(row, _)| joint.keeps(*row))
+                    .map(|(_, &node)| node),
+            );
         }
         for body in 0..scene.bodies.len() {
             self.g.mark();

@@ -352,11 +352,16 @@ impl Ldlt {
             }
             let d = a[k][k];
             let bound = g.mul(s[order[k]][order[k]], tolerance);
-            guards.push(Guard {
-                value: d,
-                bound,
-                row: order[k],
-            });
+            // a constant pivot above its bound (a row on a body's translation alone, with a
+            // constant direction) cannot fail: no check to emit
+            let passes = matches!((g.value(d), g.value(bound)), (Some(v), Some(b)) if v > b);
+            if !passes {
+                guards.push(Guard {
+                    value: d,
+                    bound,
+                    row: order[k],
+                });
+            }
             let rd = g.recip(d);
             inv_d.push(rd);
             let column: Vec<Node> = (k + 1..n).map(|i| a[i][k]).collect();

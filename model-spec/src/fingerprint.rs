@@ -6,8 +6,8 @@
 //!
 //! - the scene's `name` and `gravity`;
 //! - per body its `name`, `mass` and `inertia` (not its initial pose: the kernels take `q`);
-//! - per joint its `name`, `body_i`, `body_j` and its primitives with every vector and length (not
-//!   its `kind`, which only says where the primitives came from);
+//! - per joint its `name`, `body_i`, `body_j`, its primitives with every vector and length (not
+//!   its `kind`, which only says where the primitives came from) and its redundant rows;
 //! - per spring `body_i`, `point_i`, `body_j`, `point_j`, `stiffness`, `damping`, `rest_length`
 //!   and `tension_only` (not its name);
 //! - per actuator its `name`, `body_i`, `point_i`, `body_j`, `point_j`;
@@ -48,6 +48,9 @@ pub fn kernel_inputs(scene: &Scene) -> String {
         );
         for primitive in &joint.primitives {
             let _ = writeln!(out, "  {}", primitive_text(primitive));
+        }
+        if !joint.redundant.is_empty() {
+            let _ = writeln!(out, "  redundant {:?}", joint.redundant);
         }
     }
     for s in &scene.springs {
@@ -176,6 +179,14 @@ mod tests {
         let mut heavier = scene.clone();
         heavier.bodies[1].mass *= 1.0 + f64::EPSILON;
         assert_ne!(fingerprint(&heavier), original);
+
+        let mut reduced = scene.clone();
+        reduced.joints[0].redundant.push(2);
+        assert_ne!(
+            fingerprint(&reduced),
+            original,
+            "a row left out as redundant"
+        );
 
         let mut wider_cable = scene.clone();
         wider_cable.springs[0].point_i.y += 0.5;

@@ -170,6 +170,7 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
                 body_i,
                 body_j,
                 primitives,
+                redundant: Vec::new(),
             })
         };
         let base = (at.base, at.base_frame);

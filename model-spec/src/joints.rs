@@ -108,6 +108,15 @@ pub(crate) fn primitives(
                 Primitive::Dot1 { a_i: g_i, a_j: h_j },
             ]
         }
+        JointKind::Planar => {
+            let (h_i, h_j) = axes()?;
+            let (f_i, g_i) = perpendicular_pair(&h_i);
+            vec![
+                Primitive::Dot1 { a_i: f_i, a_j: h_j },
+                Primitive::Dot1 { a_i: g_i, a_j: h_j },
+                dot2(h_i),
+            ]
+        }
         JointKind::Cylindrical | JointKind::Translational => {
             let (h_i, h_j) = axes()?;
             let (f_i, g_i) = perpendicular_pair(&h_i);

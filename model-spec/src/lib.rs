@@ -48,7 +48,7 @@ pub mod validate;
 pub use error::{Location, SpecError, SpecErrors};
 pub use fingerprint::fingerprint;
 pub use mechanism::*;
-pub use residuals::constraint_residuals;
+pub use residuals::{constraint_residuals, redundant_residuals};
 pub use resolve::GROUND;
 pub use scene::{Scene, UnknownRun};
 pub use settings::Settings;

@@ -52,6 +52,10 @@ pub enum JointKind {
     Fixed,
     /// Distance (a massless rod of fixed length between two points): 1 equation.
     Distance,
+    /// Planar (body j slides and turns in a plane of body i: the plane through `point_i` normal to
+    /// `axis_i` holds `point_j`, and body j turns only about that normal; two dot-1 and a dot-2):
+    /// 3 equations.
+    Planar,
 }
 
 /// Haug's four primitive constraints between body `i` and body `j` of a [`Joint`].
@@ -113,7 +117,9 @@ impl Primitive {
     }
 }
 
-/// A joint between two bodies, expanded into its primitive constraints (rows in this order).
+/// A joint between two bodies, expanded into its primitive constraints. Its written rows are the
+/// primitives' equations in order (a spherical primitive's x, y, z); the rows of Φ are those not
+/// listed in [`Joint::redundant`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Joint {
     /// Unique name (`U1`, `C1`, `S1`, … for a hexapod).
@@ -126,12 +132,79 @@ pub struct Joint {
     pub body_j: BodyRef,
     /// The equations, in row order.
     pub primitives: Vec<Primitive>,
+    /// Written rows (indices from 0 over the primitives' equations) left out of Φ because they
+    /// depend on the rows before them at the initial pose: a redundant constraint set, as every
+    /// closed planar loop of revolute joints is in 3-D. Sorted; empty for most joints. Validation
+    /// ([`crate::validate::redundant_rows`]) fills it in, and the generated kernels and the
+    /// reference assembler both solve Φ without these rows. The reactions of a redundant set are
+    /// not unique; those reported are the ones with no multiplier on these rows (the kept rows
+    /// carry the whole load).
+    pub redundant: Vec<usize>,
 }
 
 impl Joint {
-    /// Number of scalar equations of the joint.
+    /// Number of rows of the joint in Φ (its written rows without the redundant ones).
     pub fn equations(&self) -> usize {
+        self.written_equations() - self.redundant.len()
+    }
+
+    /// Number of written rows: the scalar equations of its primitives.
+    pub fn written_equations(&self) -> usize {
         self.primitives.iter().map(Primitive::equations).sum()
+    }
+
+    /// Whether the written row `row` is a row of Φ (not redundant).
+    pub fn keeps(&self, row: usize) -> bool {
+        self.redundant.binary_search(&row).is_err()
+    }
+
+    /// Names of the written rows, in order: `NAME.sph.x`, `NAME.sph.y`, `NAME.sph.z`, `NAME.dot1`,
+    /// …; a label that occurs more than once in the joint is numbered from 1 (`NAME.dot1.1`,
+    /// `NAME.dot1.2`), so that every row has a name of its own.
+    pub fn written_row_names(&self) -> Vec<String> {
+        let count = |label: &str| {
+            self.primitives
+                .iter()
+                .filter(|p| p.label() == label)
+                .count()
+        };
+        let mut seen: Vec<(&str, usize)> = Vec::new();
+        let mut names = Vec::with_capacity(self.written_equations());
+        for prim in &self.primitives {
+            let label = prim.label();
+            let base = if count(label) > 1 {
+                let k = match seen.iter_mut().find(|(l, _)| *l == label) {
+                    Some((_, k)) => {
+                        *k += 1;
+                        *k
+                    }
+                    None => {
+                        seen.push((label, 1));
+                        1
+                    }
+                };
+                format!("{}.{label}.{k}", self.name)
+            } else {
+                format!("{}.{label}", self.name)
+            };
+            match prim {
+                Primitive::Spherical { .. } => {
+                    names.extend(["x", "y", "z"].map(|axis| format!("{base}.{axis}")))
+                }
+                _ => names.push(base),
+            }
+        }
+        names
+    }
+
+    /// Names of the rows of Φ (the written ones that are kept), in order.
+    pub fn row_names(&self) -> Vec<String> {
+        self.written_row_names()
+            .into_iter()
+            .enumerate()
+            .filter(|(row, _)| self.keeps(*row))
+            .map(|(_, name)| name)
+            .collect()
     }
 }
 

@@ -21,14 +21,16 @@
 //!
 //! [[joints]]
 //! name = "hinge"
-//! type = "revolute"              # spherical universal cylindrical revolute translational fixed distance
+//! type = "revolute"              # spherical universal cylindrical revolute translational fixed
+//!                                # distance planar
 //! body_i = "ground"
 //! body_j = "bob"
 //! point_i = [0, 0, 0]            # on body_i, m
 //! point_j = [0, 0, 1]            # on body_j, m; must coincide with point_i at the initial pose
 //! axis_i = [1, 0, 0]             # universal: the two cross axes; cylindrical, revolute,
-//! # axis_j = [1, 0, 0]           # translational: the joint axis (axis_j defaults to axis_i carried
-//!                                # into body_j at the initial pose); length only for distance
+//! # axis_j = [1, 0, 0]           # translational: the joint axis; planar: the plane's normal
+//!                                # (axis_j defaults to axis_i carried into body_j at the initial
+//!                                # pose); length only for distance
 //!
 //! [[springs]]                    # force k (l − l0) + c l̇, pulling the points together
 //! name = "cable1"
@@ -193,7 +195,8 @@ pub struct RawJoint {
     pub point_i: [f64; 3],
     /// Joint point on body j, m.
     pub point_j: [f64; 3],
-    /// Axis on body i (universal: cross axis 1; cylindrical, revolute, translational: joint axis).
+    /// Axis on body i (universal: cross axis 1; cylindrical, revolute, translational: joint axis;
+    /// planar: the normal of the plane through `point_i` that holds `point_j`).
     pub axis_i: Option<Spanned<[f64; 3]>>,
     /// Axis on body j (universal: cross axis 2; else optional, default axis_i carried into body j).
     pub axis_j: Option<Spanned<[f64; 3]>>,

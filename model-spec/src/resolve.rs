@@ -19,7 +19,7 @@ use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
 use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, WindSpec};
-use crate::validate::{body_properties, initial_pose};
+use crate::validate::{body_properties, initial_pose, redundant_rows};
 use toml::Spanned;
 
 /// The reserved name of the fixed world body.
@@ -47,7 +47,7 @@ impl Scene {
         let default_name = path
             .file_stem()
             .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
-        let scene = Resolver {
+        let mut scene = Resolver {
             c: &mut c,
             names: HashMap::new(),
         }
@@ -55,6 +55,16 @@ impl Scene {
         if c.is_empty() {
             for message in initial_pose(&scene) {
                 c.error(message);
+            }
+        }
+        if c.is_empty() {
+            match redundant_rows(&scene) {
+                Ok(rows) => {
+                    for (joint, row) in rows {
+                        scene.joints[joint].redundant.push(row);
+                    }
+                }
+                Err(message) => c.error(message),
             }
         }
         c.finish(scene)
@@ -551,6 +561,7 @@ impl Resolver<'_, '_> {
                 body_i,
                 body_j,
                 primitives,
+                redundant: Vec::new(),
             }),
             Err(message) => {
                 self.c.at(raw.name.span(), format!("{what}: {message}"));

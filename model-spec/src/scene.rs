@@ -5,7 +5,7 @@
 //! Uses [`crate::mechanism`] and [`crate::settings`]; parsing ([`crate::raw`], `resolve`) and
 //! validation ([`crate::validate`]) build on it.
 
-use crate::mechanism::{Actuator, Body, Hexapod, Joint, Load, Primitive, Spring};
+use crate::mechanism::{Actuator, Body, Hexapod, Joint, Load, Spring};
 use crate::settings::{Run, Settings};
 use nalgebra::Vector3;
 
@@ -86,7 +86,8 @@ impl Scene {
         7 * self.bodies.len()
     }
 
-    /// Number of joint equations (rows of Φ before the normalizations).
+    /// Number of joint equations (rows of Φ before the normalizations; redundant rows are not
+    /// rows of Φ).
     pub fn joint_equations(&self) -> usize {
         self.joints.iter().map(Joint::equations).sum()
     }
@@ -112,22 +113,23 @@ impl Scene {
     }
 
     /// Names of the constraint rows in row order: `U1.sph.x`, `U1.dot1`, …, then `base.norm`, …
+    /// (see [`Joint::written_row_names`]).
     pub fn constraint_names(&self) -> Vec<String> {
-        let mut names = Vec::with_capacity(self.constraint_equations());
-        for joint in &self.joints {
-            for prim in &joint.primitives {
-                match prim {
-                    Primitive::Spherical { .. } => {
-                        for axis in ["x", "y", "z"] {
-                            names.push(format!("{}.sph.{axis}", joint.name));
-                        }
-                    }
-                    _ => names.push(format!("{}.{}", joint.name, prim.label())),
-                }
-            }
-        }
+        let mut names: Vec<String> = self.joints.iter().flat_map(Joint::row_names).collect();
         names.extend(self.bodies.iter().map(|b| format!("{}.norm", b.name)));
         names
+    }
+
+    /// Names of the written joint rows left out of Φ as redundant ([`Joint::redundant`]), in
+    /// joint order.
+    pub fn redundant_row_names(&self) -> Vec<String> {
+        self.joints
+            .iter()
+            .flat_map(|joint| {
+                let names = joint.written_row_names();
+                joint.redundant.iter().map(move |&row| names[row].clone())
+            })
+            .collect()
     }
 
     /// The initial generalized coordinates `q0` (per body `x y z e0 e1 e2 e3`).

@@ -1,10 +1,11 @@
 //! Semantic checks: physical plausibility of bodies, and the constraint set at the initial pose
-//! (residuals, and the rank of Φ_q by central finite differences of [`constraint_residuals`] — a
-//! route independent of both the generator and the reference assembler).
+//! (residuals; the rows that depend on others, and the rank of Φ_q, by central finite differences
+//! of the constraint residuals — a route independent of both the generator and the reference
+//! assembler).
 
 use nalgebra::{DMatrix, Matrix3, SymmetricEigen};
 
-use crate::residuals::constraint_residuals;
+use crate::residuals::{constraint_residuals, written_residuals};
 use crate::scene::Scene;
 
 /// Largest joint residual accepted at the initial pose.
@@ -54,58 +55,62 @@ pub(crate) fn body_properties(what: &str, mass: f64, inertia: &Matrix3<f64>) -> 
     errors
 }
 
-/// Φ_q at `q` by central differences of [`constraint_residuals`] (step 1e-6), rows × coordinates.
-pub fn finite_difference_jacobian(scene: &Scene, q: &[f64]) -> DMatrix<f64> {
-    let rows = scene.constraint_equations();
-    let mut jac = DMatrix::zeros(rows, q.len());
+/// Jacobian of `rows` at `q` by central differences (step [`FD_STEP`]), rows × coordinates.
+fn central_differences(rows: impl Fn(&[f64]) -> Vec<f64>, q: &[f64]) -> DMatrix<f64> {
     let mut probe = q.to_vec();
+    let mut columns = Vec::with_capacity(q.len());
     for k in 0..q.len() {
         probe[k] = q[k] + FD_STEP;
-        let plus = constraint_residuals(scene, &probe);
+        let plus = rows(&probe);
         probe[k] = q[k] - FD_STEP;
-        let minus = constraint_residuals(scene, &probe);
+        let minus = rows(&probe);
         probe[k] = q[k];
-        for r in 0..rows {
-            jac[(r, k)] = (plus[r] - minus[r]) / (2.0 * FD_STEP);
-        }
+        columns.push(nalgebra::DVector::from_iterator(
+            plus.len(),
+            plus.iter()
+                .zip(&minus)
+                .map(|(p, m)| (p - m) / (2.0 * FD_STEP)),
+        ));
     }
-    jac
+    let rows = columns.first().map_or(0, |c| c.len());
+    DMatrix::from_fn(rows, q.len(), |r, c| columns[c][r])
 }
 
-/// Rank of Φ_q at the initial pose and the row-space null vectors (left singular vectors of the
-/// singular values below `RANK_TOLERANCE · σ_max`), each as its nonzero rows.
-pub fn initial_rank(scene: &Scene) -> (usize, Vec<Vec<usize>>) {
-    let jac = finite_difference_jacobian(scene, &scene.initial_coordinates());
+/// Φ_q at `q` by central differences of [`constraint_residuals`] (step 1e-6), rows × coordinates.
+pub fn finite_difference_jacobian(scene: &Scene, q: &[f64]) -> DMatrix<f64> {
+    central_differences(|q| constraint_residuals(scene, q), q)
+}
+
+/// Singular values of `jac` (all `rows` of them: zero columns pad a wide matrix to square) and
+/// its left singular vectors.
+fn left_singular(jac: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let rows = jac.nrows();
-    // Zero columns up to a square shape keep the left singular vectors and give all `rows` of them.
     let mut padded = DMatrix::zeros(rows, jac.ncols().max(rows));
-    padded.columns_mut(0, jac.ncols()).copy_from(&jac);
+    padded.columns_mut(0, jac.ncols()).copy_from(jac);
     let svd = padded.svd(true, false);
-    let Some(u) = svd.u else {
-        return (0, Vec::new());
-    };
-    let sigma_max = svd.singular_values.max();
-    let mut rank = 0;
-    let mut null_rows = Vec::new();
-    for (k, &s) in svd.singular_values.iter().enumerate() {
-        if s > RANK_TOLERANCE * sigma_max {
-            rank += 1;
-        } else {
-            let col = u.column(k);
-            null_rows.push((0..rows).filter(|&r| col[r].abs() > 1e-3).collect());
-        }
-    }
-    (rank, null_rows)
+    let u = svd.u.unwrap_or_else(|| DMatrix::zeros(rows, rows));
+    (svd.singular_values.iter().copied().collect(), u)
 }
 
-/// Joints violated at the initial pose, and a rank-deficient constraint set, as messages.
+/// Rank of Φ_q at the initial pose (singular values above `RANK_TOLERANCE · σ_max`; redundant
+/// rows are not rows of Φ, so a valid scene has full rank).
+pub fn initial_rank(scene: &Scene) -> usize {
+    let jac = finite_difference_jacobian(scene, &scene.initial_coordinates());
+    let (sigma, _) = left_singular(&jac);
+    let sigma_max = sigma.iter().copied().fold(0.0, f64::max);
+    sigma
+        .iter()
+        .filter(|&&s| s > RANK_TOLERANCE * sigma_max)
+        .count()
+}
+
+/// Joints violated at the initial pose, as messages (every written row counts, redundant or not).
 pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
+    let phi = written_residuals(scene, &scene.initial_coordinates());
     let mut errors = Vec::new();
-    let phi = constraint_residuals(scene, &scene.initial_coordinates());
     let mut row = 0;
-    let mut row_owner = Vec::with_capacity(phi.len());
     for joint in &scene.joints {
-        let n = joint.equations();
+        let n = joint.written_equations();
         let worst = phi[row..row + n].iter().map(|x| x.abs()).fold(0.0, |m, x| {
             if x.is_nan() || x > m {
                 x
@@ -119,32 +124,88 @@ pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
                 joint.name
             ));
         }
-        row_owner.extend(std::iter::repeat_n(format!("joint \"{}\"", joint.name), n));
         row += n;
     }
-    row_owner.extend(
-        scene
-            .bodies
-            .iter()
-            .map(|b| format!("normalization of body \"{}\"", b.name)),
-    );
-    if !errors.is_empty() {
-        return errors;
-    }
-    let (rank, null_rows) = initial_rank(scene);
-    if rank < phi.len() {
-        let mut involved: Vec<&str> = Vec::new();
-        for r in null_rows.iter().flatten() {
-            if !involved.contains(&row_owner[*r].as_str()) {
-                involved.push(&row_owner[*r]);
+    errors
+}
+
+/// A written row that a joint's others and the rows before them already imply is redundant when
+/// what is left of it after the projection on those rows is below this fraction of its norm (the
+/// central differences are good to about 1e-10 relative; an independent row of a pose far from a
+/// singular configuration keeps a fraction of order 1).
+pub const REDUNDANCY_TOLERANCE: f64 = 1e-6;
+
+/// The written joint rows that depend on the rows before them at the initial pose, as `(joint,
+/// row)` pairs ([`crate::Joint::redundant`]): a rank-revealing Gram–Schmidt factorization (with
+/// re-orthogonalization) of the rows of Φ_q, by central differences, taken in the order
+/// normalizations first, then the joints' written rows in spec order — so that a later joint's row
+/// is the one removed, and the normalizations never are. The kept rows must then have full rank
+/// by the singular values too; otherwise the pose is too close to a singular configuration to tell
+/// which rows depend on which, and the message says so, naming the joints of the smallest singular
+/// value.
+pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, String> {
+    let q = scene.initial_coordinates();
+    let jac = central_differences(|q| written_residuals(scene, q), &q);
+    let joint_rows = jac.nrows() - scene.bodies.len();
+    // (joint, row) of each written joint row
+    let owners: Vec<(usize, usize)> = scene
+        .joints
+        .iter()
+        .enumerate()
+        .flat_map(|(j, joint)| (0..joint.written_equations()).map(move |r| (j, r)))
+        .collect();
+    let order = (joint_rows..jac.nrows()).chain(0..joint_rows);
+    let mut basis: Vec<nalgebra::RowDVector<f64>> = Vec::new();
+    let mut kept = Vec::new();
+    let mut redundant = Vec::new();
+    for r in order {
+        let row = jac.row(r).into_owned();
+        let norm = row.norm();
+        let mut rest = row.clone();
+        for _ in 0..2 {
+            for b in &basis {
+                let along = rest.dot(b);
+                rest -= b * along;
             }
         }
-        errors.push(format!(
-            "constraints are redundant at the initial pose: rank {rank} of {} equations \
-             (singular values below {RANK_TOLERANCE:e} σ_max); the dependent rows belong to {}",
-            phi.len(),
-            involved.join(", ")
+        if norm > 0.0 && rest.norm() > REDUNDANCY_TOLERANCE * norm {
+            basis.push(rest.normalize());
+            kept.push(r);
+        } else if r < joint_rows {
+            redundant.push(owners[r]);
+        } else {
+            return Err(format!(
+                "the normalization of body \"{}\" depends on the joint rows at the initial pose",
+                scene.bodies[r - joint_rows].name
+            ));
+        }
+    }
+    kept.sort_unstable();
+    let kept_jac = jac.select_rows(kept.iter());
+    let (sigma, u) = left_singular(&kept_jac);
+    let sigma_max = sigma.iter().copied().fold(0.0, f64::max);
+    if let Some((k, &smallest)) = sigma
+        .iter()
+        .enumerate()
+        .filter(|(_, &s)| s <= RANK_TOLERANCE * sigma_max)
+        .last()
+    {
+        let mut joints: Vec<&str> = Vec::new();
+        for (i, &r) in kept.iter().enumerate() {
+            if u[(i, k)].abs() > 1e-3 && r < joint_rows {
+                let name = scene.joints[owners[r].0].name.as_str();
+                if !joints.contains(&name) {
+                    joints.push(name);
+                }
+            }
+        }
+        return Err(format!(
+            "constraints are nearly dependent at the initial pose (a singular configuration?): \
+             smallest singular value {smallest:.3e} of {sigma_max:.3e} among the rows kept after \
+             removing the redundant ones; joints involved: {}",
+            joints.join(", ")
         ));
     }
-    errors
+    redundant.sort_unstable();
+    Ok(redundant)
 }

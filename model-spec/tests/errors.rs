@@ -242,24 +242,67 @@ fn initial_pose_must_satisfy_the_joints() {
 }
 
 #[test]
-fn redundant_constraints_name_the_joints() {
-    // Two revolute hinges about the same axis: 10 equations, rank 5 + 1 normalization.
+fn redundant_rows_are_left_out_and_named() {
+    // Two revolute hinges about the same axis: 10 joint equations of rank 5. The second hinge's
+    // rows depend on the first's and are left out of Φ, which keeps 5 + 1 rows: one degree of
+    // freedom, as with one hinge.
     let hinge = |name: &str, x: f64| {
         format!("\n[[joints]]\nname = \"{name}\"\ntype = \"revolute\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [{x}, 0, 0]\npoint_j = [{x}, 0, 0]\naxis_i = [1, 0, 0]\n")
     };
-    let text = with_body(&format!("{}{}{}", hinge("h1", 0.0), hinge("h2", 1.0), ""));
+    let twice = ok(&with_body(&format!(
+        "{}{}",
+        hinge("h1", 0.0),
+        hinge("h2", 1.0)
+    )));
+    assert_eq!(
+        twice.redundant_row_names(),
+        ["h2.sph.x", "h2.sph.y", "h2.sph.z", "h2.dot1.1", "h2.dot1.2"]
+    );
+    assert_eq!(twice.joints[1].equations(), 0);
+    assert_eq!(twice.constraint_equations(), 6);
+    assert_eq!(twice.degrees_of_freedom(), 1);
+    assert_eq!(
+        twice.constraint_names(),
+        [
+            "h1.sph.x",
+            "h1.sph.y",
+            "h1.sph.z",
+            "h1.dot1.1",
+            "h1.dot1.2",
+            "b.norm"
+        ]
+    );
+    let once = ok(&with_body(&hinge("h1", 0.0)));
+    assert!(once.redundant_row_names().is_empty());
+    assert_eq!(once.degrees_of_freedom(), 1);
+    // the rows left out still hold along the hinge's motion, and are its rows
+    let mut q = twice.initial_coordinates();
+    let turn = model_spec::kinematics::from_axis_angle(&nalgebra::Vector3::x(), 0.7);
+    q[3..7].copy_from_slice(turn.as_slice());
+    let left_out = model_spec::redundant_residuals(&twice, &q);
+    assert_eq!(left_out.len(), 5);
+    assert!(left_out.iter().all(|r| r.abs() < 1e-15), "{left_out:?}");
+    q[1] += 1e-3;
+    let moved = model_spec::redundant_residuals(&twice, &q);
+    assert!((moved[1] - 1e-3).abs() < 1e-15, "{moved:?}");
+}
+
+#[test]
+fn nearly_dependent_constraints_name_the_joints() {
+    // A ball joint and a rod of 1 nm beside it: the rod's row is independent of the ball's, but
+    // a billionth of their size, too small to tell from a dependent one.
+    let text = with_body(
+        "\n[[joints]]\nname = \"ball\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n\
+         \n[[joints]]\nname = \"rod\"\ntype = \"distance\"\nbody_i = \"ground\"\nbody_j = \"b\"\npoint_i = [1, 0, 1e-9]\npoint_j = [1, 0, 0]\n",
+    );
     let e = errors(&text);
     assert_eq!(e.len(), 1, "{e:?}");
     assert!(
-        e[0].starts_with(
-            "t.toml: constraints are redundant at the initial pose: rank 6 of 11 equations"
-        ),
+        e[0].starts_with("t.toml: constraints are nearly dependent at the initial pose"),
         "{}",
         e[0]
     );
-    assert!(e[0].contains("joint \"h1\", joint \"h2\""), "{}", e[0]);
-    // One hinge alone is fine.
-    assert_eq!(ok(&with_body(&hinge("h1", 0.0))).degrees_of_freedom(), 1);
+    assert!(e[0].ends_with("joints involved: rod"), "{}", e[0]);
 }
 
 #[test]

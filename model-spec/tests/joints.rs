@@ -146,7 +146,7 @@ fn scene(kind: &str, i: Option<&Pose>, j: &Pose, g: &Geometry) -> Scene {
                 vector(&local_axis(Some(j), &g.k))
             )
         }
-        "revolute" | "cylindrical" | "translational" => {
+        "revolute" | "cylindrical" | "translational" | "planar" => {
             text += &format!("axis_i = {}\n", vector(&local_axis(i, &g.h)))
         }
         _ => {}
@@ -182,6 +182,11 @@ fn motions(kind: &str, g: &Geometry) -> (Vec<Motion>, Vec<Motion>) {
         "translational" => (
             vec![trans(h)],
             vec![trans(k), trans(l), rot(h, g.p), rot(k, g.p), rot(l, g.p)],
+        ),
+        "planar" => (
+            // in the plane normal to h, and about h through any point (here one off the joint)
+            vec![trans(k), trans(l), rot(h, g.p + 0.6 * k - 0.3 * l)],
+            vec![trans(h), rot(k, g.p), rot(l, g.p)],
         ),
         "fixed" => (
             vec![],
@@ -228,7 +233,7 @@ fn largest(values: &[f64]) -> f64 {
     values.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
-const KINDS: [&str; 7] = [
+const KINDS: [&str; 8] = [
     "spherical",
     "universal",
     "revolute",
@@ -236,6 +241,7 @@ const KINDS: [&str; 7] = [
     "translational",
     "fixed",
     "distance",
+    "planar",
 ];
 
 #[test]

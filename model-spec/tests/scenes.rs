@@ -27,7 +27,26 @@ fn check_counts(name: &str, bodies: usize, coordinates: usize, constraints: usiz
     assert_eq!(phi.len(), constraints);
     let worst = phi.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     assert!(worst <= 1e-9, "{name}: initial residual {worst}");
-    assert_eq!(initial_rank(&scene).0, constraints, "{name}: rank");
+    assert_eq!(initial_rank(&scene), constraints, "{name}: rank");
+}
+
+#[test]
+fn planar_loops_of_revolute_joints_are_accepted_without_their_redundant_rows() {
+    // 4 revolute joints (20 equations) and 3 normalizations for 21 coordinates, rank 20: the last
+    // joint's z translation and out-of-plane rotations depend on the rest of the loop.
+    check_counts("four-bar", 3, 21, 20, 1);
+    let scene = shipped("four-bar");
+    assert_eq!(
+        scene.redundant_row_names(),
+        ["D.sph.z", "D.dot1.1", "D.dot1.2"]
+    );
+    assert_eq!(scene.joints[3].equations(), 2);
+    // the slider-crank: the translational guide is the last joint, so it loses its rows
+    check_counts("slider-crank", 3, 21, 20, 1);
+    assert_eq!(shipped("slider-crank").redundant_row_names().len(), 3);
+    // a spatial loop with skew axes has none
+    check_counts("spatial-rssr", 2, 14, 13, 1);
+    assert!(shipped("spatial-rssr").redundant_row_names().is_empty());
 }
 
 #[test]
@@ -257,8 +276,8 @@ fn constraint_residuals_follow_the_definitions() {
             "hinge.sph.x",
             "hinge.sph.y",
             "hinge.sph.z",
-            "hinge.dot1",
-            "hinge.dot1",
+            "hinge.dot1.1",
+            "hinge.dot1.2",
             "bob.norm"
         ]
     );

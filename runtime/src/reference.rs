@@ -216,7 +216,8 @@ impl ReferenceModel {
         &self.scene
     }
 
-    /// Every joint row in row order, with its joint, evaluated at `q` and `qd` (`None`: at rest).
+    /// Every joint row of Φ in row order (the written rows without the redundant ones), with its
+    /// joint, evaluated at `q` and `qd` (`None`: at rest).
     fn for_each_joint_row(
         &self,
         q: &[f64],
@@ -227,10 +228,14 @@ impl ReferenceModel {
         for joint in &self.scene.joints {
             let side_i = Side::new(joint.body_i, q, qd);
             let side_j = Side::new(joint.body_j, q, qd);
+            let mut written = 0;
             for prim in &joint.primitives {
                 primitive_rows(prim, &side_i, &side_j, &mut |r| {
-                    visit(row, joint, r);
-                    row += 1;
+                    if joint.keeps(written) {
+                        visit(row, joint, r);
+                        row += 1;
+                    }
+                    written += 1;
                 });
             }
         }
@@ -698,6 +703,7 @@ mod tests {
                 a_i: Vector3::z(),
                 a_j: Vector3::z(),
             }],
+            redundant: Vec::new(),
         };
         let model = ReferenceModel::new(&scene(bodies, vec![joint]));
         let q = model.scene().initial_coordinates();

@@ -172,6 +172,7 @@ pub fn joint(
         body_i: bi,
         body_j: bj,
         primitives,
+        redundant: Vec::new(),
     }
 }
 
@@ -256,6 +257,7 @@ pub fn pendulum(theta: f64, omega: f64) -> (ReferenceModel, Vec<f64>, Vec<f64>) 
             s_i: Vector3::zeros(),
             s_j: Vector3::new(0.0, 0.0, arm),
         }],
+        redundant: Vec::new(),
     };
     let rho = hanging.position;
     let w = Vector3::new(omega, 0.0, 0.0);

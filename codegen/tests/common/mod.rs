@@ -46,6 +46,7 @@ pub fn chain(gravity: Vector3<f64>) -> Scene {
                 s_i: v(0.0, 0.0, 0.0),
                 s_j: v(0.1, 0.2, 1.0),
             }],
+            redundant: Vec::new(),
         },
         Joint {
             name: "R1".into(),
@@ -67,6 +68,7 @@ pub fn chain(gravity: Vector3<f64>) -> Scene {
                     s_j: v(0.0, 0.3, 0.0),
                 },
             ],
+            redundant: Vec::new(),
         },
         Joint {
             name: "D2".into(),
@@ -78,6 +80,7 @@ pub fn chain(gravity: Vector3<f64>) -> Scene {
                 s_j: v(0.0, 0.0, 0.2),
                 length: 0.8,
             }],
+            redundant: Vec::new(),
         },
     ];
     let springs = vec![
