@@ -187,8 +187,7 @@ pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, String> {
     if let Some((k, &smallest)) = sigma
         .iter()
         .enumerate()
-        .filter(|(_, &s)| s <= RANK_TOLERANCE * sigma_max)
-        .last()
+        .rfind(|(_, &s)| s <= RANK_TOLERANCE * sigma_max)
     {
         let mut joints: Vec<&str> = Vec::new();
         for (i, &r) in kept.iter().enumerate() {

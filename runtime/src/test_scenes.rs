@@ -94,7 +94,7 @@ pub enum TestJoint {
 }
 
 /// Every joint kind and the lone primitives.
-pub const ALL_JOINTS: [TestJoint; 9] = [
+pub const ALL_JOINTS: [TestJoint; 10] = [
     TestJoint::Kind(JointKind::Spherical),
     TestJoint::Kind(JointKind::Universal),
     TestJoint::Kind(JointKind::Cylindrical),
@@ -102,6 +102,7 @@ pub const ALL_JOINTS: [TestJoint; 9] = [
     TestJoint::Kind(JointKind::Translational),
     TestJoint::Kind(JointKind::Fixed),
     TestJoint::Kind(JointKind::Distance),
+    TestJoint::Kind(JointKind::Planar),
     TestJoint::Dot1,
     TestJoint::Dot2,
 ];
@@ -156,6 +157,7 @@ pub fn joint(
                     p
                 }
                 JointKind::Fixed => vec![sph, dot1(&f, &g), dot1(&g, &h), dot1(&h, &f)],
+                JointKind::Planar => vec![dot1(&f, &h), dot1(&g, &h), dot2(&h)],
                 JointKind::Distance => vec![Primitive::Distance {
                     s_i: local_point(bodies, bi, &point),
                     s_j: local_point(bodies, bj, &(point + axis)),

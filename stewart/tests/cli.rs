@@ -37,6 +37,29 @@ fn check_human_table_names_the_scene() {
 }
 
 #[test]
+fn check_of_a_planar_four_bar_notes_the_redundant_rows_it_leaves_out() {
+    // written with revolute joints only: the last joint's out-of-plane rows repeat the others'
+    let report = json_of(&stewart(&["check", "four-bar", "--json"]));
+    assert_eq!(
+        report["redundant_rows"],
+        serde_json::json!(["D.sph.z", "D.dot1.1", "D.dot1.2"])
+    );
+    assert_eq!(report["constraints"], 20);
+    assert_eq!(report["rank"], 20);
+    assert_eq!(report["dof"], 1);
+    let output = stewart(&["check", "four-bar"]);
+    assert!(output.status.success());
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        text.contains("note: 3 redundant joint rows left out of Φ")
+            && text.contains("D.sph.z, D.dot1.1, D.dot1.2"),
+        "{text}"
+    );
+    let fast_cabin = json_of(&stewart(&["check", "fast-cabin", "--json"]));
+    assert_eq!(fast_cabin["redundant_rows"], serde_json::json!([]));
+}
+
+#[test]
 fn check_of_an_invalid_scene_exits_1_with_every_error() {
     let path = scratch(
         "invalid.toml",

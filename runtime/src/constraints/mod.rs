@@ -8,10 +8,15 @@
 //!   dependent coordinates `u` (the pivot columns) and `n − m` independent `v`. The ODE state is
 //!   `(v, v̇)`; every evaluation solves `Φ(u, v) = 0` for `u` by Newton and `Φ_u u̇ = −Φ_v v̇` for
 //!   `u̇`, then takes `v̈` from the accelerations. `Φ = 0` and `Φ_q q̇ = 0` hold to the Newton
-//!   tolerance at every point. When the conditioning of Φ_u degrades (its smallest LU pivot relative
-//!   to the largest falls below a tenth of its value at the last partition)
-//!   [`Partitioning::needs_repartition`] says so and the simulation loop re-partitions
-//!   and restarts the integrator.
+//!   tolerance at every point. Φ_u is refactored at every accepted step end
+//!   ([`Partitioning::degraded`]); when its conditioning has degraded there (its smallest LU pivot
+//!   relative to the largest below a tenth of its value at the last partition, or singular) the
+//!   simulation loop re-partitions and restarts the integrator — before an independent coordinate
+//!   reaches an extremum, where the dependent ones stop being functions of it (the Euler parameter
+//!   `e3` of a crank turning about z, at its extremum where `e0` passes through zero). A step whose
+//!   solve for the dependent coordinates still fails (a trial point that reached past where the
+//!   partition holds within one step) is retried once from the last good state with a new
+//!   partition.
 //! - [`ConstraintHandling::Projection`] ([`Projector`]): the state is `(q, q̇)`; after every accepted
 //!   step the positions are corrected by Gauss–Newton minimum-norm steps `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ`
 //!   and the velocities projected onto `Φ_q q̇ = 0` the same way. The normalization rows `pᵀp − 1`

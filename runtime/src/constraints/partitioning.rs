@@ -40,6 +40,8 @@ pub struct Partitioning {
     /// `(entry of Φ_q's pattern, slot in dep_lu)` for the entries in dependent columns.
     dep_entries: Vec<(usize, usize)>,
     dep_lu_valid: bool,
+    /// Φ_u was singular at the last [`Partitioning::degraded`] check.
+    singular: bool,
     newton_iterations: usize,
 }
 
@@ -63,6 +65,7 @@ impl Partitioning {
             dep_lu: None,
             dep_entries: Vec::new(),
             dep_lu_valid: false,
+            singular: false,
             newton_iterations: 0,
         };
         partitioning.repartition(model, q, t)?;
@@ -107,15 +110,33 @@ impl Partitioning {
         self.newton_iterations
     }
 
-    /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u).
-    pub fn needs_repartition(&self) -> bool {
-        match &self.dep_lu {
-            Some(lu) if self.dep_lu_valid => {
-                let (lo, hi) = lu.pivot_range();
-                lo / hi < REPARTITION_RATIO * self.reference_ratio
+    /// Refactors Φ_u at the last reconstruction (an accepted step's end) and says whether the
+    /// partition's conditioning has degraded there, so that the loop re-partitions before a
+    /// Newton iteration meets a singular Φ_u (an independent coordinate at its extremum, such as
+    /// the Euler parameter `e3` of a crank where `e0` passes through zero). A singular Φ_u counts
+    /// as degraded.
+    pub fn degraded<M: Model + ?Sized>(&mut self, model: &M, t: f64) -> Result<bool, StepError> {
+        match self.factor_dependent(model, t) {
+            Ok(()) => Ok(self.needs_repartition()),
+            Err(StepError::SingularJacobian { .. }) => {
+                self.singular = true;
+                Ok(true)
             }
-            _ => false,
+            Err(e) => Err(e),
         }
+    }
+
+    /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u,
+    /// which [`Partitioning::degraded`] refreshes).
+    pub fn needs_repartition(&self) -> bool {
+        self.singular
+            || match &self.dep_lu {
+                Some(lu) if self.dep_lu_valid => {
+                    let (lo, hi) = lu.pivot_range();
+                    lo / hi < REPARTITION_RATIO * self.reference_ratio
+                }
+                _ => false,
+            }
     }
 
     /// Chooses the dependent coordinates as the pivot columns of a full-pivoting LU of Φ_q(q).
@@ -168,6 +189,7 @@ impl Partitioning {
         self.dependent = dependent;
         self.independent = independent;
         self.reference_ratio = 1.0;
+        self.singular = false;
         self.q.copy_from_slice(q);
         self.dep_lu = None;
         self.factor_dependent(model, t)?;

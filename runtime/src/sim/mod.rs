@@ -58,4 +58,4 @@ pub use ode::MechanismOde;
 pub use outcome::{BudgetExceeded, FailureKind, RunState, SimulationError, SimulationFailure};
 pub use settings::{Budget, SimulationSettings};
 pub use setup::{prepare_run, PreparedRun, State};
-pub use simulation::simulate;
+pub use simulation::{simulate, REDUNDANT_ROWS_HOLD};

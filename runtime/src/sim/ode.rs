@@ -169,6 +169,15 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
             .is_some_and(Partitioning::needs_repartition)
     }
 
+    /// Whether the partition has degraded at the last full state (refactoring Φ_u there; see
+    /// [`Partitioning::degraded`]); never without partitioning.
+    pub fn partition_degraded(&mut self, t: f64) -> Result<bool, StepError> {
+        match &mut self.partitioning {
+            Some(p) => p.degraded(self.model, t),
+            None => Ok(false),
+        }
+    }
+
     /// Chooses the dependent coordinates anew at `q` (nothing without partitioning).
     pub fn repartition(&mut self, q: &[f64], t: f64) -> Result<(), StepError> {
         match &mut self.partitioning {

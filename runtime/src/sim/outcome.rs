@@ -86,6 +86,25 @@ pub enum SimulationError {
         /// Which limit.
         exceeded: BudgetExceeded,
     },
+    /// The joint rows left out of Φ as redundant at the initial pose (see
+    /// [`model_spec::Joint::redundant`]) no longer hold: the run passed a configuration where the
+    /// redundancy changed, and the system it solves is no longer the mechanism.
+    #[error(
+        "at t = {t} s: the redundancy of the constraints changed: the rows {} left out at the \
+         initial pose are violated by {residual:.1e}; joints involved: {}",
+        rows.join(", "),
+        joints.join(", ")
+    )]
+    RedundancyChanged {
+        /// Time of the step end where it showed, s.
+        t: f64,
+        /// The violated rows (`JOINT.sph.z`, …).
+        rows: Vec<String>,
+        /// Their joints.
+        joints: Vec<String>,
+        /// The largest violation (m, m² or dimensionless, as the rows).
+        residual: f64,
+    },
     /// The observer could not write.
     #[error("writing the output at t = {t} s: {source}")]
     Output {
@@ -174,6 +193,13 @@ pub enum FailureKind {
         #[serde(flatten)]
         exceeded: BudgetExceeded,
     },
+    /// The rows left out as redundant no longer hold (the redundancy changed).
+    RedundancyChanged {
+        /// The violated rows.
+        rows: Vec<String>,
+        /// The largest violation.
+        residual: f64,
+    },
     /// The output could not be written.
     Output,
 }
@@ -230,6 +256,12 @@ impl SimulationError {
             SimulationError::Budget { exceeded, .. } => FailureKind::BudgetExceeded {
                 exceeded: *exceeded,
             },
+            SimulationError::RedundancyChanged { rows, residual, .. } => {
+                FailureKind::RedundancyChanged {
+                    rows: rows.clone(),
+                    residual: *residual,
+                }
+            }
             SimulationError::Output { .. } => FailureKind::Output,
         }
     }

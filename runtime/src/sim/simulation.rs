@@ -22,6 +22,10 @@ use super::settings::SimulationSettings;
 use super::setup::State;
 use super::state_events::{evaluate_functions, locate_root, sign, Crossing, StateFunctions};
 
+/// How far the rows left out as redundant may be violated at a step end before the run stops
+/// ([`SimulationError::RedundancyChanged`]), beyond what the kept rows' residual explains.
+pub const REDUNDANT_ROWS_HOLD: f64 = 1e-6;
+
 /// Simulates `model` (built from `scene`) from `start` to `settings.t_end`, with the run's
 /// inputs and events `events`, handing output samples to `observer`. The initial state is first
 /// projected onto the constraints (positions and velocities). On failure the error names the time and
@@ -69,6 +73,9 @@ struct Simulation<'s, M: Model + ?Sized, E: Events + ?Sized> {
     /// Whether the integrator restarts before the next step (an event was applied, the partition
     /// degraded).
     restart: bool,
+    /// The time of the last good state where a failed step made the loop re-partition (a second
+    /// failure there stops the run).
+    repartitioned_after_failure_at: Option<f64>,
     /// Start time, s: the output grid is `t0 + k · interval`.
     t0: f64,
     /// Index `k` of the next output sample on the grid.
@@ -126,6 +133,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             monitor: Monitor::new(model),
             functions,
             restart: false,
+            repartitioned_after_failure_at: None,
             t0,
             sample_index: 1,
             y: vec![0.0; dim],
@@ -313,8 +321,9 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         }
         let t_before = self.integrator.t();
         self.y_before.copy_from_slice(self.integrator.y());
-        let stepped = self.integrator.step(&mut self.ode, t_stop);
-        stepped.map_err(|e| self.step_error(t_before, e))?;
+        if let Err(e) = self.integrator.step(&mut self.ode, t_stop) {
+            return self.repartition_after(t_before, e);
+        }
         let t_new = self.integrator.t();
         let full = self.ode.full_state(
             t_new,
@@ -345,6 +354,37 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         }
         self.emit_samples(t_new)?;
         self.accept(t_new)
+    }
+
+    /// After a step that failed with `error` from `t_before`: when partitioning and the solve for
+    /// the dependent coordinates failed (a trial point beyond where the partition holds, before
+    /// the check at a step end could see it degrade), re-partitions at the last good state and
+    /// starts again from there, once per state; otherwise the run stops with `error`.
+    fn repartition_after(
+        &mut self,
+        t_before: f64,
+        error: StepError,
+    ) -> Result<(), SimulationError> {
+        let t = self.t();
+        let retry = self.settings.handling == ConstraintHandling::Partitioning
+            && matches!(
+                error,
+                StepError::ConstraintNewton { .. } | StepError::SingularJacobian { .. }
+            )
+            && self.repartitioned_after_failure_at != Some(t);
+        if !retry {
+            return Err(self.step_error(t_before, error));
+        }
+        self.repartitioned_after_failure_at = Some(t);
+        let partitioned = self.ode.repartition(&self.reached.state.q, t);
+        partitioned.map_err(|e| self.step_error(t, e))?;
+        self.reached.diagnostics.repartitions += 1;
+        let State { q, qd, .. } = &self.reached.state;
+        self.ode.state_of(q, qd, &mut self.y);
+        let started = self.integrator.start(&mut self.ode, t, &self.y);
+        started.map_err(|e| self.step_error(t, e))?;
+        self.reached.diagnostics.restarts += 1;
+        Ok(())
     }
 
     /// The earliest sign change of a state function over the step `[t_before, t_new]` (whose end
@@ -441,20 +481,56 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             &mut self.sample_qd,
         );
         full.map_err(|e| self.step_error(t_new, e))?;
-        let (_, energy) = self.check(t_new, true);
+        let (residual, energy) = self.check(t_new, true);
         if !energy.is_finite() {
             return Err(self.step_error(t_new, StepError::NonFinite { t: t_new }));
         }
+        self.check_redundancy(t_new, residual)?;
         self.reached.state.q.copy_from_slice(&self.sample_q);
         self.reached.state.qd.copy_from_slice(&self.sample_qd);
         self.reached.state.t = t_new;
         self.reached.diagnostics.t_final = t_new;
         self.reached.diagnostics.constraint_newton_iterations = self.newton_iterations();
         self.apply_state_event(t_new)?;
-        self.restart |= self.ode.needs_repartition();
+        let degraded = self.ode.partition_degraded(t_new);
+        self.restart |= degraded.map_err(|e| self.step_error(t_new, e))?;
         let functions = &mut self.functions;
         functions.g.copy_from_slice(&functions.g_new);
         Ok(())
+    }
+
+    /// Fails when the rows left out of Φ as redundant at the initial pose no longer hold at the
+    /// step end in `sample_q`, by more than [`REDUNDANT_ROWS_HOLD`] and a thousand times the kept
+    /// rows' own residual `kept` (which they follow at first order while the redundancy holds).
+    fn check_redundancy(&self, t: f64, kept: f64) -> Result<(), SimulationError> {
+        if self.scene.joints.iter().all(|j| j.redundant.is_empty()) {
+            return Ok(());
+        }
+        let bound = REDUNDANT_ROWS_HOLD + 1e3 * kept;
+        let residuals = model_spec::redundant_residuals(self.scene, &self.sample_q);
+        let owners = (self.scene.joints.iter())
+            .flat_map(|joint| joint.redundant.iter().map(|_| joint.name.as_str()));
+        let violated: Vec<(String, &str, f64)> = (self.scene.redundant_row_names().into_iter())
+            .zip(owners)
+            .zip(residuals)
+            .map(|((row, joint), r)| (row, joint, r))
+            .filter(|(_, _, r)| r.is_nan() || r.abs() > bound)
+            .collect();
+        if violated.is_empty() {
+            return Ok(());
+        }
+        let mut joints: Vec<String> = Vec::new();
+        for (_, joint, _) in &violated {
+            if !joints.iter().any(|j| j == joint) {
+                joints.push(joint.to_string());
+            }
+        }
+        Err(SimulationError::RedundancyChanged {
+            t,
+            residual: violated.iter().fold(0.0, |m, (_, _, r)| m.max(r.abs())),
+            rows: violated.into_iter().map(|(row, _, _)| row).collect(),
+            joints,
+        })
     }
 
     /// Applies the pending state event when its root is the last good state's time `t`.

@@ -438,6 +438,73 @@ mod loop_tests {
         }
     }
 
+    #[test]
+    fn a_run_stops_cleanly_where_the_redundancy_found_at_the_start_changes() {
+        // A ball joint at the origin and a rod of length 1 from the ground's (0, 0, 2) to the
+        // body's (0, 0, 1): at the initial pose the rod lies along the lever arm, so its row
+        // depends on the ball's and the normalization's and is left out; but it is not implied:
+        // turning the body stretches the rod at second order. Spun about x, the run stops where
+        // the rod's row is violated beyond REDUNDANT_ROWS_HOLD, naming it and its joint.
+        let text = "name = \"ball-rod\"\ngravity = [0, 0, 0]\n\n\
+            [[bodies]]\nname = \"b\"\nmass = 1.0\ninertia = [1, 1, 1]\nposition = [0, 0, 0]\n\n\
+            [[joints]]\nname = \"ball\"\ntype = \"spherical\"\nbody_i = \"ground\"\nbody_j = \"b\"\n\
+            point_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n\n\
+            [[joints]]\nname = \"rod\"\ntype = \"distance\"\nbody_i = \"ground\"\nbody_j = \"b\"\n\
+            point_i = [0, 0, 2]\npoint_j = [0, 0, 1]\n";
+        let scene = model_spec::Scene::from_toml_str(text, std::path::Path::new("ball-rod.toml"))
+            .expect("valid scene");
+        assert_eq!(scene.redundant_row_names(), ["rod.dist"]);
+        let model = ReferenceModel::new(&scene);
+        // ω = (1, 0, 0) rad/s at the identity: ṗ = ½ Eᵀ ω = (0, ½, 0, 0)
+        let mut qd = vec![0.0; 7];
+        qd[4] = 0.5;
+        let start = State {
+            t: 0.0,
+            q: scene.initial_coordinates(),
+            qd,
+        };
+        for handling in [
+            ConstraintHandling::Projection,
+            ConstraintHandling::Partitioning,
+        ] {
+            let settings = SimulationSettings {
+                handling,
+                ..tight(Method::Dopri5, 1.0)
+            };
+            let mut inputs = ConstantInputs::new(vec![]);
+            let failure = simulate(
+                &model,
+                &scene,
+                &mut inputs,
+                &start,
+                &settings,
+                &mut NoOutput,
+            )
+            .expect_err("the rod stretches");
+            eprintln!("{}: {failure}", handling.name());
+            let SimulationError::RedundancyChanged {
+                t,
+                rows,
+                joints,
+                residual,
+            } = &failure.error
+            else {
+                panic!("{}: {failure}", handling.name());
+            };
+            assert_eq!(rows, &["rod.dist"]);
+            assert_eq!(joints, &["rod"]);
+            // |Φ_rod| = 4 (1 − cos θ) ≈ 2 θ²: past 1e-6 at θ ≈ 7e-4 rad, within a step or two
+            assert!(
+                *residual > REDUNDANT_ROWS_HOLD && *residual < 1e-2,
+                "{residual}"
+            );
+            assert!(*t > 0.0 && *t < 0.1, "{t}");
+            assert!(failure.last_good.state.t < *t);
+            let message = failure.to_string();
+            assert!(message.contains("rod.dist") && message.contains("joints involved: rod"));
+        }
+    }
+
     /// Every number of every sample, one row per sample: t, q, q̇, u, residual, energy.
     #[derive(Default)]
     struct Recorder {

@@ -27,9 +27,13 @@ struct CheckReport {
     scene: String,
     bodies: usize,
     coordinates: usize,
-    /// All constraint rows: joint equations plus one normalization per body.
+    /// All constraint rows: joint equations plus one normalization per body (the redundant rows
+    /// left out).
     constraints: usize,
     joint_constraints: usize,
+    /// The joint rows left out of Φ because they depend on the others at the initial pose
+    /// (`JOINT.sph.z`, `JOINT.dot1.2`, …; empty for most scenes).
+    redundant_rows: Vec<String>,
     dof: usize,
     /// Numerical rank of Φ_q at the initial pose (singular values above `rank_tolerance`).
     rank: usize,
@@ -66,6 +70,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         coordinates: layout.coordinates(),
         constraints: layout.constraints(),
         joint_constraints: layout.joint_constraints(),
+        redundant_rows: scene.redundant_row_names(),
         dof: scene.degrees_of_freedom(),
         rank,
         rank_tolerance,
@@ -111,6 +116,15 @@ fn table(r: &CheckReport) -> String {
         r.smallest_singular_value,
         r.constraint_residual,
     );
+    if !r.redundant_rows.is_empty() {
+        s.push_str(&format!(
+            "note: {} redundant joint rows left out of Φ (they depend on the others at the initial \
+             pose; both models solve without them, and the reactions they would carry are \
+             reported by the rows kept): {}\n",
+            r.redundant_rows.len(),
+            r.redundant_rows.join(", ")
+        ));
+    }
     if r.static_forces.is_empty() {
         s.push_str("  no actuators\n");
         return s;
