@@ -172,30 +172,30 @@ pub const CONSTRAINT_NAMES: &[&str] = &[
     "U6.sph.y",
     "U6.sph.z",
     "U6.dot1",
-    "C1.dot1",
-    "C1.dot1",
-    "C1.dot2",
-    "C1.dot2",
-    "C2.dot1",
-    "C2.dot1",
-    "C2.dot2",
-    "C2.dot2",
-    "C3.dot1",
-    "C3.dot1",
-    "C3.dot2",
-    "C3.dot2",
-    "C4.dot1",
-    "C4.dot1",
-    "C4.dot2",
-    "C4.dot2",
-    "C5.dot1",
-    "C5.dot1",
-    "C5.dot2",
-    "C5.dot2",
-    "C6.dot1",
-    "C6.dot1",
-    "C6.dot2",
-    "C6.dot2",
+    "C1.dot1.1",
+    "C1.dot1.2",
+    "C1.dot2.1",
+    "C1.dot2.2",
+    "C2.dot1.1",
+    "C2.dot1.2",
+    "C2.dot2.1",
+    "C2.dot2.2",
+    "C3.dot1.1",
+    "C3.dot1.2",
+    "C3.dot2.1",
+    "C3.dot2.2",
+    "C4.dot1.1",
+    "C4.dot1.2",
+    "C4.dot2.1",
+    "C4.dot2.2",
+    "C5.dot1.1",
+    "C5.dot1.2",
+    "C5.dot2.1",
+    "C5.dot2.2",
+    "C6.dot1.1",
+    "C6.dot1.2",
+    "C6.dot2.1",
+    "C6.dot2.2",
     "S1.sph.x",
     "S1.sph.y",
     "S1.sph.z",
@@ -730,30 +730,30 @@ pub fn constraints(q: &[f64], out: &mut [f64]) {
             * (x709 * 0.5011455585770898 + x713 * 0.8653630042464591)
         + (x51 * 0.865363004246459 - x53 * 0.5011455585770898)
             * (x723 * 0.5011455585770898 + x725 * 0.8653630042464591); // U6.dot1
-    out[24] = x135 * x202 + x149 * x215 + x163 * x224; // C1.dot1
-    out[25] = x141 * x202 + x153 * x215 + x165 * x224; // C1.dot1
-    out[26] = x135 * x1153 + x149 * x1154 + x163 * x1155; // C1.dot2
-    out[27] = x141 * x1153 + x153 * x1154 + x165 * x1155; // C1.dot2
-    out[28] = x247 * x314 + x261 * x327 + x275 * x336; // C2.dot1
-    out[29] = x253 * x314 + x265 * x327 + x277 * x336; // C2.dot1
-    out[30] = x247 * x1176 + x261 * x1177 + x275 * x1178; // C2.dot2
-    out[31] = x253 * x1176 + x265 * x1177 + x277 * x1178; // C2.dot2
-    out[32] = x359 * x426 + x373 * x439 + x387 * x448; // C3.dot1
-    out[33] = x365 * x426 + x377 * x439 + x389 * x448; // C3.dot1
-    out[34] = x359 * x1199 + x373 * x1200 + x387 * x1201; // C3.dot2
-    out[35] = x365 * x1199 + x377 * x1200 + x389 * x1201; // C3.dot2
-    out[36] = x471 * x538 + x485 * x551 + x499 * x560; // C4.dot1
-    out[37] = x477 * x538 + x489 * x551 + x501 * x560; // C4.dot1
-    out[38] = x471 * x1222 + x485 * x1223 + x499 * x1224; // C4.dot2
-    out[39] = x477 * x1222 + x489 * x1223 + x501 * x1224; // C4.dot2
-    out[40] = x583 * x650 + x597 * x663 + x611 * x672; // C5.dot1
-    out[41] = x589 * x650 + x601 * x663 + x613 * x672; // C5.dot1
-    out[42] = x583 * x1245 + x597 * x1246 + x611 * x1247; // C5.dot2
-    out[43] = x589 * x1245 + x601 * x1246 + x613 * x1247; // C5.dot2
-    out[44] = x695 * x762 + x709 * x775 + x723 * x784; // C6.dot1
-    out[45] = x701 * x762 + x713 * x775 + x725 * x784; // C6.dot1
-    out[46] = x695 * x1268 + x709 * x1269 + x723 * x1270; // C6.dot2
-    out[47] = x701 * x1268 + x713 * x1269 + x725 * x1270; // C6.dot2
+    out[24] = x135 * x202 + x149 * x215 + x163 * x224; // C1.dot1.1
+    out[25] = x141 * x202 + x153 * x215 + x165 * x224; // C1.dot1.2
+    out[26] = x135 * x1153 + x149 * x1154 + x163 * x1155; // C1.dot2.1
+    out[27] = x141 * x1153 + x153 * x1154 + x165 * x1155; // C1.dot2.2
+    out[28] = x247 * x314 + x261 * x327 + x275 * x336; // C2.dot1.1
+    out[29] = x253 * x314 + x265 * x327 + x277 * x336; // C2.dot1.2
+    out[30] = x247 * x1176 + x261 * x1177 + x275 * x1178; // C2.dot2.1
+    out[31] = x253 * x1176 + x265 * x1177 + x277 * x1178; // C2.dot2.2
+    out[32] = x359 * x426 + x373 * x439 + x387 * x448; // C3.dot1.1
+    out[33] = x365 * x426 + x377 * x439 + x389 * x448; // C3.dot1.2
+    out[34] = x359 * x1199 + x373 * x1200 + x387 * x1201; // C3.dot2.1
+    out[35] = x365 * x1199 + x377 * x1200 + x389 * x1201; // C3.dot2.2
+    out[36] = x471 * x538 + x485 * x551 + x499 * x560; // C4.dot1.1
+    out[37] = x477 * x538 + x489 * x551 + x501 * x560; // C4.dot1.2
+    out[38] = x471 * x1222 + x485 * x1223 + x499 * x1224; // C4.dot2.1
+    out[39] = x477 * x1222 + x489 * x1223 + x501 * x1224; // C4.dot2.2
+    out[40] = x583 * x650 + x597 * x663 + x611 * x672; // C5.dot1.1
+    out[41] = x589 * x650 + x601 * x663 + x613 * x672; // C5.dot1.2
+    out[42] = x583 * x1245 + x597 * x1246 + x611 * x1247; // C5.dot2.1
+    out[43] = x589 * x1245 + x601 * x1246 + x613 * x1247; // C5.dot2.2
+    out[44] = x695 * x762 + x709 * x775 + x723 * x784; // C6.dot1.1
+    out[45] = x701 * x762 + x713 * x775 + x725 * x784; // C6.dot1.2
+    out[46] = x695 * x1268 + x709 * x1269 + x723 * x1270; // C6.dot2.1
+    out[47] = x701 * x1268 + x713 * x1269 + x725 * x1270; // C6.dot2.2
     out[48] = q[7] + (x1283 - x1285) - (q[21] - x202 * 0.2); // S1.sph.x
     out[49] = q[8] + (x1288 - x1289) - (q[22] - x215 * 0.2); // S1.sph.y
     out[50] = q[9] + (x1292 - x1293) - (q[23] - x224 * 0.2); // S1.sph.z
@@ -1770,222 +1770,222 @@ pub fn jacobian(q: &[f64], values: &mut [f64]) {
         + x1127 * (x2312 * 0.5011455585770898 + x2408); // U6.dot1 / upper6.e2
     values[227] = x1119 * (x2312 * 0.8653630042464591 - x2380) + x1123 * (x2375 - x2408)
         + x1127 * x2393; // U6.dot1 / upper6.e3
-    values[228] = x202 * x1528 + x2424 + x224 * x1622; // C1.dot1 / upper1.e0
-    values[229] = x2432; // C1.dot1 / upper1.e1
-    values[230] = x2435 - x2433 + x224 * x1546; // C1.dot1 / upper1.e2
-    values[231] = x2441 - x202 * x1526 + x2443; // C1.dot1 / upper1.e3
-    values[232] = x135 * x2445 + x149 * x2447 + x163 * x2450; // C1.dot1 / lower1.e0
-    values[233] = x135 * x2453 + x149 * x2456 - x163 * x2459; // C1.dot1 / lower1.e1
-    values[234] = x135 * x2450 + x149 * x2453 - x163 * x2445; // C1.dot1 / lower1.e2
-    values[235] = x135 * x2459 + x149 * x2445 + x163 * x2453; // C1.dot1 / lower1.e3
-    values[236] = x2443 + (x2441 + x202 * x1610); // C1.dot1 / upper1.e0
-    values[237] = x2433 - x2435 + x224 * x1528; // C1.dot1 / upper1.e1
-    values[238] = x2432; // C1.dot1 / upper1.e2
-    values[239] = x202 * x1546 - x2424 + x224 * x1524; // C1.dot1 / upper1.e3
-    values[240] = x141 * x2445 + x153 * x2447 + x165 * x2450; // C1.dot1 / lower1.e0
-    values[241] = x141 * x2453 + x153 * x2456 - x165 * x2459; // C1.dot1 / lower1.e1
-    values[242] = x141 * x2450 + x153 * x2453 - x165 * x2445; // C1.dot1 / lower1.e2
-    values[243] = x141 * x2459 + x153 * x2445 + x165 * x2453; // C1.dot1 / lower1.e3
-    values[244] = -x135; // C1.dot2 / upper1.x
-    values[245] = -x149; // C1.dot2 / upper1.y
-    values[246] = -x163; // C1.dot2 / upper1.z
-    values[247] = x1153 * x1528 + x2514 + x1155 * x1622; // C1.dot2 / upper1.e0
-    values[248] = x2522; // C1.dot2 / upper1.e1
-    values[249] = x2525 - x2523 + x1155 * x1546; // C1.dot2 / upper1.e2
-    values[250] = x2531 - x1153 * x1526 + x2533; // C1.dot2 / upper1.e3
-    values[251] = x135; // C1.dot2 / lower1.x
-    values[252] = x149; // C1.dot2 / lower1.y
-    values[253] = x163; // C1.dot2 / lower1.z
-    values[254] = -x141; // C1.dot2 / upper1.x
-    values[255] = -x153; // C1.dot2 / upper1.y
-    values[256] = -x165; // C1.dot2 / upper1.z
-    values[257] = x2533 + (x2531 + x1153 * x1610); // C1.dot2 / upper1.e0
-    values[258] = x2523 - x2525 + x1155 * x1528; // C1.dot2 / upper1.e1
-    values[259] = x2522; // C1.dot2 / upper1.e2
-    values[260] = x1153 * x1546 - x2514 + x1155 * x1524; // C1.dot2 / upper1.e3
-    values[261] = x141; // C1.dot2 / lower1.x
-    values[262] = x153; // C1.dot2 / lower1.y
-    values[263] = x165; // C1.dot2 / lower1.z
-    values[264] = x314 * x1676 + x2551 + x336 * x1741; // C2.dot1 / upper2.e0
-    values[265] = x2559; // C2.dot1 / upper2.e1
-    values[266] = x2562 - x2560 + x336 * x1689; // C2.dot1 / upper2.e2
-    values[267] = x2568 - x314 * x1674 + x2570; // C2.dot1 / upper2.e3
-    values[268] = x247 * x2572 + x261 * x2574 + x275 * x2577; // C2.dot1 / lower2.e0
-    values[269] = x247 * x2580 + x261 * x2583 - x275 * x2586; // C2.dot1 / lower2.e1
-    values[270] = x247 * x2577 + x261 * x2580 - x275 * x2572; // C2.dot1 / lower2.e2
-    values[271] = x247 * x2586 + x261 * x2572 + x275 * x2580; // C2.dot1 / lower2.e3
-    values[272] = x2570 + (x2568 + x314 * x1728); // C2.dot1 / upper2.e0
-    values[273] = x2560 - x2562 + x336 * x1676; // C2.dot1 / upper2.e1
-    values[274] = x2559; // C2.dot1 / upper2.e2
-    values[275] = x314 * x1689 - x2551 + x336 * x1672; // C2.dot1 / upper2.e3
-    values[276] = x253 * x2572 + x265 * x2574 + x277 * x2577; // C2.dot1 / lower2.e0
-    values[277] = x253 * x2580 + x265 * x2583 - x277 * x2586; // C2.dot1 / lower2.e1
-    values[278] = x253 * x2577 + x265 * x2580 - x277 * x2572; // C2.dot1 / lower2.e2
-    values[279] = x253 * x2586 + x265 * x2572 + x277 * x2580; // C2.dot1 / lower2.e3
-    values[280] = -x247; // C2.dot2 / upper2.x
-    values[281] = -x261; // C2.dot2 / upper2.y
-    values[282] = -x275; // C2.dot2 / upper2.z
-    values[283] = x1176 * x1676 + x2641 + x1178 * x1741; // C2.dot2 / upper2.e0
-    values[284] = x2649; // C2.dot2 / upper2.e1
-    values[285] = x2652 - x2650 + x1178 * x1689; // C2.dot2 / upper2.e2
-    values[286] = x2658 - x1176 * x1674 + x2660; // C2.dot2 / upper2.e3
-    values[287] = x247; // C2.dot2 / lower2.x
-    values[288] = x261; // C2.dot2 / lower2.y
-    values[289] = x275; // C2.dot2 / lower2.z
-    values[290] = -x253; // C2.dot2 / upper2.x
-    values[291] = -x265; // C2.dot2 / upper2.y
-    values[292] = -x277; // C2.dot2 / upper2.z
-    values[293] = x2660 + (x2658 + x1176 * x1728); // C2.dot2 / upper2.e0
-    values[294] = x2650 - x2652 + x1178 * x1676; // C2.dot2 / upper2.e1
-    values[295] = x2649; // C2.dot2 / upper2.e2
-    values[296] = x1176 * x1689 - x2641 + x1178 * x1672; // C2.dot2 / upper2.e3
-    values[297] = x253; // C2.dot2 / lower2.x
-    values[298] = x265; // C2.dot2 / lower2.y
-    values[299] = x277; // C2.dot2 / lower2.z
-    values[300] = x426 * x1801 + x2678 + x448 * x1894; // C3.dot1 / upper3.e0
-    values[301] = x2686; // C3.dot1 / upper3.e1
-    values[302] = x2689 - x2687 + x448 * x1815; // C3.dot1 / upper3.e2
-    values[303] = x2695 - x426 * x1799 + x2697; // C3.dot1 / upper3.e3
-    values[304] = x359 * x2699 + x373 * x2701 + x387 * x2704; // C3.dot1 / lower3.e0
-    values[305] = x359 * x2707 + x373 * x2710 - x387 * x2713; // C3.dot1 / lower3.e1
-    values[306] = x359 * x2704 + x373 * x2707 - x387 * x2699; // C3.dot1 / lower3.e2
-    values[307] = x359 * x2713 + x373 * x2699 + x387 * x2707; // C3.dot1 / lower3.e3
-    values[308] = x2697 + (x2695 + x426 * x1883); // C3.dot1 / upper3.e0
-    values[309] = x2687 - x2689 + x448 * x1801; // C3.dot1 / upper3.e1
-    values[310] = x2686; // C3.dot1 / upper3.e2
-    values[311] = x426 * x1815 - x2678 + x448 * x1797; // C3.dot1 / upper3.e3
-    values[312] = x365 * x2699 + x377 * x2701 + x389 * x2704; // C3.dot1 / lower3.e0
-    values[313] = x365 * x2707 + x377 * x2710 - x389 * x2713; // C3.dot1 / lower3.e1
-    values[314] = x365 * x2704 + x377 * x2707 - x389 * x2699; // C3.dot1 / lower3.e2
-    values[315] = x365 * x2713 + x377 * x2699 + x389 * x2707; // C3.dot1 / lower3.e3
-    values[316] = -x359; // C3.dot2 / upper3.x
-    values[317] = -x373; // C3.dot2 / upper3.y
-    values[318] = -x387; // C3.dot2 / upper3.z
-    values[319] = x1199 * x1801 + x2768 + x1201 * x1894; // C3.dot2 / upper3.e0
-    values[320] = x2776; // C3.dot2 / upper3.e1
-    values[321] = x2779 - x2777 + x1201 * x1815; // C3.dot2 / upper3.e2
-    values[322] = x2785 - x1199 * x1799 + x2787; // C3.dot2 / upper3.e3
-    values[323] = x359; // C3.dot2 / lower3.x
-    values[324] = x373; // C3.dot2 / lower3.y
-    values[325] = x387; // C3.dot2 / lower3.z
-    values[326] = -x365; // C3.dot2 / upper3.x
-    values[327] = -x377; // C3.dot2 / upper3.y
-    values[328] = -x389; // C3.dot2 / upper3.z
-    values[329] = x2787 + (x2785 + x1199 * x1883); // C3.dot2 / upper3.e0
-    values[330] = x2777 - x2779 + x1201 * x1801; // C3.dot2 / upper3.e1
-    values[331] = x2776; // C3.dot2 / upper3.e2
-    values[332] = x1199 * x1815 - x2768 + x1201 * x1797; // C3.dot2 / upper3.e3
-    values[333] = x365; // C3.dot2 / lower3.x
-    values[334] = x377; // C3.dot2 / lower3.y
-    values[335] = x389; // C3.dot2 / lower3.z
-    values[336] = x538 * x1958 + x2805 + x560 * x2058; // C4.dot1 / upper4.e0
-    values[337] = x2813; // C4.dot1 / upper4.e1
-    values[338] = x2816 - x2814 + x560 * x1975; // C4.dot1 / upper4.e2
-    values[339] = x2822 - x538 * x1956 + x2824; // C4.dot1 / upper4.e3
-    values[340] = x471 * x2826 + x485 * x2828 + x499 * x2831; // C4.dot1 / lower4.e0
-    values[341] = x471 * x2834 + x485 * x2837 - x499 * x2840; // C4.dot1 / lower4.e1
-    values[342] = x471 * x2831 + x485 * x2834 - x499 * x2826; // C4.dot1 / lower4.e2
-    values[343] = x471 * x2840 + x485 * x2826 + x499 * x2834; // C4.dot1 / lower4.e3
-    values[344] = x2824 + (x2822 + x538 * x2043); // C4.dot1 / upper4.e0
-    values[345] = x2814 - x2816 + x560 * x1958; // C4.dot1 / upper4.e1
-    values[346] = x2813; // C4.dot1 / upper4.e2
-    values[347] = x538 * x1975 - x2805 + x560 * x1954; // C4.dot1 / upper4.e3
-    values[348] = x477 * x2826 + x489 * x2828 + x501 * x2831; // C4.dot1 / lower4.e0
-    values[349] = x477 * x2834 + x489 * x2837 - x501 * x2840; // C4.dot1 / lower4.e1
-    values[350] = x477 * x2831 + x489 * x2834 - x501 * x2826; // C4.dot1 / lower4.e2
-    values[351] = x477 * x2840 + x489 * x2826 + x501 * x2834; // C4.dot1 / lower4.e3
-    values[352] = -x471; // C4.dot2 / upper4.x
-    values[353] = -x485; // C4.dot2 / upper4.y
-    values[354] = -x499; // C4.dot2 / upper4.z
-    values[355] = x1222 * x1958 + x2895 + x1224 * x2058; // C4.dot2 / upper4.e0
-    values[356] = x2903; // C4.dot2 / upper4.e1
-    values[357] = x2906 - x2904 + x1224 * x1975; // C4.dot2 / upper4.e2
-    values[358] = x2912 - x1222 * x1956 + x2914; // C4.dot2 / upper4.e3
-    values[359] = x471; // C4.dot2 / lower4.x
-    values[360] = x485; // C4.dot2 / lower4.y
-    values[361] = x499; // C4.dot2 / lower4.z
-    values[362] = -x477; // C4.dot2 / upper4.x
-    values[363] = -x489; // C4.dot2 / upper4.y
-    values[364] = -x501; // C4.dot2 / upper4.z
-    values[365] = x2914 + (x2912 + x1222 * x2043); // C4.dot2 / upper4.e0
-    values[366] = x2904 - x2906 + x1224 * x1958; // C4.dot2 / upper4.e1
-    values[367] = x2903; // C4.dot2 / upper4.e2
-    values[368] = x1222 * x1975 - x2895 + x1224 * x1954; // C4.dot2 / upper4.e3
-    values[369] = x477; // C4.dot2 / lower4.x
-    values[370] = x489; // C4.dot2 / lower4.y
-    values[371] = x501; // C4.dot2 / lower4.z
-    values[372] = x650 * x2134 + x2932 + x672 * x2224; // C5.dot1 / upper5.e0
-    values[373] = x2940; // C5.dot1 / upper5.e1
-    values[374] = x2943 - x2941 + x672 * x2147; // C5.dot1 / upper5.e2
-    values[375] = x2949 - x650 * x2132 + x2951; // C5.dot1 / upper5.e3
-    values[376] = x583 * x2953 + x597 * x2955 + x611 * x2958; // C5.dot1 / lower5.e0
-    values[377] = x583 * x2961 + x597 * x2964 - x611 * x2967; // C5.dot1 / lower5.e1
-    values[378] = x583 * x2958 + x597 * x2961 - x611 * x2953; // C5.dot1 / lower5.e2
-    values[379] = x583 * x2967 + x597 * x2953 + x611 * x2961; // C5.dot1 / lower5.e3
-    values[380] = x2951 + (x2949 + x650 * x2211); // C5.dot1 / upper5.e0
-    values[381] = x2941 - x2943 + x672 * x2134; // C5.dot1 / upper5.e1
-    values[382] = x2940; // C5.dot1 / upper5.e2
-    values[383] = x650 * x2147 - x2932 + x672 * x2130; // C5.dot1 / upper5.e3
-    values[384] = x589 * x2953 + x601 * x2955 + x613 * x2958; // C5.dot1 / lower5.e0
-    values[385] = x589 * x2961 + x601 * x2964 - x613 * x2967; // C5.dot1 / lower5.e1
-    values[386] = x589 * x2958 + x601 * x2961 - x613 * x2953; // C5.dot1 / lower5.e2
-    values[387] = x589 * x2967 + x601 * x2953 + x613 * x2961; // C5.dot1 / lower5.e3
-    values[388] = -x583; // C5.dot2 / upper5.x
-    values[389] = -x597; // C5.dot2 / upper5.y
-    values[390] = -x611; // C5.dot2 / upper5.z
-    values[391] = x1245 * x2134 + x3022 + x1247 * x2224; // C5.dot2 / upper5.e0
-    values[392] = x3030; // C5.dot2 / upper5.e1
-    values[393] = x3033 - x3031 + x1247 * x2147; // C5.dot2 / upper5.e2
-    values[394] = x3039 - x1245 * x2132 + x3041; // C5.dot2 / upper5.e3
-    values[395] = x583; // C5.dot2 / lower5.x
-    values[396] = x597; // C5.dot2 / lower5.y
-    values[397] = x611; // C5.dot2 / lower5.z
-    values[398] = -x589; // C5.dot2 / upper5.x
-    values[399] = -x601; // C5.dot2 / upper5.y
-    values[400] = -x613; // C5.dot2 / upper5.z
-    values[401] = x3041 + (x3039 + x1245 * x2211); // C5.dot2 / upper5.e0
-    values[402] = x3031 - x3033 + x1247 * x2134; // C5.dot2 / upper5.e1
-    values[403] = x3030; // C5.dot2 / upper5.e2
-    values[404] = x1245 * x2147 - x3022 + x1247 * x2130; // C5.dot2 / upper5.e3
-    values[405] = x589; // C5.dot2 / lower5.x
-    values[406] = x601; // C5.dot2 / lower5.y
-    values[407] = x613; // C5.dot2 / lower5.z
-    values[408] = x762 * x2298 + x3059 + x784 * x2385; // C6.dot1 / upper6.e0
-    values[409] = x3067; // C6.dot1 / upper6.e1
-    values[410] = x3070 - x3068 + x784 * x2312; // C6.dot1 / upper6.e2
-    values[411] = x3076 - x762 * x2296 + x3078; // C6.dot1 / upper6.e3
-    values[412] = x695 * x3080 + x709 * x3082 + x723 * x3085; // C6.dot1 / lower6.e0
-    values[413] = x695 * x3088 + x709 * x3091 - x723 * x3094; // C6.dot1 / lower6.e1
-    values[414] = x695 * x3085 + x709 * x3088 - x723 * x3080; // C6.dot1 / lower6.e2
-    values[415] = x695 * x3094 + x709 * x3080 + x723 * x3088; // C6.dot1 / lower6.e3
-    values[416] = x3078 + (x3076 + x762 * x2376); // C6.dot1 / upper6.e0
-    values[417] = x3068 - x3070 + x784 * x2298; // C6.dot1 / upper6.e1
-    values[418] = x3067; // C6.dot1 / upper6.e2
-    values[419] = x762 * x2312 - x3059 + x784 * x2294; // C6.dot1 / upper6.e3
-    values[420] = x701 * x3080 + x713 * x3082 + x725 * x3085; // C6.dot1 / lower6.e0
-    values[421] = x701 * x3088 + x713 * x3091 - x725 * x3094; // C6.dot1 / lower6.e1
-    values[422] = x701 * x3085 + x713 * x3088 - x725 * x3080; // C6.dot1 / lower6.e2
-    values[423] = x701 * x3094 + x713 * x3080 + x725 * x3088; // C6.dot1 / lower6.e3
-    values[424] = -x695; // C6.dot2 / upper6.x
-    values[425] = -x709; // C6.dot2 / upper6.y
-    values[426] = -x723; // C6.dot2 / upper6.z
-    values[427] = x1268 * x2298 + x3149 + x1270 * x2385; // C6.dot2 / upper6.e0
-    values[428] = x3157; // C6.dot2 / upper6.e1
-    values[429] = x3160 - x3158 + x1270 * x2312; // C6.dot2 / upper6.e2
-    values[430] = x3166 - x1268 * x2296 + x3168; // C6.dot2 / upper6.e3
-    values[431] = x695; // C6.dot2 / lower6.x
-    values[432] = x709; // C6.dot2 / lower6.y
-    values[433] = x723; // C6.dot2 / lower6.z
-    values[434] = -x701; // C6.dot2 / upper6.x
-    values[435] = -x713; // C6.dot2 / upper6.y
-    values[436] = -x725; // C6.dot2 / upper6.z
-    values[437] = x3168 + (x3166 + x1268 * x2376); // C6.dot2 / upper6.e0
-    values[438] = x3158 - x3160 + x1270 * x2298; // C6.dot2 / upper6.e1
-    values[439] = x3157; // C6.dot2 / upper6.e2
-    values[440] = x1268 * x2312 - x3149 + x1270 * x2294; // C6.dot2 / upper6.e3
-    values[441] = x701; // C6.dot2 / lower6.x
-    values[442] = x713; // C6.dot2 / lower6.y
-    values[443] = x725; // C6.dot2 / lower6.z
+    values[228] = x202 * x1528 + x2424 + x224 * x1622; // C1.dot1.1 / upper1.e0
+    values[229] = x2432; // C1.dot1.1 / upper1.e1
+    values[230] = x2435 - x2433 + x224 * x1546; // C1.dot1.1 / upper1.e2
+    values[231] = x2441 - x202 * x1526 + x2443; // C1.dot1.1 / upper1.e3
+    values[232] = x135 * x2445 + x149 * x2447 + x163 * x2450; // C1.dot1.1 / lower1.e0
+    values[233] = x135 * x2453 + x149 * x2456 - x163 * x2459; // C1.dot1.1 / lower1.e1
+    values[234] = x135 * x2450 + x149 * x2453 - x163 * x2445; // C1.dot1.1 / lower1.e2
+    values[235] = x135 * x2459 + x149 * x2445 + x163 * x2453; // C1.dot1.1 / lower1.e3
+    values[236] = x2443 + (x2441 + x202 * x1610); // C1.dot1.2 / upper1.e0
+    values[237] = x2433 - x2435 + x224 * x1528; // C1.dot1.2 / upper1.e1
+    values[238] = x2432; // C1.dot1.2 / upper1.e2
+    values[239] = x202 * x1546 - x2424 + x224 * x1524; // C1.dot1.2 / upper1.e3
+    values[240] = x141 * x2445 + x153 * x2447 + x165 * x2450; // C1.dot1.2 / lower1.e0
+    values[241] = x141 * x2453 + x153 * x2456 - x165 * x2459; // C1.dot1.2 / lower1.e1
+    values[242] = x141 * x2450 + x153 * x2453 - x165 * x2445; // C1.dot1.2 / lower1.e2
+    values[243] = x141 * x2459 + x153 * x2445 + x165 * x2453; // C1.dot1.2 / lower1.e3
+    values[244] = -x135; // C1.dot2.1 / upper1.x
+    values[245] = -x149; // C1.dot2.1 / upper1.y
+    values[246] = -x163; // C1.dot2.1 / upper1.z
+    values[247] = x1153 * x1528 + x2514 + x1155 * x1622; // C1.dot2.1 / upper1.e0
+    values[248] = x2522; // C1.dot2.1 / upper1.e1
+    values[249] = x2525 - x2523 + x1155 * x1546; // C1.dot2.1 / upper1.e2
+    values[250] = x2531 - x1153 * x1526 + x2533; // C1.dot2.1 / upper1.e3
+    values[251] = x135; // C1.dot2.1 / lower1.x
+    values[252] = x149; // C1.dot2.1 / lower1.y
+    values[253] = x163; // C1.dot2.1 / lower1.z
+    values[254] = -x141; // C1.dot2.2 / upper1.x
+    values[255] = -x153; // C1.dot2.2 / upper1.y
+    values[256] = -x165; // C1.dot2.2 / upper1.z
+    values[257] = x2533 + (x2531 + x1153 * x1610); // C1.dot2.2 / upper1.e0
+    values[258] = x2523 - x2525 + x1155 * x1528; // C1.dot2.2 / upper1.e1
+    values[259] = x2522; // C1.dot2.2 / upper1.e2
+    values[260] = x1153 * x1546 - x2514 + x1155 * x1524; // C1.dot2.2 / upper1.e3
+    values[261] = x141; // C1.dot2.2 / lower1.x
+    values[262] = x153; // C1.dot2.2 / lower1.y
+    values[263] = x165; // C1.dot2.2 / lower1.z
+    values[264] = x314 * x1676 + x2551 + x336 * x1741; // C2.dot1.1 / upper2.e0
+    values[265] = x2559; // C2.dot1.1 / upper2.e1
+    values[266] = x2562 - x2560 + x336 * x1689; // C2.dot1.1 / upper2.e2
+    values[267] = x2568 - x314 * x1674 + x2570; // C2.dot1.1 / upper2.e3
+    values[268] = x247 * x2572 + x261 * x2574 + x275 * x2577; // C2.dot1.1 / lower2.e0
+    values[269] = x247 * x2580 + x261 * x2583 - x275 * x2586; // C2.dot1.1 / lower2.e1
+    values[270] = x247 * x2577 + x261 * x2580 - x275 * x2572; // C2.dot1.1 / lower2.e2
+    values[271] = x247 * x2586 + x261 * x2572 + x275 * x2580; // C2.dot1.1 / lower2.e3
+    values[272] = x2570 + (x2568 + x314 * x1728); // C2.dot1.2 / upper2.e0
+    values[273] = x2560 - x2562 + x336 * x1676; // C2.dot1.2 / upper2.e1
+    values[274] = x2559; // C2.dot1.2 / upper2.e2
+    values[275] = x314 * x1689 - x2551 + x336 * x1672; // C2.dot1.2 / upper2.e3
+    values[276] = x253 * x2572 + x265 * x2574 + x277 * x2577; // C2.dot1.2 / lower2.e0
+    values[277] = x253 * x2580 + x265 * x2583 - x277 * x2586; // C2.dot1.2 / lower2.e1
+    values[278] = x253 * x2577 + x265 * x2580 - x277 * x2572; // C2.dot1.2 / lower2.e2
+    values[279] = x253 * x2586 + x265 * x2572 + x277 * x2580; // C2.dot1.2 / lower2.e3
+    values[280] = -x247; // C2.dot2.1 / upper2.x
+    values[281] = -x261; // C2.dot2.1 / upper2.y
+    values[282] = -x275; // C2.dot2.1 / upper2.z
+    values[283] = x1176 * x1676 + x2641 + x1178 * x1741; // C2.dot2.1 / upper2.e0
+    values[284] = x2649; // C2.dot2.1 / upper2.e1
+    values[285] = x2652 - x2650 + x1178 * x1689; // C2.dot2.1 / upper2.e2
+    values[286] = x2658 - x1176 * x1674 + x2660; // C2.dot2.1 / upper2.e3
+    values[287] = x247; // C2.dot2.1 / lower2.x
+    values[288] = x261; // C2.dot2.1 / lower2.y
+    values[289] = x275; // C2.dot2.1 / lower2.z
+    values[290] = -x253; // C2.dot2.2 / upper2.x
+    values[291] = -x265; // C2.dot2.2 / upper2.y
+    values[292] = -x277; // C2.dot2.2 / upper2.z
+    values[293] = x2660 + (x2658 + x1176 * x1728); // C2.dot2.2 / upper2.e0
+    values[294] = x2650 - x2652 + x1178 * x1676; // C2.dot2.2 / upper2.e1
+    values[295] = x2649; // C2.dot2.2 / upper2.e2
+    values[296] = x1176 * x1689 - x2641 + x1178 * x1672; // C2.dot2.2 / upper2.e3
+    values[297] = x253; // C2.dot2.2 / lower2.x
+    values[298] = x265; // C2.dot2.2 / lower2.y
+    values[299] = x277; // C2.dot2.2 / lower2.z
+    values[300] = x426 * x1801 + x2678 + x448 * x1894; // C3.dot1.1 / upper3.e0
+    values[301] = x2686; // C3.dot1.1 / upper3.e1
+    values[302] = x2689 - x2687 + x448 * x1815; // C3.dot1.1 / upper3.e2
+    values[303] = x2695 - x426 * x1799 + x2697; // C3.dot1.1 / upper3.e3
+    values[304] = x359 * x2699 + x373 * x2701 + x387 * x2704; // C3.dot1.1 / lower3.e0
+    values[305] = x359 * x2707 + x373 * x2710 - x387 * x2713; // C3.dot1.1 / lower3.e1
+    values[306] = x359 * x2704 + x373 * x2707 - x387 * x2699; // C3.dot1.1 / lower3.e2
+    values[307] = x359 * x2713 + x373 * x2699 + x387 * x2707; // C3.dot1.1 / lower3.e3
+    values[308] = x2697 + (x2695 + x426 * x1883); // C3.dot1.2 / upper3.e0
+    values[309] = x2687 - x2689 + x448 * x1801; // C3.dot1.2 / upper3.e1
+    values[310] = x2686; // C3.dot1.2 / upper3.e2
+    values[311] = x426 * x1815 - x2678 + x448 * x1797; // C3.dot1.2 / upper3.e3
+    values[312] = x365 * x2699 + x377 * x2701 + x389 * x2704; // C3.dot1.2 / lower3.e0
+    values[313] = x365 * x2707 + x377 * x2710 - x389 * x2713; // C3.dot1.2 / lower3.e1
+    values[314] = x365 * x2704 + x377 * x2707 - x389 * x2699; // C3.dot1.2 / lower3.e2
+    values[315] = x365 * x2713 + x377 * x2699 + x389 * x2707; // C3.dot1.2 / lower3.e3
+    values[316] = -x359; // C3.dot2.1 / upper3.x
+    values[317] = -x373; // C3.dot2.1 / upper3.y
+    values[318] = -x387; // C3.dot2.1 / upper3.z
+    values[319] = x1199 * x1801 + x2768 + x1201 * x1894; // C3.dot2.1 / upper3.e0
+    values[320] = x2776; // C3.dot2.1 / upper3.e1
+    values[321] = x2779 - x2777 + x1201 * x1815; // C3.dot2.1 / upper3.e2
+    values[322] = x2785 - x1199 * x1799 + x2787; // C3.dot2.1 / upper3.e3
+    values[323] = x359; // C3.dot2.1 / lower3.x
+    values[324] = x373; // C3.dot2.1 / lower3.y
+    values[325] = x387; // C3.dot2.1 / lower3.z
+    values[326] = -x365; // C3.dot2.2 / upper3.x
+    values[327] = -x377; // C3.dot2.2 / upper3.y
+    values[328] = -x389; // C3.dot2.2 / upper3.z
+    values[329] = x2787 + (x2785 + x1199 * x1883); // C3.dot2.2 / upper3.e0
+    values[330] = x2777 - x2779 + x1201 * x1801; // C3.dot2.2 / upper3.e1
+    values[331] = x2776; // C3.dot2.2 / upper3.e2
+    values[332] = x1199 * x1815 - x2768 + x1201 * x1797; // C3.dot2.2 / upper3.e3
+    values[333] = x365; // C3.dot2.2 / lower3.x
+    values[334] = x377; // C3.dot2.2 / lower3.y
+    values[335] = x389; // C3.dot2.2 / lower3.z
+    values[336] = x538 * x1958 + x2805 + x560 * x2058; // C4.dot1.1 / upper4.e0
+    values[337] = x2813; // C4.dot1.1 / upper4.e1
+    values[338] = x2816 - x2814 + x560 * x1975; // C4.dot1.1 / upper4.e2
+    values[339] = x2822 - x538 * x1956 + x2824; // C4.dot1.1 / upper4.e3
+    values[340] = x471 * x2826 + x485 * x2828 + x499 * x2831; // C4.dot1.1 / lower4.e0
+    values[341] = x471 * x2834 + x485 * x2837 - x499 * x2840; // C4.dot1.1 / lower4.e1
+    values[342] = x471 * x2831 + x485 * x2834 - x499 * x2826; // C4.dot1.1 / lower4.e2
+    values[343] = x471 * x2840 + x485 * x2826 + x499 * x2834; // C4.dot1.1 / lower4.e3
+    values[344] = x2824 + (x2822 + x538 * x2043); // C4.dot1.2 / upper4.e0
+    values[345] = x2814 - x2816 + x560 * x1958; // C4.dot1.2 / upper4.e1
+    values[346] = x2813; // C4.dot1.2 / upper4.e2
+    values[347] = x538 * x1975 - x2805 + x560 * x1954; // C4.dot1.2 / upper4.e3
+    values[348] = x477 * x2826 + x489 * x2828 + x501 * x2831; // C4.dot1.2 / lower4.e0
+    values[349] = x477 * x2834 + x489 * x2837 - x501 * x2840; // C4.dot1.2 / lower4.e1
+    values[350] = x477 * x2831 + x489 * x2834 - x501 * x2826; // C4.dot1.2 / lower4.e2
+    values[351] = x477 * x2840 + x489 * x2826 + x501 * x2834; // C4.dot1.2 / lower4.e3
+    values[352] = -x471; // C4.dot2.1 / upper4.x
+    values[353] = -x485; // C4.dot2.1 / upper4.y
+    values[354] = -x499; // C4.dot2.1 / upper4.z
+    values[355] = x1222 * x1958 + x2895 + x1224 * x2058; // C4.dot2.1 / upper4.e0
+    values[356] = x2903; // C4.dot2.1 / upper4.e1
+    values[357] = x2906 - x2904 + x1224 * x1975; // C4.dot2.1 / upper4.e2
+    values[358] = x2912 - x1222 * x1956 + x2914; // C4.dot2.1 / upper4.e3
+    values[359] = x471; // C4.dot2.1 / lower4.x
+    values[360] = x485; // C4.dot2.1 / lower4.y
+    values[361] = x499; // C4.dot2.1 / lower4.z
+    values[362] = -x477; // C4.dot2.2 / upper4.x
+    values[363] = -x489; // C4.dot2.2 / upper4.y
+    values[364] = -x501; // C4.dot2.2 / upper4.z
+    values[365] = x2914 + (x2912 + x1222 * x2043); // C4.dot2.2 / upper4.e0
+    values[366] = x2904 - x2906 + x1224 * x1958; // C4.dot2.2 / upper4.e1
+    values[367] = x2903; // C4.dot2.2 / upper4.e2
+    values[368] = x1222 * x1975 - x2895 + x1224 * x1954; // C4.dot2.2 / upper4.e3
+    values[369] = x477; // C4.dot2.2 / lower4.x
+    values[370] = x489; // C4.dot2.2 / lower4.y
+    values[371] = x501; // C4.dot2.2 / lower4.z
+    values[372] = x650 * x2134 + x2932 + x672 * x2224; // C5.dot1.1 / upper5.e0
+    values[373] = x2940; // C5.dot1.1 / upper5.e1
+    values[374] = x2943 - x2941 + x672 * x2147; // C5.dot1.1 / upper5.e2
+    values[375] = x2949 - x650 * x2132 + x2951; // C5.dot1.1 / upper5.e3
+    values[376] = x583 * x2953 + x597 * x2955 + x611 * x2958; // C5.dot1.1 / lower5.e0
+    values[377] = x583 * x2961 + x597 * x2964 - x611 * x2967; // C5.dot1.1 / lower5.e1
+    values[378] = x583 * x2958 + x597 * x2961 - x611 * x2953; // C5.dot1.1 / lower5.e2
+    values[379] = x583 * x2967 + x597 * x2953 + x611 * x2961; // C5.dot1.1 / lower5.e3
+    values[380] = x2951 + (x2949 + x650 * x2211); // C5.dot1.2 / upper5.e0
+    values[381] = x2941 - x2943 + x672 * x2134; // C5.dot1.2 / upper5.e1
+    values[382] = x2940; // C5.dot1.2 / upper5.e2
+    values[383] = x650 * x2147 - x2932 + x672 * x2130; // C5.dot1.2 / upper5.e3
+    values[384] = x589 * x2953 + x601 * x2955 + x613 * x2958; // C5.dot1.2 / lower5.e0
+    values[385] = x589 * x2961 + x601 * x2964 - x613 * x2967; // C5.dot1.2 / lower5.e1
+    values[386] = x589 * x2958 + x601 * x2961 - x613 * x2953; // C5.dot1.2 / lower5.e2
+    values[387] = x589 * x2967 + x601 * x2953 + x613 * x2961; // C5.dot1.2 / lower5.e3
+    values[388] = -x583; // C5.dot2.1 / upper5.x
+    values[389] = -x597; // C5.dot2.1 / upper5.y
+    values[390] = -x611; // C5.dot2.1 / upper5.z
+    values[391] = x1245 * x2134 + x3022 + x1247 * x2224; // C5.dot2.1 / upper5.e0
+    values[392] = x3030; // C5.dot2.1 / upper5.e1
+    values[393] = x3033 - x3031 + x1247 * x2147; // C5.dot2.1 / upper5.e2
+    values[394] = x3039 - x1245 * x2132 + x3041; // C5.dot2.1 / upper5.e3
+    values[395] = x583; // C5.dot2.1 / lower5.x
+    values[396] = x597; // C5.dot2.1 / lower5.y
+    values[397] = x611; // C5.dot2.1 / lower5.z
+    values[398] = -x589; // C5.dot2.2 / upper5.x
+    values[399] = -x601; // C5.dot2.2 / upper5.y
+    values[400] = -x613; // C5.dot2.2 / upper5.z
+    values[401] = x3041 + (x3039 + x1245 * x2211); // C5.dot2.2 / upper5.e0
+    values[402] = x3031 - x3033 + x1247 * x2134; // C5.dot2.2 / upper5.e1
+    values[403] = x3030; // C5.dot2.2 / upper5.e2
+    values[404] = x1245 * x2147 - x3022 + x1247 * x2130; // C5.dot2.2 / upper5.e3
+    values[405] = x589; // C5.dot2.2 / lower5.x
+    values[406] = x601; // C5.dot2.2 / lower5.y
+    values[407] = x613; // C5.dot2.2 / lower5.z
+    values[408] = x762 * x2298 + x3059 + x784 * x2385; // C6.dot1.1 / upper6.e0
+    values[409] = x3067; // C6.dot1.1 / upper6.e1
+    values[410] = x3070 - x3068 + x784 * x2312; // C6.dot1.1 / upper6.e2
+    values[411] = x3076 - x762 * x2296 + x3078; // C6.dot1.1 / upper6.e3
+    values[412] = x695 * x3080 + x709 * x3082 + x723 * x3085; // C6.dot1.1 / lower6.e0
+    values[413] = x695 * x3088 + x709 * x3091 - x723 * x3094; // C6.dot1.1 / lower6.e1
+    values[414] = x695 * x3085 + x709 * x3088 - x723 * x3080; // C6.dot1.1 / lower6.e2
+    values[415] = x695 * x3094 + x709 * x3080 + x723 * x3088; // C6.dot1.1 / lower6.e3
+    values[416] = x3078 + (x3076 + x762 * x2376); // C6.dot1.2 / upper6.e0
+    values[417] = x3068 - x3070 + x784 * x2298; // C6.dot1.2 / upper6.e1
+    values[418] = x3067; // C6.dot1.2 / upper6.e2
+    values[419] = x762 * x2312 - x3059 + x784 * x2294; // C6.dot1.2 / upper6.e3
+    values[420] = x701 * x3080 + x713 * x3082 + x725 * x3085; // C6.dot1.2 / lower6.e0
+    values[421] = x701 * x3088 + x713 * x3091 - x725 * x3094; // C6.dot1.2 / lower6.e1
+    values[422] = x701 * x3085 + x713 * x3088 - x725 * x3080; // C6.dot1.2 / lower6.e2
+    values[423] = x701 * x3094 + x713 * x3080 + x725 * x3088; // C6.dot1.2 / lower6.e3
+    values[424] = -x695; // C6.dot2.1 / upper6.x
+    values[425] = -x709; // C6.dot2.1 / upper6.y
+    values[426] = -x723; // C6.dot2.1 / upper6.z
+    values[427] = x1268 * x2298 + x3149 + x1270 * x2385; // C6.dot2.1 / upper6.e0
+    values[428] = x3157; // C6.dot2.1 / upper6.e1
+    values[429] = x3160 - x3158 + x1270 * x2312; // C6.dot2.1 / upper6.e2
+    values[430] = x3166 - x1268 * x2296 + x3168; // C6.dot2.1 / upper6.e3
+    values[431] = x695; // C6.dot2.1 / lower6.x
+    values[432] = x709; // C6.dot2.1 / lower6.y
+    values[433] = x723; // C6.dot2.1 / lower6.z
+    values[434] = -x701; // C6.dot2.2 / upper6.x
+    values[435] = -x713; // C6.dot2.2 / upper6.y
+    values[436] = -x725; // C6.dot2.2 / upper6.z
+    values[437] = x3168 + (x3166 + x1268 * x2376); // C6.dot2.2 / upper6.e0
+    values[438] = x3158 - x3160 + x1270 * x2298; // C6.dot2.2 / upper6.e1
+    values[439] = x3157; // C6.dot2.2 / upper6.e2
+    values[440] = x1268 * x2312 - x3149 + x1270 * x2294; // C6.dot2.2 / upper6.e3
+    values[441] = x701; // C6.dot2.2 / lower6.x
+    values[442] = x713; // C6.dot2.2 / lower6.y
+    values[443] = x725; // C6.dot2.2 / lower6.z
     values[444] = 1.0; // S1.sph.x / platform.x
     values[445] = x3186 - x3188; // S1.sph.x / platform.e0
     values[446] = x3196; // S1.sph.x / platform.e1
@@ -3342,64 +3342,64 @@ pub fn gamma(q: &[f64], qd: &[f64], out: &mut [f64]) {
                     * (x4963 * 0.5011455585770898 + x4966 * 0.8653630042464591)))); // U6.dot1
     out[24] = -(x5017 + x202 * x3698 + (x5017 + x135 * x5026)
         + (x5030 + x215 * x3724 + (x5030 + x149 * x5040))
-        + (x5045 + x224 * x3747 + (x5045 + x163 * x5060))); // C1.dot1
+        + (x5045 + x224 * x3747 + (x5045 + x163 * x5060))); // C1.dot1.1
     out[25] = -(x5077 + x202 * x3708 + (x5077 + x141 * x5026)
         + (x5083 + x215 * x3729 + (x5083 + x153 * x5040))
-        + (x5090 + x224 * x3751 + (x5090 + x165 * x5060))); // C1.dot1
+        + (x5090 + x224 * x3751 + (x5090 + x165 * x5060))); // C1.dot1.2
     out[26] = -(x5118 + (x5118 + x1153 * x3698) + (x5122 + (x5122 + x1154 * x3724))
-        + (x5127 + (x5127 + x1155 * x3747))); // C1.dot2
+        + (x5127 + (x5127 + x1155 * x3747))); // C1.dot2.1
     out[27] = -(x5144 + (x5144 + x1153 * x3708) + (x5148 + (x5148 + x1154 * x3729))
-        + (x5153 + (x5153 + x1155 * x3751))); // C1.dot2
+        + (x5153 + (x5153 + x1155 * x3751))); // C1.dot2.2
     out[28] = -(x5202 + x314 * x3924 + (x5202 + x247 * x5211)
         + (x5215 + x327 * x3941 + (x5215 + x261 * x5225))
-        + (x5230 + x336 * x3959 + (x5230 + x275 * x5245))); // C2.dot1
+        + (x5230 + x336 * x3959 + (x5230 + x275 * x5245))); // C2.dot1.1
     out[29] = -(x5262 + x314 * x3919 + (x5262 + x253 * x5211)
         + (x5268 + x327 * x3937 + (x5268 + x265 * x5225))
-        + (x5275 + x336 * x3954 + (x5275 + x277 * x5245))); // C2.dot1
+        + (x5275 + x336 * x3954 + (x5275 + x277 * x5245))); // C2.dot1.2
     out[30] = -(x5303 + (x5303 + x1176 * x3924) + (x5307 + (x5307 + x1177 * x3941))
-        + (x5312 + (x5312 + x1178 * x3959))); // C2.dot2
+        + (x5312 + (x5312 + x1178 * x3959))); // C2.dot2.1
     out[31] = -(x5329 + (x5329 + x1176 * x3919) + (x5333 + (x5333 + x1177 * x3937))
-        + (x5338 + (x5338 + x1178 * x3954))); // C2.dot2
+        + (x5338 + (x5338 + x1178 * x3954))); // C2.dot2.2
     out[32] = -(x5387 + x426 * x4157 + (x5387 + x359 * x5396)
         + (x5400 + x439 * x4183 + (x5400 + x373 * x5410))
-        + (x5415 + x448 * x4206 + (x5415 + x387 * x5430))); // C3.dot1
+        + (x5415 + x448 * x4206 + (x5415 + x387 * x5430))); // C3.dot1.1
     out[33] = -(x5447 + x426 * x4166 + (x5447 + x365 * x5396)
         + (x5453 + x439 * x4187 + (x5453 + x377 * x5410))
-        + (x5460 + x448 * x4209 + (x5460 + x389 * x5430))); // C3.dot1
+        + (x5460 + x448 * x4209 + (x5460 + x389 * x5430))); // C3.dot1.2
     out[34] = -(x5488 + (x5488 + x1199 * x4157) + (x5492 + (x5492 + x1200 * x4183))
-        + (x5497 + (x5497 + x1201 * x4206))); // C3.dot2
+        + (x5497 + (x5497 + x1201 * x4206))); // C3.dot2.1
     out[35] = -(x5514 + (x5514 + x1199 * x4166) + (x5518 + (x5518 + x1200 * x4187))
-        + (x5523 + (x5523 + x1201 * x4209))); // C3.dot2
+        + (x5523 + (x5523 + x1201 * x4209))); // C3.dot2.2
     out[36] = -(x5572 + x538 * x4413 + (x5572 + x471 * x5581)
         + (x5585 + x551 * x4441 + (x5585 + x485 * x5595))
-        + (x5600 + x560 * x4466 + (x5600 + x499 * x5615))); // C4.dot1
+        + (x5600 + x560 * x4466 + (x5600 + x499 * x5615))); // C4.dot1.1
     out[37] = -(x5632 + x538 * x4422 + (x5632 + x477 * x5581)
         + (x5638 + x551 * x4445 + (x5638 + x489 * x5595))
-        + (x5645 + x560 * x4469 + (x5645 + x501 * x5615))); // C4.dot1
+        + (x5645 + x560 * x4469 + (x5645 + x501 * x5615))); // C4.dot1.2
     out[38] = -(x5673 + (x5673 + x1222 * x4413) + (x5677 + (x5677 + x1223 * x4441))
-        + (x5682 + (x5682 + x1224 * x4466))); // C4.dot2
+        + (x5682 + (x5682 + x1224 * x4466))); // C4.dot2.1
     out[39] = -(x5699 + (x5699 + x1222 * x4422) + (x5703 + (x5703 + x1223 * x4445))
-        + (x5708 + (x5708 + x1224 * x4469))); // C4.dot2
+        + (x5708 + (x5708 + x1224 * x4469))); // C4.dot2.2
     out[40] = -(x5757 + x650 * x4674 + (x5757 + x583 * x5766)
         + (x5770 + x663 * x4700 + (x5770 + x597 * x5780))
-        + (x5785 + x672 * x4723 + (x5785 + x611 * x5800))); // C5.dot1
+        + (x5785 + x672 * x4723 + (x5785 + x611 * x5800))); // C5.dot1.1
     out[41] = -(x5817 + x650 * x4683 + (x5817 + x589 * x5766)
         + (x5823 + x663 * x4704 + (x5823 + x601 * x5780))
-        + (x5830 + x672 * x4726 + (x5830 + x613 * x5800))); // C5.dot1
+        + (x5830 + x672 * x4726 + (x5830 + x613 * x5800))); // C5.dot1.2
     out[42] = -(x5858 + (x5858 + x1245 * x4674) + (x5862 + (x5862 + x1246 * x4700))
-        + (x5867 + (x5867 + x1247 * x4723))); // C5.dot2
+        + (x5867 + (x5867 + x1247 * x4723))); // C5.dot2.1
     out[43] = -(x5884 + (x5884 + x1245 * x4683) + (x5888 + (x5888 + x1246 * x4704))
-        + (x5893 + (x5893 + x1247 * x4726))); // C5.dot2
+        + (x5893 + (x5893 + x1247 * x4726))); // C5.dot2.2
     out[44] = -(x5942 + x762 * x4918 + (x5942 + x695 * x5951)
         + (x5955 + x775 * x4942 + (x5955 + x709 * x5965))
-        + (x5970 + x784 * x4963 + (x5970 + x723 * x5985))); // C6.dot1
+        + (x5970 + x784 * x4963 + (x5970 + x723 * x5985))); // C6.dot1.1
     out[45] = -(x6002 + x762 * x4927 + (x6002 + x701 * x5951)
         + (x6008 + x775 * x4946 + (x6008 + x713 * x5965))
-        + (x6015 + x784 * x4966 + (x6015 + x725 * x5985))); // C6.dot1
+        + (x6015 + x784 * x4966 + (x6015 + x725 * x5985))); // C6.dot1.2
     out[46] = -(x6043 + (x6043 + x1268 * x4918) + (x6047 + (x6047 + x1269 * x4942))
-        + (x6052 + (x6052 + x1270 * x4963))); // C6.dot2
+        + (x6052 + (x6052 + x1270 * x4963))); // C6.dot2.1
     out[47] = -(x6069 + (x6069 + x1268 * x4927) + (x6073 + (x6073 + x1269 * x4946))
-        + (x6078 + (x6078 + x1270 * x4966))); // C6.dot2
+        + (x6078 + (x6078 + x1270 * x4966))); // C6.dot2.2
     out[48] = -(x6131 - x6140 + x5026 * 0.2); // S1.sph.x
     out[49] = -(x6168 - x6173 + x5040 * 0.2); // S1.sph.y
     out[50] = -(x6218 - x6226 + x5060 * 0.2); // S1.sph.z
@@ -14472,30 +14472,30 @@ pub fn accelerations(
     lambda[21] = x39576; // U6.sph.y
     lambda[22] = x39566; // U6.sph.z
     lambda[23] = x39558; // U6.dot1
-    lambda[24] = x41316; // C1.dot1
-    lambda[25] = x41296; // C1.dot1
-    lambda[26] = x41278; // C1.dot2
-    lambda[27] = x41262; // C1.dot2
-    lambda[28] = x41248; // C2.dot1
-    lambda[29] = x41228; // C2.dot1
-    lambda[30] = x41210; // C2.dot2
-    lambda[31] = x41194; // C2.dot2
-    lambda[32] = x41180; // C3.dot1
-    lambda[33] = x41160; // C3.dot1
-    lambda[34] = x41142; // C3.dot2
-    lambda[35] = x41126; // C3.dot2
-    lambda[36] = x41112; // C4.dot1
-    lambda[37] = x41092; // C4.dot1
-    lambda[38] = x41074; // C4.dot2
-    lambda[39] = x41058; // C4.dot2
-    lambda[40] = x41044; // C5.dot1
-    lambda[41] = x41024; // C5.dot1
-    lambda[42] = x41006; // C5.dot2
-    lambda[43] = x40990; // C5.dot2
-    lambda[44] = x40976; // C6.dot1
-    lambda[45] = x40956; // C6.dot1
-    lambda[46] = x40938; // C6.dot2
-    lambda[47] = x40922; // C6.dot2
+    lambda[24] = x41316; // C1.dot1.1
+    lambda[25] = x41296; // C1.dot1.2
+    lambda[26] = x41278; // C1.dot2.1
+    lambda[27] = x41262; // C1.dot2.2
+    lambda[28] = x41248; // C2.dot1.1
+    lambda[29] = x41228; // C2.dot1.2
+    lambda[30] = x41210; // C2.dot2.1
+    lambda[31] = x41194; // C2.dot2.2
+    lambda[32] = x41180; // C3.dot1.1
+    lambda[33] = x41160; // C3.dot1.2
+    lambda[34] = x41142; // C3.dot2.1
+    lambda[35] = x41126; // C3.dot2.2
+    lambda[36] = x41112; // C4.dot1.1
+    lambda[37] = x41092; // C4.dot1.2
+    lambda[38] = x41074; // C4.dot2.1
+    lambda[39] = x41058; // C4.dot2.2
+    lambda[40] = x41044; // C5.dot1.1
+    lambda[41] = x41024; // C5.dot1.2
+    lambda[42] = x41006; // C5.dot2.1
+    lambda[43] = x40990; // C5.dot2.2
+    lambda[44] = x40976; // C6.dot1.1
+    lambda[45] = x40956; // C6.dot1.2
+    lambda[46] = x40938; // C6.dot2.1
+    lambda[47] = x40922; // C6.dot2.2
     lambda[48] = x40908; // S1.sph.x
     lambda[49] = x40866; // S1.sph.y
     lambda[50] = x40826; // S1.sph.z
