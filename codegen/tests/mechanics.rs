@@ -57,6 +57,7 @@ fn input(state: &State) -> impl Fn(Var) -> f64 + '_ {
             Arg::Qd => state.qd[i],
             Arg::U => state.u[i],
             Arg::Forces => state.forces[i],
+            Arg::Lambda | Arg::Vector => panic!("these kernels read no {:?}", v.arg),
         }
     }
 }

@@ -160,7 +160,7 @@ pub(crate) fn zero_lengths(scene: &Scene) -> Vec<String> {
         .chain(actuators)
         .filter_map(|(kind, name, (bi, pi), (bj, pj))| {
             let length = (point(bi, pi) - point(bj, pj)).norm();
-            (!(length > MIN_LINE_LENGTH)).then(|| {
+            (length.is_nan() || length <= MIN_LINE_LENGTH).then(|| {
                 format!(
                     "{kind} \"{name}\": its two points coincide at the initial pose (length \
                      {length:.3e} m ≤ {MIN_LINE_LENGTH:e} m), so its direction and force are \

@@ -163,7 +163,7 @@ fn radau_with_the_generated_newton_matrix_reaches_the_same_state_for_fewer_evalu
             let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
             ode.full_state(integrator.t(), integrator.y(), &mut q, &mut qd)
                 .expect("state");
-            (q, integrator.stats().clone())
+            (q, *integrator.stats())
         };
         let (q_generated, generated) = run(NewtonMatrix::Generated);
         let (q_differences, differences) = run(NewtonMatrix::Differences);

@@ -144,9 +144,12 @@ impl<M: Model + ?Sized> Evaluation<'_, M> {
     }
 }
 
+/// The state matrix `A` and the input matrices `B` (actuator forces) and `E` (wind force).
+type StateAndInputMatrices = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+
 impl<M: Model + ?Sized> Evaluation<'_, M> {
     /// `A`, `B` and `E` from the model's generated derivatives (module documentation).
-    fn from_derivatives(&self) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), LinearError> {
+    fn generated_matrices(&self) -> Result<StateAndInputMatrices, LinearError> {
         let derivatives = self.model.derivatives().ok_or_else(|| {
             LinearError::NotApplicable("the model has no generated derivatives".into())
         })?;
@@ -303,7 +306,7 @@ pub fn linearize_by<M: Model + ?Sized>(
     let (zero_u, zero_w) = (vec![0.0; actuators], Vector3::zeros());
     let zero_x = vec![0.0; 2 * dof];
     let (a, b, e) = match derivation {
-        Derivation::Generated => eval.from_derivatives()?,
+        Derivation::Generated => eval.generated_matrices()?,
         Derivation::Differences => (
             central(2 * dof, STEP_STATE, |x| eval.rate(x, &zero_u, &zero_w))?,
             central(actuators, STEP_FORCE, |u| eval.rate(&zero_x, u, &zero_w))?,
