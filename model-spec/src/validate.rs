@@ -88,6 +88,10 @@ pub fn finite_difference_jacobian(scene: &Scene, q: &[f64]) -> DMatrix<f64> {
 /// its left singular vectors.
 fn left_singular(jac: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let rows = jac.nrows();
+    if jac.is_empty() {
+        // no rows or no coordinates (a scene without joints or bodies): nothing to decompose
+        return (Vec::new(), DMatrix::zeros(rows, rows));
+    }
     let mut padded = DMatrix::zeros(rows, jac.ncols().max(rows));
     padded.columns_mut(0, jac.ncols()).copy_from(jac);
     let svd = padded.svd(true, false);

@@ -276,6 +276,10 @@ fn solve_equilibrated(
     row_name: impl Fn(usize) -> String,
 ) -> Result<DVector<f64>, ModelError> {
     let dim = a.nrows();
+    if dim == 0 {
+        // nothing to solve (a scene without moving bodies); nalgebra's LU solve needs a row
+        return Ok(DVector::zeros(0));
+    }
     let mut a = a;
     let mut scale = DVector::from_element(dim, 1.0);
     for _ in 0..6 {
@@ -307,7 +311,7 @@ fn solve_equilibrated(
                 (0, f64::INFINITY),
                 |best, c| if c.1 < best.1 { c } else { best },
             );
-    if dim > 0 && pivot <= tolerance {
+    if pivot <= tolerance {
         return Err(ModelError::Singular {
             t,
             detail: format!(

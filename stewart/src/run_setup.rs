@@ -88,7 +88,7 @@ pub struct RunSetup {
     pub scene_file: String,
     /// The scene simulated on (the run's `scene`, else the scene of the file).
     pub simulated_scene: String,
-    /// [`model_spec::fingerprint`] of the scene simulated on, hex: what the kernel generator reads.
+    /// [`model_spec::fingerprint()`] of the scene simulated on, hex: what the kernel generator reads.
     pub scene_fingerprint: String,
     /// The run's end time, s (the simulation's may differ: `--t-end`).
     pub run_t_end: f64,

@@ -187,7 +187,7 @@ pub fn test_items(code: &str) -> (Vec<std::ops::Range<usize>>, Vec<String>) {
         let semi = code[after..].find(';').map(|k| after + k);
         let brace = code[after..].find('{').map(|k| after + k);
         let end = match (semi, brace) {
-            (Some(s), Some(b)) if s < b => {
+            (Some(s), brace) if brace.is_none_or(|b| s < b) => {
                 let decl = code[after..s].trim();
                 let name = decl
                     .strip_prefix("mod ")
@@ -199,8 +199,7 @@ pub fn test_items(code: &str) -> (Vec<std::ops::Range<usize>>, Vec<String>) {
                 s
             }
             (_, Some(b)) => matching_brace(code.as_bytes(), b).unwrap_or(code.len() - 1),
-            (Some(s), None) => s,
-            (None, None) => code.len() - 1,
+            (_, None) => code.len() - 1,
         };
         ranges.push(start..end + 1);
         from = end + 1;

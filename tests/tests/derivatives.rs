@@ -211,7 +211,6 @@ fn check_accelerations(
 
 #[test]
 fn generated_derivatives_agree_with_central_differences_on_every_compiled_scene() {
-    let mut rng = Rng::new(0xd1ff);
     assert!(
         generated::SCENES.len() >= 4,
         "the shipped scenes are compiled"
@@ -224,6 +223,9 @@ fn generated_derivatives_agree_with_central_differences_on_every_compiled_scene(
         let layout = reference.layout();
         let (n, m) = (layout.coordinates(), layout.constraints());
         let q0 = scene.initial_coordinates();
+        // states of each scene drawn from its own seed, so that they do not change when the set
+        // of compiled scenes does
+        let mut rng = Rng::new(0xd1ff ^ model_spec::fingerprint::fnv1a(name.as_bytes()));
         let mut worst = Worst::default();
         for _ in 0..STATES {
             let q: Vec<f64> = q0.iter().map(|x| x + 0.02 * rng.symmetric()).collect();

@@ -228,7 +228,7 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> OdeSystem for MechanismOde<'_, M, I>
     }
 
     /// From the generated derivatives when asked ([`NewtonMatrix::Generated`]), the model has
-    /// them and the constraints are projected, partitioned or not handled (see [`jacobian`]);
+    /// them and the constraints are projected, partitioned or not handled (see the `jacobian` module);
     /// else forward differences.
     fn jacobian(
         &mut self,

@@ -9,14 +9,12 @@
 //! numeric axes, a heat map or lines ([`super::views`]). `index.html` is `sweep.md` as one page
 //! with its plots embedded.
 
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::prelude::*;
-use serde_json::Value;
 
-use super::views::View;
+use super::views::{axes, axis_value, View};
 use super::{CaseResult, CaseVerdict, Merged, SweepError};
 use crate::plot_style::{line_color, PlotError};
 use crate::report::{report_html, AXES, PAPER_REDUCTION};
@@ -88,45 +86,6 @@ impl Distribution {
         } else {
             "inside the range"
         }
-    }
-}
-
-/// The axes of the results: `run` and the overrides whose values differ between cases.
-pub(super) fn axes(results: &[CaseResult]) -> Vec<String> {
-    let mut values: BTreeMap<String, Vec<String>> = BTreeMap::new();
-    for r in results {
-        let mut push = |name: &str, value: String| {
-            let v = values.entry(name.to_string()).or_default();
-            if !v.contains(&value) {
-                v.push(value);
-            }
-        };
-        push("run", r.run.clone());
-        for (name, value) in &r.overrides {
-            push(name, value.to_string());
-        }
-    }
-    values
-        .into_iter()
-        .filter(|(name, v)| {
-            v.len() > 1
-                || results
-                    .iter()
-                    .any(|r| name != "run" && !r.overrides.contains_key(name))
-        })
-        .map(|(name, _)| name)
-        .collect()
-}
-
-/// The value of axis `name` in a result, as text (`-`: the base run's).
-pub(super) fn axis_value(r: &CaseResult, name: &str) -> String {
-    if name == "run" {
-        return r.run.clone();
-    }
-    match r.overrides.get(name) {
-        Some(Value::String(s)) => s.clone(),
-        Some(v) => v.to_string(),
-        None => "-".to_string(),
     }
 }
 

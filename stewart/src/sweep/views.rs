@@ -21,7 +21,6 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde_json::Value;
 
-use super::report::axis_value;
 use super::{CaseResult, CaseVerdict};
 use crate::plot_style::{line_color, PlotError};
 
@@ -544,11 +543,49 @@ impl Lines {
     }
 }
 
+/// The axes of the results: `run` and the overrides whose values differ between cases.
+pub(super) fn axes(results: &[CaseResult]) -> Vec<String> {
+    let mut values: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for r in results {
+        let mut push = |name: &str, value: String| {
+            let v = values.entry(name.to_string()).or_default();
+            if !v.contains(&value) {
+                v.push(value);
+            }
+        };
+        push("run", r.run.clone());
+        for (name, value) in &r.overrides {
+            push(name, value.to_string());
+        }
+    }
+    values
+        .into_iter()
+        .filter(|(name, v)| {
+            v.len() > 1
+                || results
+                    .iter()
+                    .any(|r| name != "run" && !r.overrides.contains_key(name))
+        })
+        .map(|(name, _)| name)
+        .collect()
+}
+
+/// The value of axis `name` in a result, as text (`-`: the base run's).
+pub(super) fn axis_value(r: &CaseResult, name: &str) -> String {
+    if name == "run" {
+        return r.run.clone();
+    }
+    match r.overrides.get(name) {
+        Some(Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+        None => "-".to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::report::RmsTable;
-    use crate::sweep::report::axes;
     use crate::sweep::{CaseStatus, RmsResults};
     use model_spec::sweep::Sweep;
 
