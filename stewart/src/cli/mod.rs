@@ -174,6 +174,22 @@ pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> CliError {
     move |source| CliError::Io { path, source }
 }
 
+/// A `LOW..HIGH` range given to `flag` (in `unit`), with 0 < LOW < HIGH.
+pub(crate) fn positive_range(flag: &str, unit: &str, text: &str) -> Result<[f64; 2], CliError> {
+    let bad = || {
+        CliError::Input(format!(
+            "{flag} {text}: expected LOW..HIGH in {unit}, 0 < LOW < HIGH"
+        ))
+    };
+    let (low, high) = text.split_once("..").ok_or_else(bad)?;
+    let low: f64 = low.trim().parse().map_err(|_| bad())?;
+    let high: f64 = high.trim().parse().map_err(|_| bad())?;
+    if !(low > 0.0 && high > low) {
+        return Err(bad());
+    }
+    Ok([low, high])
+}
+
 /// The line that tells which file to open in a browser: its absolute path.
 pub(crate) fn open_hint(path: &Path) -> String {
     let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());

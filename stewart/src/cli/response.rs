@@ -84,24 +84,9 @@ struct ResponseJson {
     loops: Vec<LoopJson>,
 }
 
-fn parse_range(text: &str) -> Result<[f64; 2], CliError> {
-    let bad = || {
-        CliError::Input(format!(
-            "--frequencies {text}: expected LOW..HIGH in Hz, 0 < LOW < HIGH"
-        ))
-    };
-    let (low, high) = text.split_once("..").ok_or_else(bad)?;
-    let low: f64 = low.trim().parse().map_err(|_| bad())?;
-    let high: f64 = high.trim().parse().map_err(|_| bad())?;
-    if !(low > 0.0 && high > low) {
-        return Err(bad());
-    }
-    Ok([low, high])
-}
-
 /// Runs `stewart response`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
-    let [low, high] = parse_range(&args.frequencies)?;
+    let [low, high] = super::positive_range("--frequencies", "Hz", &args.frequencies)?;
     if args.points < 2 {
         return Err(CliError::Input("--points must be at least 2".into()));
     }

@@ -95,24 +95,9 @@ struct StabilityJson {
     combinations: Vec<Combination>,
 }
 
-fn parse_range(text: &str) -> Result<[f64; 2], CliError> {
-    let bad = || {
-        CliError::Input(format!(
-            "--periods {text}: expected LOW..HIGH in s, 0 < LOW < HIGH"
-        ))
-    };
-    let (low, high) = text.split_once("..").ok_or_else(bad)?;
-    let low: f64 = low.trim().parse().map_err(|_| bad())?;
-    let high: f64 = high.trim().parse().map_err(|_| bad())?;
-    if !(low > 0.0 && high > low) {
-        return Err(bad());
-    }
-    Ok([low, high])
-}
-
 /// Runs `stewart stability`.
 pub fn run(args: &Args) -> Result<ExitCode, CliError> {
-    let range = parse_range(&args.periods)?;
+    let range = super::positive_range("--periods", "s", &args.periods)?;
     if args.steps < 2 {
         return Err(CliError::Input("--steps must be at least 2".into()));
     }
