@@ -4,6 +4,9 @@
 use std::fmt;
 use std::ops::Range;
 
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
 /// A 1-based line and column (in characters) of a spec file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Location {
@@ -89,10 +92,46 @@ impl SpecErrors {
     }
 }
 
+/// Where a value sits in a TOML file: keys of tables and indices of arrays, e.g. `bodies[2].mass`.
+/// Checks that run on resolved values name the value by its path; the [`Collector`] finds its
+/// place in the file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct KeyPath(Vec<Step>);
+
+/// One step of a [`KeyPath`].
+#[derive(Clone, Debug, PartialEq)]
+enum Step {
+    Key(&'static str),
+    At(usize),
+}
+
+impl KeyPath {
+    /// The path of the value at `key` of this table.
+    pub(crate) fn key(&self, key: &'static str) -> KeyPath {
+        let mut steps = self.0.clone();
+        steps.push(Step::Key(key));
+        KeyPath(steps)
+    }
+
+    /// The path of entry `index` of this array.
+    pub(crate) fn at(&self, index: usize) -> KeyPath {
+        let mut steps = self.0.clone();
+        steps.push(Step::At(index));
+        KeyPath(steps)
+    }
+}
+
+/// The path of the top-level `key` of a file.
+pub(crate) fn key(key: &'static str) -> KeyPath {
+    KeyPath::default().key(key)
+}
+
 /// Collects errors for one file.
 pub(crate) struct Collector<'a> {
     file: String,
     source: &'a str,
+    /// The file's values with their places (`None` when it does not parse).
+    tree: Option<Spanned<DeTable<'a>>>,
     errors: Vec<SpecError>,
 }
 
@@ -101,8 +140,44 @@ impl<'a> Collector<'a> {
         Collector {
             file,
             source,
+            tree: DeTable::parse(source).ok(),
             errors: Vec::new(),
         }
+    }
+
+    /// An error about the value at `path`: at that value, or, when the file does not give it
+    /// (a default), at the nearest enclosing table or array it does give.
+    pub(crate) fn at_value(&mut self, path: &KeyPath, message: impl Into<String>) {
+        let location = self
+            .span_of(path)
+            .map(|span| Location::of_offset(self.source, span.start));
+        self.push(location, message.into());
+    }
+
+    /// The span of the deepest value along `path` that the file gives.
+    fn span_of(&self, path: &KeyPath) -> Option<Range<usize>> {
+        let mut steps = path.0.iter();
+        let Some(Step::Key(first)) = steps.next() else {
+            return None;
+        };
+        let (_, mut node) = self
+            .tree
+            .as_ref()?
+            .get_ref()
+            .iter()
+            .find(|(k, _)| k.get_ref().as_ref() == *first)?;
+        for step in steps {
+            let next = match (step, node.get_ref()) {
+                (Step::Key(k), value @ DeValue::Table(_)) => value.get(*k),
+                (Step::At(i), value @ DeValue::Array(_)) => value.get(*i),
+                _ => None,
+            };
+            match next {
+                Some(next) => node = next,
+                None => break,
+            }
+        }
+        Some(node.span())
     }
 
     /// An error at the start of the byte range `span`.

@@ -18,11 +18,12 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::error::{key, KeyPath};
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{rotation, z_onto};
 use crate::mechanism::{Actuator, Body, BodyRef, Hexapod, Joint, JointKind};
 use crate::raw::{LegMode, RawHexapod, RawLegPart};
-use crate::validate::body_properties;
+use crate::validate::{body_properties, BodyValue};
 
 /// What a hexapod section adds to a scene.
 pub(crate) struct Expanded {
@@ -55,53 +56,86 @@ fn circle(radius: f64, angles_deg: &[f64], z: f64) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-fn part_problems(what: &str, part: &RawLegPart) -> Vec<String> {
-    let mut errors = body_properties(
-        what,
+/// Problems of a leg part (`upper` or `lower`), each at its value.
+fn part_problems(part_key: &'static str, part: &RawLegPart) -> Vec<(KeyPath, String)> {
+    let place = key("hexapod").key(part_key);
+    let what = format!("hexapod.{part_key}");
+    let mut errors: Vec<(KeyPath, String)> = body_properties(
+        &what,
         part.mass,
         &Matrix3::from_diagonal(&part.inertia.into()),
-    );
+    )
+    .into_iter()
+    .map(|(value, message)| {
+        let at = match value {
+            BodyValue::Mass => "mass",
+            BodyValue::Inertia => "inertia",
+        };
+        (place.key(at), message)
+    })
+    .collect();
     if !(part.com_offset.is_finite() && part.com_offset >= 0.0) {
-        errors.push(format!(
-            "{what}: com_offset must be ≥ 0, got {}",
-            part.com_offset
+        errors.push((
+            place.key("com_offset"),
+            format!("{what}: com_offset must be ≥ 0, got {}", part.com_offset),
         ));
     }
     errors
 }
 
-/// Expands `raw`; errors name the section, the part or the leg.
-pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<String>> {
-    let mut errors = part_problems("hexapod.upper", &raw.upper);
-    errors.extend(part_problems("hexapod.lower", &raw.lower));
+/// Expands `raw`; errors name the section, the part or the leg, each with the place of its
+/// value.
+pub(crate) fn expand(
+    raw: &RawHexapod,
+    at: &Attachment,
+) -> Result<Expanded, Vec<(KeyPath, String)>> {
+    let hexapod = key("hexapod");
+    let mut errors = part_problems("upper", &raw.upper);
+    errors.extend(part_problems("lower", &raw.lower));
     let n = raw.base_angles_deg.len();
     if n == 0 || raw.platform_angles_deg.len() != n {
-        errors.push(format!(
-            "hexapod: base_angles_deg and platform_angles_deg must have the same number (> 0) of \
-             legs, got {} and {}",
-            n,
-            raw.platform_angles_deg.len()
+        let shorter = if n == 0 {
+            "base_angles_deg"
+        } else {
+            "platform_angles_deg"
+        };
+        errors.push((
+            hexapod.key(shorter),
+            format!(
+                "hexapod: base_angles_deg and platform_angles_deg must have the same number (> 0) \
+                 of legs, got {} and {}",
+                n,
+                raw.platform_angles_deg.len()
+            ),
         ));
     }
-    let numbers = [
-        raw.base_radius,
-        raw.base_z,
-        raw.platform_radius,
-        raw.platform_z,
+    let numbers: [(&'static str, &[f64]); 7] = [
+        ("base_radius", &[raw.base_radius]),
+        ("base_z", &[raw.base_z]),
+        ("platform_radius", &[raw.platform_radius]),
+        ("platform_z", &[raw.platform_z]),
+        ("base_angles_deg", &raw.base_angles_deg),
+        ("platform_angles_deg", &raw.platform_angles_deg),
+        ("stroke", &raw.stroke),
     ];
-    let all_finite = numbers
-        .iter()
-        .chain(&raw.base_angles_deg)
-        .chain(&raw.platform_angles_deg)
-        .chain(&raw.stroke)
-        .all(|x| x.is_finite());
-    if !all_finite {
-        errors.push("hexapod: radii, heights, angles and stroke must be finite numbers".into());
+    for (name, values) in numbers {
+        if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+            let place = if values.len() > 1 || name.ends_with("_deg") {
+                hexapod.key(name).at(k)
+            } else {
+                hexapod.key(name)
+            };
+            errors.push((
+                place,
+                format!("hexapod: {name} must be finite numbers, got {}", values[k]),
+            ));
+        }
     }
     let [min, max] = raw.stroke;
     if !(0.0 < min && min < max) {
-        errors.push(format!(
-            "hexapod: stroke must be [min, max] with 0 < min < max, got [{min}, {max}]"
+        errors.push((
+            hexapod.key("stroke"),
+            format!("hexapod: stroke must be [min, max] with 0 < min < max, got [{min}, {max}]"),
         ));
     }
     if !errors.is_empty() {
@@ -134,16 +168,20 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
         let b_w = at.platform_frame.point(b);
         let length = (a_w - b_w).norm();
         if !(min..=max).contains(&length) {
-            errors.push(format!(
-                "hexapod leg {leg}: nominal length {length:.6} m outside the stroke [{min}, {max}]"
+            errors.push((
+                hexapod.key("stroke"),
+                format!(
+                    "hexapod leg {leg}: nominal length {length:.6} m outside the stroke [{min}, {max}]"
+                ),
             ));
             continue;
         }
         let d = (a_w - b_w) / length;
         let h1 = z_base.cross(&d);
         if h1.norm() < 1e-9 {
-            errors.push(format!(
-                "hexapod leg {leg}: leg along the base z axis, no U-joint axis"
+            errors.push((
+                hexapod.key("base_angles_deg").at(k),
+                format!("hexapod leg {leg}: leg along the base z axis, no U-joint axis"),
             ));
             continue;
         }
@@ -233,7 +271,7 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
                 },
             ) {
                 Ok(l) => l_joints.push(l),
-                Err(e) => errors.push(e),
+                Err(e) => errors.push((hexapod.key("legs"), e)),
             }
         }
         match built {
@@ -243,7 +281,12 @@ pub(crate) fn expand(raw: &RawHexapod, at: &Attachment) -> Result<Expanded, Vec<
                 s_joints.push(s);
             }
             // The geometry above always fits the joint types; report rather than panic all the same.
-            other => errors.extend(other.into_iter().filter_map(Result::err)),
+            other => errors.extend(
+                other
+                    .into_iter()
+                    .filter_map(Result::err)
+                    .map(|e| (hexapod.clone(), e)),
+            ),
         }
         actuators.push(Actuator {
             name: format!("leg{leg}"),

@@ -179,9 +179,9 @@ impl Run {
 
 /// The range rules of a controller's numbers, those of its overrides.
 impl ControllerSpec {
-    /// Every range problem of the controller's numbers, as messages naming the key: each value as
+    /// Every range problem of the controller's numbers, with the key it is about: each value as
     /// [`Override::check`] says, then [`ControllerSpec::check_lag`].
-    pub fn problems(&self) -> Vec<String> {
+    pub fn problems(&self) -> Vec<(&'static str, String)> {
         [
             Override::Period(self.period),
             Override::Kp(self.kp),
@@ -190,8 +190,8 @@ impl ControllerSpec {
             Override::MeasurementNoise(self.measurement_noise),
         ]
         .iter()
-        .filter_map(|o| o.check().err())
-        .chain(self.check_lag().err())
+        .filter_map(|o| o.check().err().map(|e| (o.name(), e)))
+        .chain(self.check_lag().err().map(|e| ("lag", e)))
         .collect()
     }
 

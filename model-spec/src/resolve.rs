@@ -10,7 +10,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::error::{Collector, SpecErrors};
+use crate::error::{key, Collector, KeyPath, SpecErrors};
 use crate::hexapod::{expand, Attachment};
 use crate::joints::{primitives, Frame, JointGeometry};
 use crate::kinematics::{from_axis_angle, rotation, z_onto};
@@ -19,7 +19,9 @@ use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
 use crate::scene::Scene;
 use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, WindSpec};
-use crate::validate::{body_properties, initial_pose, redundant_rows, zero_lengths};
+use crate::validate::{
+    body_properties, initial_pose, redundant_rows, zero_lengths, BodyValue, Element, Problem,
+};
 use toml::Spanned;
 
 /// The reserved name of the fixed world body.
@@ -47,14 +49,22 @@ impl Scene {
         let default_name = path
             .file_stem()
             .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned());
+        let written = Written::of(&raw);
         let mut scene = Resolver {
             c: &mut c,
             names: HashMap::new(),
         }
         .scene(raw, default_name);
+        let report = |c: &mut Collector, problem: Problem| {
+            let place = problem
+                .elements
+                .first()
+                .map_or_else(|| key("joints"), |e| written.place(*e));
+            c.at_value(&place, problem.message);
+        };
         if c.is_empty() {
-            for message in zero_lengths(&scene).into_iter().chain(initial_pose(&scene)) {
-                c.error(message);
+            for problem in zero_lengths(&scene).into_iter().chain(initial_pose(&scene)) {
+                report(&mut c, problem);
             }
         }
         if c.is_empty() {
@@ -64,7 +74,7 @@ impl Scene {
                         scene.joints[joint].redundant.push(row);
                     }
                 }
-                Err(message) => c.error(message),
+                Err(problem) => report(&mut c, problem),
             }
         }
         c.finish(scene)
@@ -98,6 +108,41 @@ fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::from(v)
 }
 
+/// How many bodies, joints and actuators the file lists itself (a hexapod's follow them), to
+/// find the place of a resolved element.
+struct Written {
+    bodies: usize,
+    joints: usize,
+    springs: usize,
+    actuators: usize,
+}
+
+impl Written {
+    fn of(raw: &RawScene) -> Written {
+        Written {
+            bodies: raw.bodies.len(),
+            joints: raw.joints.len(),
+            springs: raw.springs.len(),
+            actuators: raw.actuators.len(),
+        }
+    }
+
+    /// The place of `element` in the file: its entry, or the `[hexapod]` section it came from.
+    fn place(&self, element: Element) -> KeyPath {
+        let (list, k, written) = match element {
+            Element::Body(k) => ("bodies", k, self.bodies),
+            Element::Joint(k) => ("joints", k, self.joints),
+            Element::Spring(k) => ("springs", k, self.springs),
+            Element::Actuator(k) => ("actuators", k, self.actuators),
+        };
+        if k < written {
+            key(list).at(k)
+        } else {
+            key("hexapod")
+        }
+    }
+}
+
 struct Resolver<'c, 'a> {
     c: &'c mut Collector<'a>,
     /// Moving bodies by name.
@@ -109,9 +154,9 @@ impl Resolver<'_, '_> {
         let mut scene = Scene::empty();
         scene.name = raw.name.clone().unwrap_or(default_name);
         scene.gravity = vector(raw.gravity.unwrap_or([0.0, 0.0, -9.81]));
-        self.finite("gravity", scene.gravity.as_slice());
+        self.finite(&key("gravity"), "gravity", scene.gravity.as_slice());
         for (k, body) in raw.bodies.iter().enumerate() {
-            scene.bodies.push(self.body(body));
+            scene.bodies.push(self.body(body, &key("bodies").at(k)));
             self.register(&body.name, k);
         }
 
@@ -139,10 +184,10 @@ impl Resolver<'_, '_> {
                     Ok(expanded) => {
                         for body in expanded.bodies {
                             if self.names.contains_key(&body.name) {
-                                self.c.error(format!(
-                                    "hexapod: body \"{}\" is already defined",
-                                    body.name
-                                ));
+                                self.c.at_value(
+                                    &key("hexapod"),
+                                    format!("hexapod: body \"{}\" is already defined", body.name),
+                                );
                             }
                             self.names.insert(body.name.clone(), scene.bodies.len());
                             scene.bodies.push(body);
@@ -151,13 +196,15 @@ impl Resolver<'_, '_> {
                         hexapod_actuators = expanded.actuators;
                         scene.hexapod = Some(expanded.hexapod);
                     }
-                    Err(messages) => messages.into_iter().for_each(|m| self.c.error(m)),
+                    Err(problems) => problems
+                        .into_iter()
+                        .for_each(|(place, m)| self.c.at_value(&place, m)),
                 }
             }
         }
 
-        for joint in &raw.joints {
-            if let Some(j) = self.joint(joint, &scene.bodies) {
+        for (k, joint) in raw.joints.iter().enumerate() {
+            if let Some(j) = self.joint(joint, &key("joints").at(k), &scene.bodies) {
                 scene.joints.push(j);
             }
         }
@@ -165,14 +212,15 @@ impl Resolver<'_, '_> {
         self.unique("joint", spanned(&raw.joints, |j| &j.name).chain(generated));
         scene.joints.extend(hexapod_joints);
 
-        for spring in &raw.springs {
-            if let Some(s) = self.spring(spring) {
+        for (k, spring) in raw.springs.iter().enumerate() {
+            if let Some(s) = self.spring(spring, &key("springs").at(k)) {
                 scene.springs.push(s);
             }
         }
         self.unique("spring", spanned(&raw.springs, |s| &s.name));
-        for actuator in &raw.actuators {
-            if let Some((body_i, body_j)) = self.pair("actuator", actuator) {
+        for (k, actuator) in raw.actuators.iter().enumerate() {
+            if let Some((body_i, body_j)) = self.pair("actuator", actuator, &key("actuators").at(k))
+            {
                 self.no_spring_constants(actuator);
                 scene.actuators.push(Actuator {
                     name: actuator.name.get_ref().clone(),
@@ -189,7 +237,7 @@ impl Resolver<'_, '_> {
             spanned(&raw.actuators, |a| &a.name).chain(generated),
         );
         scene.actuators.extend(hexapod_actuators);
-        scene.loads = self.loads(&raw.loads, "load");
+        scene.loads = self.loads(&raw.loads, "load", &key("loads"));
         scene.settings = self.settings(&raw);
         scene
     }
@@ -197,21 +245,35 @@ impl Resolver<'_, '_> {
     fn settings(&mut self, raw: &RawScene) -> Settings {
         let mut settings = Settings::default();
         if let Some(w) = &raw.wind {
-            self.finite("wind", &[w.mean, w.std].concat());
+            let wind = key("wind");
+            self.finite(&wind.key("mean"), "wind", &w.mean);
+            self.finite(&wind.key("std"), "wind", &w.std);
             let [f_lo, f_hi] = w.frequency_range;
             if !(w.u10 > 0.0 && w.u10.is_finite()) {
-                self.c
-                    .error(format!("wind: u10 must be > 0, got {}", w.u10));
+                self.c.at_value(
+                    &wind.key("u10"),
+                    format!("wind: u10 must be > 0, got {}", w.u10),
+                );
             }
-            if !(0.0 < f_lo && f_lo < f_hi && f_hi.is_finite()) || w.frequencies == 0 {
-                self.c.error(format!(
-                    "wind: need frequencies > 0 and 0 < frequency_range[0] < frequency_range[1], got {} in [{f_lo}, {f_hi}]",
-                    w.frequencies
-                ));
+            if w.frequencies == 0 {
+                self.c.at_value(
+                    &wind.key("frequencies"),
+                    "wind: frequencies must be > 0, got 0",
+                );
+            }
+            if !(0.0 < f_lo && f_lo < f_hi && f_hi.is_finite()) {
+                self.c.at_value(
+                    &wind.key("frequency_range"),
+                    format!(
+                        "wind: need 0 < frequency_range[0] < frequency_range[1], got [{f_lo}, {f_hi}]"
+                    ),
+                );
             }
             if w.std.iter().any(|s| *s < 0.0) {
-                self.c
-                    .error(format!("wind: std must be ≥ 0, got {:?}", w.std));
+                self.c.at_value(
+                    &wind.key("std"),
+                    format!("wind: std must be ≥ 0, got {:?}", w.std),
+                );
             }
             if let Some(body) = self.moving_body("wind", &w.body) {
                 settings.wind = Some(WindSpec {
@@ -226,28 +288,33 @@ impl Resolver<'_, '_> {
             }
         }
         if let Some(ctl) = &raw.controller {
-            for problem in ctl.problems() {
-                self.c.error(format!("controller: {problem}"));
+            for (name, problem) in ctl.problems() {
+                self.c.at_value(
+                    &key("controller").key(name),
+                    format!("controller: {problem}"),
+                );
             }
             settings.controller = Some(ctl.clone());
         }
-        for run in &raw.runs {
-            let resolved = self.run(run, &settings);
+        for (k, run) in raw.runs.iter().enumerate() {
+            let resolved = self.run(run, &key("runs").at(k), &settings);
             settings.runs.push(resolved);
         }
         self.unique("run", spanned(&raw.runs, |r| &r.name));
         settings
     }
 
-    /// One `[[runs]]` entry, with the scene's resolved wind and controller sections.
-    fn run(&mut self, run: &RawRun, scene: &Settings) -> Run {
+    /// One `[[runs]]` entry at `place`, with the scene's resolved wind and controller sections.
+    fn run(&mut self, run: &RawRun, place: &KeyPath, scene: &Settings) -> Run {
         let what = format!("run \"{}\"", run.name.get_ref());
         if let Err(e) = Override::TEnd(run.t_end).check() {
-            self.c.error(format!("{what}: {e}"));
+            self.c.at_value(&place.key("t_end"), format!("{what}: {e}"));
         }
         let mut initial_velocity = Vec::new();
-        for v in &run.initial_velocity {
-            self.finite(&what, &[v.linear, v.angular].concat());
+        for (k, v) in run.initial_velocity.iter().enumerate() {
+            let entry = place.key("initial_velocity").at(k);
+            self.finite(&entry.key("linear"), &what, &v.linear);
+            self.finite(&entry.key("angular"), &what, &v.angular);
             if let Some(body) = self.moving_body(&what, &v.body) {
                 initial_velocity.push(InitialVelocity {
                     body,
@@ -256,7 +323,7 @@ impl Resolver<'_, '_> {
                 });
             }
         }
-        let loads = self.loads(&run.loads, &format!("{what}: load"));
+        let loads = self.loads(&run.loads, &format!("{what}: load"), &place.key("loads"));
         let wind = match (run.wind, &scene.wind) {
             (false, _) => None,
             (true, Some(w)) => {
@@ -267,9 +334,10 @@ impl Resolver<'_, '_> {
                 Some(w)
             }
             (true, None) => {
-                self.c.error(format!(
-                    "{what}: wind = true, but the scene has no [wind] section"
-                ));
+                self.c.at_value(
+                    &place.key("wind"),
+                    format!("{what}: wind = true, but the scene has no [wind] section"),
+                );
                 None
             }
         };
@@ -277,9 +345,10 @@ impl Resolver<'_, '_> {
             (false, _) => None,
             (true, Some(c)) => Some(c.clone()),
             (true, None) => {
-                self.c.error(format!(
-                    "{what}: controller = true, but the scene has no [controller] section"
-                ));
+                self.c.at_value(
+                    &place.key("controller"),
+                    format!("{what}: controller = true, but the scene has no [controller] section"),
+                );
                 None
             }
         };
@@ -316,7 +385,7 @@ impl Resolver<'_, '_> {
         if let Some(step) = &run.step {
             if run.controller {
                 resolved.step = vector(*step.get_ref());
-                self.finite(&what, resolved.step.as_slice());
+                self.finite(&place.key("step"), &what, resolved.step.as_slice());
             } else {
                 self.c
                     .at(step.span(), format!("{what}: step needs controller = true"));
@@ -326,7 +395,8 @@ impl Resolver<'_, '_> {
     }
 
     /// Applies a run's overrides of its wind and controller sections (`seed`, `period`, …), each
-    /// checked where it is written, then the resulting lag against the period.
+    /// checked where it is written, then the resulting lag against the period (at the run's
+    /// `lag`, else its `period`, else the `[controller]`'s lag).
     fn run_overrides(&mut self, what: &str, raw: &RawRun, run: &mut Run) {
         fn given<T: Copy>(
             value: &Option<Spanned<T>>,
@@ -364,17 +434,29 @@ impl Resolver<'_, '_> {
         }
         if let Some(c) = &run.controller {
             if let Err(e) = c.check_lag() {
-                self.c.error(format!("{what}: {e}"));
+                let message = format!("{what}: {e}");
+                match raw.lag.as_ref().or(raw.period.as_ref()) {
+                    Some(written) => self.c.at(written.span(), message),
+                    None => self.c.at_value(&key("controller").key("lag"), message),
+                }
             }
         }
     }
 
-    /// Reports non-finite numbers of `what`.
-    fn finite(&mut self, what: &str, values: &[f64]) -> bool {
+    /// Reports non-finite numbers among `values` (the value at `place`; `what` names its
+    /// element), at the first of them.
+    fn finite(&mut self, place: &KeyPath, what: &str, values: &[f64]) -> bool {
         let bad: Vec<f64> = values.iter().copied().filter(|x| !x.is_finite()).collect();
-        if !bad.is_empty() {
-            self.c
-                .error(format!("{what}: numbers must be finite, got {bad:?}"));
+        if let Some(first) = values.iter().position(|x| !x.is_finite()) {
+            let place = if values.len() > 1 {
+                place.at(first)
+            } else {
+                place.clone()
+            };
+            self.c.at_value(
+                &place,
+                format!("{what}: numbers must be finite, got {bad:?}"),
+            );
         }
         bad.is_empty()
     }
@@ -393,7 +475,7 @@ impl Resolver<'_, '_> {
     }
 
     /// Reports names given more than once among `names` (one kind of element), at the repeat
-    /// when it was written in the file (generated names have no span).
+    /// when it was written in the file, else at the `[hexapod]` that generated it.
     fn unique<'n>(&mut self, kind: &str, names: impl Iterator<Item = (&'n str, Option<Span>)>) {
         let mut seen = HashMap::new();
         for (name, span) in names {
@@ -403,7 +485,7 @@ impl Resolver<'_, '_> {
                 let message = format!("{kind} \"{name}\": duplicate name");
                 match span {
                     Some(span) => self.c.at(span, message),
-                    None => self.c.error(message),
+                    None => self.c.at_value(&key("hexapod"), message),
                 }
             }
         }
@@ -437,33 +519,37 @@ impl Resolver<'_, '_> {
         }
     }
 
-    fn body(&mut self, raw: &RawBody) -> Body {
+    fn body(&mut self, raw: &RawBody, place: &KeyPath) -> Body {
         let what = format!("body \"{}\"", raw.name.get_ref());
-        let inertia = match (raw.inertia, raw.inertia_matrix) {
-            (Some(j), None) => Matrix3::from_diagonal(&vector(j)),
-            (None, Some(m)) => Matrix3::from_fn(|r, c| m[r][c]),
+        let (inertia, inertia_key) = match (raw.inertia, raw.inertia_matrix) {
+            (Some(j), None) => (Matrix3::from_diagonal(&vector(j)), "inertia"),
+            (None, Some(m)) => (Matrix3::from_fn(|r, c| m[r][c]), "inertia_matrix"),
             _ => {
                 self.c.at(
                     raw.name.span(),
                     format!("{what}: give exactly one of inertia, inertia_matrix"),
                 );
-                Matrix3::identity()
+                (Matrix3::identity(), "inertia")
             }
         };
-        for message in body_properties(&what, raw.mass, &inertia) {
-            self.c.error(message);
+        for (value, message) in body_properties(&what, raw.mass, &inertia) {
+            let at = match value {
+                BodyValue::Mass => "mass",
+                BodyValue::Inertia => inertia_key,
+            };
+            self.c.at_value(&place.key(at), message);
         }
-        self.finite(&what, &raw.position);
+        self.finite(&place.key("position"), &what, &raw.position);
         Body {
             name: raw.name.get_ref().clone(),
             mass: raw.mass,
             inertia,
             position: vector(raw.position),
-            orientation: self.orientation(&what, raw),
+            orientation: self.orientation(&what, raw, place),
         }
     }
 
-    fn orientation(&mut self, what: &str, raw: &RawBody) -> Vector4<f64> {
+    fn orientation(&mut self, what: &str, raw: &RawBody, place: &KeyPath) -> Vector4<f64> {
         let given = [
             raw.euler.is_some(),
             raw.axis_angle.is_some(),
@@ -480,43 +566,57 @@ impl Resolver<'_, '_> {
             let p = Vector4::from(e);
             let norm = p.norm();
             if !(norm.is_finite() && (norm - 1.0).abs() <= EULER_UNIT_TOLERANCE) {
-                self.c.error(format!(
-                    "{what}: euler parameters must be of unit length within {EULER_UNIT_TOLERANCE:e}, got length {norm}"
-                ));
+                self.c.at_value(
+                    &place.key("euler"),
+                    format!(
+                        "{what}: euler parameters must be of unit length within {EULER_UNIT_TOLERANCE:e}, got length {norm}"
+                    ),
+                );
                 return Vector4::new(1.0, 0.0, 0.0, 0.0);
             }
             return p / norm;
         }
         if let Some(aa) = &raw.axis_angle {
-            let finite = self.finite(what, &[aa.angle_deg]);
-            return match self.unit(what, "axis_angle.axis", aa.axis) {
+            let axis_angle = place.key("axis_angle");
+            let finite = self.finite(&axis_angle.key("angle_deg"), what, &[aa.angle_deg]);
+            return match self.unit(&axis_angle.key("axis"), what, "axis_angle.axis", aa.axis) {
                 Some(axis) if finite => from_axis_angle(&axis, aa.angle_deg.to_radians()),
                 _ => Vector4::new(1.0, 0.0, 0.0, 0.0),
             };
         }
         if let Some(z) = raw.z_along {
             return self
-                .unit(what, "z_along", z)
+                .unit(&place.key("z_along"), what, "z_along", z)
                 .map_or(Vector4::new(1.0, 0.0, 0.0, 0.0), |d| z_onto(&d));
         }
         Vector4::new(1.0, 0.0, 0.0, 0.0)
     }
 
-    /// The unit vector along `v`, or an error for a zero or non-finite `v`.
-    fn unit(&mut self, what: &str, key: &str, v: [f64; 3]) -> Option<Vector3<f64>> {
+    /// The unit vector along `v` (the value of `key` at `place`), or an error for a zero or
+    /// non-finite `v`.
+    fn unit(
+        &mut self,
+        place: &KeyPath,
+        what: &str,
+        key: &str,
+        v: [f64; 3],
+    ) -> Option<Vector3<f64>> {
         let v = vector(v);
         let norm = v.norm();
         if !(norm > 0.0 && norm.is_finite()) {
-            self.c.error(format!(
-                "{what}: {key} must be a nonzero finite vector, got {:?}",
-                v.as_slice()
-            ));
+            self.c.at_value(
+                place,
+                format!(
+                    "{what}: {key} must be a nonzero finite vector, got {:?}",
+                    v.as_slice()
+                ),
+            );
             return None;
         }
         Some(v / norm)
     }
 
-    fn joint(&mut self, raw: &RawJoint, bodies: &[Body]) -> Option<Joint> {
+    fn joint(&mut self, raw: &RawJoint, place: &KeyPath, bodies: &[Body]) -> Option<Joint> {
         let what = format!("joint \"{}\"", raw.name.get_ref());
         let body_i = self.body_ref(&what, &raw.body_i);
         let body_j = self.body_ref(&what, &raw.body_j);
@@ -528,11 +628,12 @@ impl Resolver<'_, '_> {
             );
             return None;
         }
-        let mut ok = self.finite(&what, &[raw.point_i, raw.point_j].concat());
-        let mut axis = |s: &mut Self, key: &str, a: &Option<toml::Spanned<[f64; 3]>>| match a {
+        let points_finite = self.finite(&place.key("point_i"), &what, &raw.point_i);
+        let mut ok = self.finite(&place.key("point_j"), &what, &raw.point_j) && points_finite;
+        let mut axis = |s: &mut Self, key: &'static str, a: &Option<Spanned<[f64; 3]>>| match a {
             None => None,
             Some(a) => {
-                let unit = s.unit(&what, key, *a.get_ref());
+                let unit = s.unit(&place.key(key), &what, key, *a.get_ref());
                 ok &= unit.is_some();
                 unit
             }
@@ -570,8 +671,14 @@ impl Resolver<'_, '_> {
         }
     }
 
-    /// The two bodies of a spring or actuator, distinct, with finite points.
-    fn pair(&mut self, kind: &str, raw: &RawPointPair) -> Option<(BodyRef, BodyRef)> {
+    /// The two bodies of a spring or actuator (the entry at `place`), distinct, with finite
+    /// points.
+    fn pair(
+        &mut self,
+        kind: &str,
+        raw: &RawPointPair,
+        place: &KeyPath,
+    ) -> Option<(BodyRef, BodyRef)> {
         let what = format!("{kind} \"{}\"", raw.name.get_ref());
         let body_i = self.body_ref(&what, &raw.body_i);
         let body_j = self.body_ref(&what, &raw.body_j);
@@ -586,8 +693,9 @@ impl Resolver<'_, '_> {
             );
             return None;
         }
-        self.finite(&what, &[raw.point_i, raw.point_j].concat())
-            .then_some((body_i, body_j))
+        let point_i = self.finite(&place.key("point_i"), &what, &raw.point_i);
+        let point_j = self.finite(&place.key("point_j"), &what, &raw.point_j);
+        (point_i && point_j).then_some((body_i, body_j))
     }
 
     fn no_spring_constants(&mut self, raw: &RawPointPair) {
@@ -603,16 +711,19 @@ impl Resolver<'_, '_> {
         }
     }
 
-    fn spring(&mut self, raw: &RawPointPair) -> Option<Spring> {
+    fn spring(&mut self, raw: &RawPointPair, place: &KeyPath) -> Option<Spring> {
         let what = format!("spring \"{}\"", raw.name.get_ref());
-        let (body_i, body_j) = self.pair("spring", raw)?;
-        let constant = |s: &mut Self, key: &str, value: Option<f64>| match value {
+        let (body_i, body_j) = self.pair("spring", raw, place)?;
+        let constant = |s: &mut Self, key: &'static str, value: Option<f64>| match value {
             None => {
                 s.c.at(raw.name.span(), format!("{what}: missing {key}"));
                 None
             }
             Some(v) if !(v >= 0.0 && v.is_finite()) => {
-                s.c.error(format!("{what}: {key} must be ≥ 0, got {v}"));
+                s.c.at_value(
+                    &place.key(key),
+                    format!("{what}: {key} must be ≥ 0, got {v}"),
+                );
                 None
             }
             Some(v) => Some(v),
@@ -633,22 +744,27 @@ impl Resolver<'_, '_> {
         })
     }
 
-    /// Loads; `kind` prefixes the messages (`load`, `run "x": load`).
-    fn loads(&mut self, raws: &[RawLoad], kind: &str) -> Vec<Load> {
+    /// Loads (the array at `place`); `kind` prefixes the messages (`load`, `run "x": load`).
+    fn loads(&mut self, raws: &[RawLoad], kind: &str, place: &KeyPath) -> Vec<Load> {
         let mut loads = Vec::new();
-        for raw in raws {
+        for (k, raw) in raws.iter().enumerate() {
             let name = raw.name.get_ref().clone();
             let what = format!("{kind} \"{name}\"");
             let Some(body) = self.moving_body(&what, &raw.body) else {
                 continue;
             };
-            let numbers = [raw.force, raw.point, raw.torque]
-                .iter()
-                .flatten()
-                .flatten()
-                .copied()
-                .collect::<Vec<_>>();
-            if !self.finite(&what, &numbers) {
+            let values = [
+                ("force", raw.force),
+                ("point", raw.point),
+                ("torque", raw.torque),
+            ];
+            let mut finite = true;
+            for (key, value) in values {
+                if let Some(v) = value {
+                    finite &= self.finite(&place.at(k).key(key), &what, &v);
+                }
+            }
+            if !finite {
                 continue;
             }
             match (raw.force, raw.torque) {

@@ -20,21 +20,74 @@ pub const MIN_LINE_LENGTH: f64 = 1e-9;
 /// Relative slack of the triangle inequality of the principal moments.
 const TRIANGLE_SLACK: f64 = 1e-12;
 
-/// Problems of a body's mass and inertia tensor; `what` names the body in the messages.
-pub(crate) fn body_properties(what: &str, mass: f64, inertia: &Matrix3<f64>) -> Vec<String> {
+/// An element of a resolved scene, by index into its list: what a problem found on the whole
+/// scene is about (the file names its place).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Element {
+    /// Index into [`Scene::bodies`].
+    Body(usize),
+    /// Index into [`Scene::joints`].
+    Joint(usize),
+    /// Index into [`Scene::springs`].
+    Spring(usize),
+    /// Index into [`Scene::actuators`].
+    Actuator(usize),
+}
+
+/// A problem of the resolved scene at its initial pose: the elements it is about (the first one
+/// locates it in the file) and the message, which names them.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Problem {
+    /// The elements involved, the most specific first; never empty.
+    pub elements: Vec<Element>,
+    /// What is wrong, naming the elements and the offending values.
+    pub message: String,
+}
+
+/// Which value of a body a problem of [`body_properties`] is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum BodyValue {
+    Mass,
+    Inertia,
+}
+
+/// Problems of a body's mass and inertia tensor, each with the value it is about; `what` names
+/// the body in the messages.
+pub(crate) fn body_properties(
+    what: &str,
+    mass: f64,
+    inertia: &Matrix3<f64>,
+) -> Vec<(BodyValue, String)> {
     let mut errors = Vec::new();
-    if !mass.is_finite() || !inertia.iter().all(|x| x.is_finite()) {
-        errors.push(format!("{what}: mass and inertia must be finite numbers"));
+    if !mass.is_finite() {
+        errors.push((
+            BodyValue::Mass,
+            format!("{what}: mass must be a finite number, got {mass}"),
+        ));
+    }
+    if !inertia.iter().all(|x| x.is_finite()) {
+        errors.push((
+            BodyValue::Inertia,
+            format!("{what}: inertia must be finite numbers"),
+        ));
+    }
+    if !errors.is_empty() {
         return errors;
     }
     if mass <= 0.0 {
-        errors.push(format!("{what}: mass must be > 0, got {mass}"));
+        errors.push((
+            BodyValue::Mass,
+            format!("{what}: mass must be > 0, got {mass}"),
+        ));
     }
     let scale = inertia.amax();
     let asymmetry = (inertia - inertia.transpose()).amax();
     if asymmetry > 1e-12 * scale {
-        errors.push(format!(
-            "{what}: inertia matrix must be symmetric, off-diagonal entries differ by {asymmetry}"
+        errors.push((
+            BodyValue::Inertia,
+            format!(
+                "{what}: inertia matrix must be symmetric, off-diagonal entries differ by {asymmetry}"
+            ),
         ));
         return errors;
     }
@@ -45,14 +98,20 @@ pub(crate) fn body_properties(what: &str, mass: f64, inertia: &Matrix3<f64>) -> 
         .collect();
     moments.sort_by(f64::total_cmp);
     if moments[0] <= 0.0 {
-        errors.push(format!(
-            "{what}: inertia must be positive definite, smallest principal moment {}",
-            moments[0]
+        errors.push((
+            BodyValue::Inertia,
+            format!(
+                "{what}: inertia must be positive definite, smallest principal moment {}",
+                moments[0]
+            ),
         ));
     } else if moments[0] + moments[1] < moments[2] * (1.0 - TRIANGLE_SLACK) {
-        errors.push(format!(
-            "{what}: principal moments {:?} violate the triangle inequality ({} + {} < {})",
-            moments, moments[0], moments[1], moments[2]
+        errors.push((
+            BodyValue::Inertia,
+            format!(
+                "{what}: principal moments {:?} violate the triangle inequality ({} + {} < {})",
+                moments, moments[0], moments[1], moments[2]
+            ),
         ));
     }
     errors
@@ -111,12 +170,12 @@ pub fn initial_rank(scene: &Scene) -> usize {
         .count()
 }
 
-/// Joints violated at the initial pose, as messages (every written row counts, redundant or not).
-pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
+/// Joints violated at the initial pose (every written row counts, redundant or not).
+pub(crate) fn initial_pose(scene: &Scene) -> Vec<Problem> {
     let phi = written_residuals(scene, &scene.initial_coordinates());
     let mut errors = Vec::new();
     let mut row = 0;
-    for joint in &scene.joints {
+    for (k, joint) in scene.joints.iter().enumerate() {
         let n = joint.written_equations();
         let worst = phi[row..row + n].iter().map(|x| x.abs()).fold(0.0, |m, x| {
             if x.is_nan() || x > m {
@@ -126,10 +185,13 @@ pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
             }
         });
         if worst.is_nan() || worst > INITIAL_RESIDUAL_TOLERANCE {
-            errors.push(format!(
-                "joint \"{}\": violated at the initial pose, residual {worst:.3e} (> {INITIAL_RESIDUAL_TOLERANCE:e})",
-                joint.name
-            ));
+            errors.push(Problem {
+                elements: vec![Element::Joint(k)],
+                message: format!(
+                    "joint \"{}\": violated at the initial pose, residual {worst:.3e} (> {INITIAL_RESIDUAL_TOLERANCE:e})",
+                    joint.name
+                ),
+            });
         }
         row += n;
     }
@@ -138,22 +200,24 @@ pub(crate) fn initial_pose(scene: &Scene) -> Vec<String> {
 
 /// Springs and actuators whose two points coincide at the initial pose: their direction, and so
 /// their force, is undefined there (the generated code would divide by their zero length).
-pub(crate) fn zero_lengths(scene: &Scene) -> Vec<String> {
+pub(crate) fn zero_lengths(scene: &Scene) -> Vec<Problem> {
     let q = scene.initial_coordinates();
     let point = |body: BodyRef, s: &nalgebra::Vector3<f64>| {
         let (r, a) = pose(&q, body);
         r + a * s
     };
-    let springs = scene.springs.iter().map(|s| {
+    let springs = scene.springs.iter().enumerate().map(|(k, s)| {
         (
+            Element::Spring(k),
             "spring",
             &s.name,
             (s.body_i, &s.point_i),
             (s.body_j, &s.point_j),
         )
     });
-    let actuators = scene.actuators.iter().map(|a| {
+    let actuators = scene.actuators.iter().enumerate().map(|(k, a)| {
         (
+            Element::Actuator(k),
             "actuator",
             &a.name,
             (a.body_i, &a.point_i),
@@ -162,14 +226,15 @@ pub(crate) fn zero_lengths(scene: &Scene) -> Vec<String> {
     });
     springs
         .chain(actuators)
-        .filter_map(|(kind, name, (bi, pi), (bj, pj))| {
+        .filter_map(|(element, kind, name, (bi, pi), (bj, pj))| {
             let length = (point(bi, pi) - point(bj, pj)).norm();
-            (length.is_nan() || length <= MIN_LINE_LENGTH).then(|| {
-                format!(
+            (length.is_nan() || length <= MIN_LINE_LENGTH).then(|| Problem {
+                elements: vec![element],
+                message: format!(
                     "{kind} \"{name}\": its two points coincide at the initial pose (length \
                      {length:.3e} m ≤ {MIN_LINE_LENGTH:e} m), so its direction and force are \
                      undefined; move one of its points"
-                )
+                ),
             })
         })
         .collect()
@@ -187,9 +252,9 @@ pub const REDUNDANCY_TOLERANCE: f64 = 1e-6;
 /// normalizations first, then the joints' written rows in spec order — so that a later joint's row
 /// is the one removed, and the normalizations never are. The kept rows must then have full rank
 /// by the singular values too; otherwise the pose is too close to a singular configuration to tell
-/// which rows depend on which, and the message says so, naming the joints of the smallest singular
+/// which rows depend on which, and the problem says so, naming the joints of the smallest singular
 /// value.
-pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, String> {
+pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, Problem> {
     let q = scene.initial_coordinates();
     let jac = central_differences(|q| written_residuals(scene, q), &q);
     let joint_rows = jac.nrows() - scene.bodies.len();
@@ -220,10 +285,14 @@ pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, String> {
         } else if r < joint_rows {
             redundant.push(owners[r]);
         } else {
-            return Err(format!(
-                "the normalization of body \"{}\" depends on the joint rows at the initial pose",
-                scene.bodies[r - joint_rows].name
-            ));
+            let body = r - joint_rows;
+            return Err(Problem {
+                elements: vec![Element::Body(body)],
+                message: format!(
+                    "the normalization of body \"{}\" depends on the joint rows at the initial pose",
+                    scene.bodies[body].name
+                ),
+            });
         }
     }
     kept.sort_unstable();
@@ -235,21 +304,25 @@ pub fn redundant_rows(scene: &Scene) -> Result<Vec<(usize, usize)>, String> {
         .enumerate()
         .rfind(|(_, &s)| s <= RANK_TOLERANCE * sigma_max)
     {
-        let mut joints: Vec<&str> = Vec::new();
+        let mut joints: Vec<usize> = Vec::new();
         for (i, &r) in kept.iter().enumerate() {
-            if u[(i, k)].abs() > 1e-3 && r < joint_rows {
-                let name = scene.joints[owners[r].0].name.as_str();
-                if !joints.contains(&name) {
-                    joints.push(name);
-                }
+            if u[(i, k)].abs() > 1e-3 && r < joint_rows && !joints.contains(&owners[r].0) {
+                joints.push(owners[r].0);
             }
         }
-        return Err(format!(
-            "constraints are nearly dependent at the initial pose (a singular configuration?): \
-             smallest singular value {smallest:.3e} of {sigma_max:.3e} among the rows kept after \
-             removing the redundant ones; joints involved: {}",
-            joints.join(", ")
-        ));
+        let names: Vec<&str> = joints
+            .iter()
+            .map(|&j| scene.joints[j].name.as_str())
+            .collect();
+        return Err(Problem {
+            elements: joints.into_iter().map(Element::Joint).collect(),
+            message: format!(
+                "constraints are nearly dependent at the initial pose (a singular configuration?): \
+                 smallest singular value {smallest:.3e} of {sigma_max:.3e} among the rows kept \
+                 after removing the redundant ones; joints involved: {}",
+                names.join(", ")
+            ),
+        });
     }
     redundant.sort_unstable();
     Ok(redundant)

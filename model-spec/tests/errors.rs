@@ -69,7 +69,10 @@ fn syntax_and_type_errors_have_locations() {
 #[test]
 fn mass_must_be_positive() {
     let text = "[[bodies]]\nname = \"upper2\"\nmass = -3\ninertia = [1, 1, 1]\n";
-    assert_single(text, "t.toml: body \"upper2\": mass must be > 0, got -3");
+    assert_single(
+        text,
+        "t.toml:3:8: body \"upper2\": mass must be > 0, got -3",
+    );
 }
 
 #[test]
@@ -80,14 +83,14 @@ fn inertia_checks() {
     ));
     assert_eq!(e.len(), 1);
     assert!(
-        e[0].starts_with("t.toml: body \"b\": inertia matrix must be symmetric"),
+        e[0].starts_with("t.toml:4:18: body \"b\": inertia matrix must be symmetric"),
         "{}",
         e[0]
     );
     let e = errors(&body("inertia = [1, -1, 1]"));
     assert!(
         e[0].starts_with(
-            "t.toml: body \"b\": inertia must be positive definite, smallest principal moment -1"
+            "t.toml:4:11: body \"b\": inertia must be positive definite, smallest principal moment -1"
         ),
         "{}",
         e[0]
@@ -133,7 +136,7 @@ fn duplicate_and_reserved_names() {
     let text = std::fs::read_to_string(model_spec::scenes_dir().join("rigid-base.toml"))
         .expect("shipped scene")
         + "\n[[joints]]\nname = \"S2\"\ntype = \"distance\"\nbody_i = \"ground\"\nbody_j = \"platform\"\npoint_i = [0, 0, 0]\npoint_j = [0, 0, 0]\n";
-    assert_single(&text, "t.toml: joint \"S2\": duplicate name");
+    assert_single(&text, "t.toml:19:1: joint \"S2\": duplicate name");
 }
 
 #[test]
@@ -145,7 +148,7 @@ fn zero_axis_and_self_joint() {
     };
     assert_single(
         &joint("ground", "[0, 0, 0]"),
-        "t.toml: joint \"h\": axis_i must be a nonzero finite vector, got [0.0, 0.0, 0.0]",
+        "t.toml:13:10: joint \"h\": axis_i must be a nonzero finite vector, got [0.0, 0.0, 0.0]",
     );
     assert_single(
         &joint("b", "[1, 0, 0]"),
@@ -186,11 +189,14 @@ fn non_finite_numbers() {
     let e = errors(
         "[[bodies]]\nname = \"b\"\nmass = 1.0\ninertia = [1, 1, 1]\nposition = [0, nan, 0]\n",
     );
-    assert_eq!(e, ["t.toml: body \"b\": numbers must be finite, got [NaN]"]);
+    assert_eq!(
+        e,
+        ["t.toml:5:16: body \"b\": numbers must be finite, got [NaN]"]
+    );
     let e = errors("[[bodies]]\nname = \"b\"\nmass = inf\ninertia = [1, 1, 1]\n");
     assert_eq!(
         e,
-        ["t.toml: body \"b\": mass and inertia must be finite numbers"]
+        ["t.toml:3:8: body \"b\": mass must be a finite number, got inf"]
     );
 }
 
@@ -198,7 +204,7 @@ fn non_finite_numbers() {
 fn euler_parameters_must_be_unit() {
     let e = errors(&with_body("euler = [1, 0, 0, 1e-4]\n"));
     assert_eq!(e.len(), 1);
-    assert!(e[0].starts_with("t.toml: body \"b\": euler parameters must be of unit length within 1e-9, got length 1.000000005"), "{}", e[0]);
+    assert!(e[0].starts_with("t.toml:5:9: body \"b\": euler parameters must be of unit length within 1e-9, got length 1.000000005"), "{}", e[0]);
     let e = errors(&with_body("euler = [1, 0, 0, 0]\nz_along = [0, 0, 1]\n"));
     assert_eq!(
         e,
@@ -234,7 +240,7 @@ fn initial_pose_must_satisfy_the_joints() {
     assert_eq!(e.len(), 1);
     assert!(
         e[0].starts_with(
-            "t.toml: joint \"ball\": violated at the initial pose, residual 1.000e-1 (> 1e-9)"
+            "t.toml:7:1: joint \"ball\": violated at the initial pose, residual 1.000e-1 (> 1e-9)"
         ),
         "{}",
         e[0]
@@ -298,7 +304,7 @@ fn nearly_dependent_constraints_name_the_joints() {
     let e = errors(&text);
     assert_eq!(e.len(), 1, "{e:?}");
     assert!(
-        e[0].starts_with("t.toml: constraints are nearly dependent at the initial pose"),
+        e[0].starts_with("t.toml:14:1: constraints are nearly dependent at the initial pose"),
         "{}",
         e[0]
     );
@@ -314,7 +320,7 @@ fn hexapod_stroke_names_the_leg() {
     assert_eq!(e.len(), 6, "{e:?}");
     assert_eq!(
         e[0],
-        "t.toml: hexapod leg 1: nominal length 7.808541 m outside the stroke [7.9, 8.6]"
+        "t.toml:26:10: hexapod leg 1: nominal length 7.808541 m outside the stroke [7.9, 8.6]"
     );
 }
 
@@ -325,9 +331,9 @@ fn all_errors_at_once() {
                 [[loads]]\nname = \"push\"\nbody = \"nobody\"\nforce = [1, 0, 0]\n";
     let e = errors(text);
     assert_eq!(e.len(), 3, "{e:?}");
-    assert_eq!(e[0], "t.toml: body \"a\": mass must be > 0, got 0");
+    assert_eq!(e[0], "t.toml:3:8: body \"a\": mass must be > 0, got 0");
     assert!(
-        e[1].starts_with("t.toml: body \"c\": principal moments"),
+        e[1].starts_with("t.toml:9:11: body \"c\": principal moments"),
         "{}",
         e[1]
     );
@@ -378,7 +384,9 @@ fn joint_types_expand_to_full_rank_sets_that_hold() {
     );
     let e = errors(&rod("length = 2.5\n"));
     assert!(
-        e[0].starts_with("t.toml: joint \"rod\": violated at the initial pose, residual 2.750e0"),
+        e[0].starts_with(
+            "t.toml:6:1: joint \"rod\": violated at the initial pose, residual 2.750e0"
+        ),
         "{}",
         e[0]
     );
@@ -418,7 +426,7 @@ fn runs_wind_and_controller_are_typed() {
         e[0]
     );
     let e = errors(&text.replace("t_end = 2.0", "t_end = -1.0"));
-    assert_eq!(e, ["t.toml: run \"go\": t_end must be > 0, got -1"]);
+    assert_eq!(e, ["t.toml:8:9: run \"go\": t_end must be > 0, got -1"]);
 }
 
 #[test]
@@ -438,7 +446,7 @@ fn controller_overrides_of_a_run_need_the_controller_and_stay_in_range() {
     let e = errors(&text.replace("lag = 0.05", "lag = 0.5"));
     assert_eq!(
         e,
-        ["t.toml: run \"go\": lag 0.5 s must not exceed the period 0.1 s"]
+        ["t.toml:12:7: run \"go\": lag 0.5 s must not exceed the period 0.1 s"]
     );
     let e = errors(&text.replace("controller = true\n", ""));
     assert_eq!(e.len(), 3, "{e:?}");
@@ -497,7 +505,7 @@ fn wind_overrides_of_a_run_need_the_wind_and_stay_in_range() {
     let without_section = &text[..text.find("[wind]").expect("wind section")];
     assert_eq!(
         errors(without_section),
-        ["t.toml: run \"go\": wind = true, but the scene has no [wind] section"]
+        ["t.toml:9:8: run \"go\": wind = true, but the scene has no [wind] section"]
     );
 }
 
@@ -520,7 +528,7 @@ fn a_spring_or_actuator_of_zero_length_is_an_error() {
         assert_eq!(e.len(), 1, "{e:?}");
         assert!(
             e[0].starts_with(&format!(
-                "t.toml: {name} \"short\": its two points coincide"
+                "t.toml:6:1: {name} \"short\": its two points coincide"
             )),
             "{}",
             e[0]
