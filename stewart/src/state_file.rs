@@ -7,7 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
+use model_spec::Location;
 use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
 
 /// A state as the file holds it (see the module documentation).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -44,10 +46,12 @@ pub enum StateFileError {
         source: serde_json::Error,
     },
     /// A vector does not have the scene's length.
-    #[error("{path}: `{key}` has {found} entries, the scene needs {needed}")]
+    #[error("{path}{}: `{key}` has {found} entries, the scene needs {needed}", Suffix(.location))]
     Length {
         /// The file.
         path: PathBuf,
+        /// Where the vector starts in the file.
+        location: Option<Location>,
         /// `q`, `qd` or `u`.
         key: &'static str,
         /// Its length.
@@ -56,55 +60,115 @@ pub enum StateFileError {
         needed: usize,
     },
     /// A value is NaN or infinite.
-    #[error("{path}: `{key}` is not finite")]
+    #[error("{path}{}: `{key}` is not finite", Suffix(.location))]
     NotFinite {
         /// The file.
         path: PathBuf,
+        /// Where the value is in the file.
+        location: Option<Location>,
         /// The key, with the index for a vector entry (`q[3]`).
         key: String,
     },
 }
 
+/// Renders `:line:column` or nothing.
+struct Suffix<'a>(&'a Option<Location>);
+
+impl std::fmt::Display for Suffix<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(l) => write!(f, ":{}:{}", l.line, l.column),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A value of the state that does not fit the scene: its key, the entry of a vector, and what
+/// is wrong with it.
+#[derive(Debug, PartialEq)]
+struct Misfit {
+    key: &'static str,
+    index: Option<usize>,
+    kind: MisfitKind,
+}
+
+#[derive(Debug, PartialEq)]
+enum MisfitKind {
+    Length { found: usize, needed: usize },
+    NotFinite,
+}
+
 impl StateFile {
-    /// Reads the state file at `path`: a state, or a run's `summary.json` (its `final_state`).
-    pub fn read(path: &Path) -> Result<Self, StateFileError> {
+    /// Reads the state file at `path` (a state, or a run's `summary.json`: its `final_state`) and
+    /// checks it against a scene of `coordinates` coordinates and `actuators` actuators: every
+    /// vector given has its length, every value is finite. Errors name the file and, for a value,
+    /// its line and column.
+    pub fn load(path: &Path, coordinates: usize, actuators: usize) -> Result<Self, StateFileError> {
         let text = std::fs::read_to_string(path).map_err(|source| StateFileError::Io {
             path: path.to_owned(),
             source,
         })?;
+        StateFile::from_json_str(&text, path, coordinates, actuators)
+    }
+
+    /// [`StateFile::load`] of the text of the file `path`.
+    pub fn from_json_str(
+        text: &str,
+        path: &Path,
+        coordinates: usize,
+        actuators: usize,
+    ) -> Result<Self, StateFileError> {
         /// A run's `summary.json`, of which only the final state counts.
         #[derive(Deserialize)]
         struct Summary {
             final_state: StateFile,
         }
-        serde_json::from_str(&text).or_else(|as_state| {
-            match serde_json::from_str::<Summary>(&text) {
-                Ok(summary) => Ok(summary.final_state),
+        let json_error = |source| StateFileError::Json {
+            path: path.to_owned(),
+            source,
+        };
+        let (state, within) = match serde_json::from_str::<StateFile>(text) {
+            Ok(state) => (state, None),
+            Err(as_state) => match serde_json::from_str::<Summary>(text) {
+                Ok(summary) => (summary.final_state, Some("final_state")),
                 // the error of reading it as a state, unless it is a summary with a bad state
-                Err(_) if !text.contains("\"final_state\"") => Err(StateFileError::Json {
-                    path: path.to_owned(),
-                    source: as_state,
-                }),
-                Err(source) => Err(StateFileError::Json {
-                    path: path.to_owned(),
-                    source,
-                }),
-            }
+                Err(_) if !text.contains("\"final_state\"") => return Err(json_error(as_state)),
+                Err(source) => return Err(json_error(source)),
+            },
+        };
+        let Err(misfit) = state.check(coordinates, actuators) else {
+            return Ok(state);
+        };
+        let location = value_offset(text, within, misfit.key, misfit.index)
+            .map(|offset| Location::of_offset(text, offset));
+        let path = path.to_owned();
+        Err(match misfit.kind {
+            MisfitKind::Length { found, needed } => StateFileError::Length {
+                path,
+                location,
+                key: misfit.key,
+                found,
+                needed,
+            },
+            MisfitKind::NotFinite => StateFileError::NotFinite {
+                path,
+                location,
+                key: match misfit.index {
+                    Some(i) => format!("{}[{i}]", misfit.key),
+                    None => misfit.key.to_string(),
+                },
+            },
         })
     }
 
-    /// Checks the state (read from `path`) against a scene of `coordinates` coordinates and
-    /// `actuators` actuators: every vector given has its length, every value is finite.
-    pub fn check(
-        &self,
-        path: &Path,
-        coordinates: usize,
-        actuators: usize,
-    ) -> Result<(), StateFileError> {
+    /// The first value that does not fit a scene of `coordinates` coordinates and `actuators`
+    /// actuators.
+    fn check(&self, coordinates: usize, actuators: usize) -> Result<(), Misfit> {
         if !self.t.is_finite() {
-            return Err(StateFileError::NotFinite {
-                path: path.to_owned(),
-                key: "t".to_string(),
+            return Err(Misfit {
+                key: "t",
+                index: None,
+                kind: MisfitKind::NotFinite,
             });
         }
         let vectors = [
@@ -115,17 +179,20 @@ impl StateFile {
         for (key, values, needed) in vectors {
             let Some(values) = values else { continue };
             if values.len() != needed {
-                return Err(StateFileError::Length {
-                    path: path.to_owned(),
+                return Err(Misfit {
                     key,
-                    found: values.len(),
-                    needed,
+                    index: None,
+                    kind: MisfitKind::Length {
+                        found: values.len(),
+                        needed,
+                    },
                 });
             }
             if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-                return Err(StateFileError::NotFinite {
-                    path: path.to_owned(),
-                    key: format!("{key}[{i}]"),
+                return Err(Misfit {
+                    key,
+                    index: Some(i),
+                    kind: MisfitKind::NotFinite,
                 });
             }
         }
@@ -133,27 +200,52 @@ impl StateFile {
     }
 }
 
+/// The byte offset in `text` of the value at `key` (of the object at `within`, if given), or of
+/// its entry `index`: the JSON parser hands out the values as slices of `text`.
+fn value_offset(
+    text: &str,
+    within: Option<&str>,
+    key: &str,
+    index: Option<usize>,
+) -> Option<usize> {
+    type Object<'a> = std::collections::HashMap<String, &'a RawValue>;
+    let mut object: Object = serde_json::from_str(text).ok()?;
+    if let Some(within) = within {
+        object = serde_json::from_str(object.get(within)?.get()).ok()?;
+    }
+    let mut value: &RawValue = object.get(key)?;
+    if let Some(i) = index {
+        value = serde_json::from_str::<Vec<&RawValue>>(value.get())
+            .ok()?
+            .get(i)?;
+    }
+    (value.get().as_ptr() as usize).checked_sub(text.as_ptr() as usize)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn a_state_of_the_wrong_size_or_not_finite_is_named() {
+    fn a_state_of_the_wrong_size_or_not_finite_is_named_at_its_place() {
         let path = Path::new("s.json");
-        let state = StateFile {
-            q: Some(vec![0.0; 7]),
-            qd: Some(vec![0.0; 6]),
-            ..StateFile::default()
-        };
-        let e = state.check(path, 7, 0).expect_err("short qd").to_string();
-        assert_eq!(e, "s.json: `qd` has 6 entries, the scene needs 7");
+        let read = |text: &str| StateFile::from_json_str(text, path, 7, 2);
+        let e = read("{\"q\": [0, 0, 0, 0, 0, 0, 0],\n \"qd\": [0, 0, 0, 0, 0, 0]}")
+            .expect_err("short qd")
+            .to_string();
+        assert_eq!(e, "s.json:2:8: `qd` has 6 entries, the scene needs 7");
+        // in a summary, at the place of its final state's value
+        let e = read("{\"outcome\": {},\n\"final_state\": {\"t\": 1,\n  \"u\": [1]}}")
+            .expect_err("short u")
+            .to_string();
+        assert_eq!(e, "s.json:3:8: `u` has 1 entries, the scene needs 2");
         let state = StateFile {
             u: Some(vec![1.0, f64::NAN]),
             ..StateFile::default()
         };
-        let e = state.check(path, 7, 2).expect_err("NaN").to_string();
-        assert_eq!(e, "s.json: `u[1]` is not finite");
-        assert!(StateFile::default().check(path, 7, 2).is_ok());
+        let misfit = state.check(7, 2).expect_err("NaN");
+        assert_eq!((misfit.key, misfit.index), ("u", Some(1)));
+        assert!(read("{}").is_ok());
     }
 
     #[test]

@@ -1,9 +1,10 @@
 //! Hostile input never panics: property-based tests that mutate the shipped scenes, a state file,
 //! the shipped sweep files and the shipped load record (delete keys, swap types, NaN, ±inf,
 //! 1e308, negative values, empty and huge arrays, duplicated entries, unicode, deep nesting, cut
-//! text). Every case is a valid input or an error that names the file; a scene that loads is also
-//! taken through `stewart check`'s path (constraints, Jacobian, statics, one evaluation of
-//! Eq. (3)). Each case runs under a deadline, so a hang fails the test instead of stalling it.
+//! text). Every case is a valid input or an error that names the file and the place in it (line and
+//! column); a scene that loads is also taken through `stewart check`'s path (constraints, Jacobian,
+//! statics, one evaluation of Eq. (3)). Each case runs under a deadline, so a hang fails the test
+//! instead of stalling it.
 //!
 //! `PROPTEST_CASES` sets the number of cases per test (default 48, seconds in CI); e.g.
 //! `PROPTEST_CASES=5000 cargo test -p stewart --release --test hostile` for a longer run.
@@ -17,11 +18,11 @@ use proptest::sample::Index;
 use proptest::test_runner::{Config, TestRunner};
 use toml::Value;
 
-use model_spec::Scene;
+use model_spec::{Scene, SpecErrors};
 use runtime::model::Model;
 use runtime::model_choice::SceneModels;
 use runtime::statics::static_actuator_forces;
-use stewart::state_file::StateFile;
+use stewart::state_file::{StateFile, StateFileError};
 
 /// Cases per test unless `PROPTEST_CASES` says otherwise.
 const DEFAULT_CASES: u32 = 48;
@@ -294,29 +295,38 @@ fn check_path(scene: &Scene) {
     let _ = model.accelerations(&q, &qd, 0.0, &forces, &mut qdd, &mut lambda);
 }
 
-#[test]
-fn mutated_scenes_load_or_name_the_file() {
-    let scenes: Vec<(PathBuf, String)> = SCENES.iter().map(|s| shipped(s)).collect();
+/// Every error of a mutated file names the file and the place in it: its line and column, or
+/// for a problem of the file as a whole (no block of cases in a sweep) the message says so.
+fn name_the_file_and_place(file: &str, errors: &SpecErrors) -> Result<(), String> {
+    for error in &errors.errors {
+        if error.file != file {
+            return Err(format!("an error without the file: {error}"));
+        }
+        if error.location.is_none() && !error.message.starts_with("no [[cases]]") {
+            return Err(format!("an error without its place: {error}"));
+        }
+    }
+    Ok(())
+}
+
+/// Mutates the TOML `files` (as [`edit`] does), loads each mutated text as the file `name_of`
+/// its path gives, on its own thread under the deadline: `load`'s errors must name the file and
+/// the place ([`name_the_file_and_place`]).
+fn mutated_toml_files(
+    files: &[(PathBuf, String)],
+    name_of: fn(&Path) -> PathBuf,
+    load: fn(&str, &Path) -> Result<(), SpecErrors>,
+) {
     let mut runner = TestRunner::new(config());
-    let strategy = (any::<Index>(), edit());
     runner
-        .run(&strategy, |(which, edit)| {
-            let (path, text) = &scenes[which.index(scenes.len())];
+        .run(&(any::<Index>(), edit()), |(which, edit)| {
+            let (path, text) = &files[which.index(files.len())];
             let mutated = edited_toml(text, &edit);
-            let file = format!("mutated/{}", path.file_name().unwrap().to_string_lossy());
-            let shown = format!("{file} after {edit:?}");
-            bounded(&shown, move || {
-                match Scene::from_toml_str(&mutated, Path::new(&file)) {
-                    Ok(scene) => check_path(&scene),
-                    Err(e) => {
-                        for error in &e.errors {
-                            if error.file != file {
-                                return Err(format!("an error without the file: {error}"));
-                            }
-                        }
-                    }
-                }
-                Ok(())
+            let file = name_of(path);
+            let shown = format!("{} after {edit:?}", file.display());
+            bounded(&shown, move || match load(&mutated, &file) {
+                Ok(()) => Ok(()),
+                Err(e) => name_the_file_and_place(&file.display().to_string(), &e),
             });
             Ok(())
         })
@@ -324,35 +334,31 @@ fn mutated_scenes_load_or_name_the_file() {
 }
 
 #[test]
-fn mutated_sweep_files_load_or_name_the_file() {
+fn mutated_scenes_load_or_name_the_file_and_place() {
+    let scenes: Vec<(PathBuf, String)> = SCENES.iter().map(|s| shipped(s)).collect();
+    mutated_toml_files(
+        &scenes,
+        |path| Path::new("mutated").join(path.file_name().expect("a file")),
+        |text, file| Scene::from_toml_str(text, file).map(|scene| check_path(&scene)),
+    );
+}
+
+#[test]
+fn mutated_sweep_files_load_or_name_the_file_and_place() {
     let sweeps: Vec<(PathBuf, String)> = ["stewart/tests/sweeps/short.toml"]
         .iter()
         .map(|s| shipped(s))
         .collect();
-    let mut runner = TestRunner::new(config());
-    runner
-        .run(&(any::<Index>(), edit()), |(which, edit)| {
-            let (path, text) = &sweeps[which.index(sweeps.len())];
-            let mutated = edited_toml(text, &edit);
-            // in the shipped file's folder, so that its scene reference still resolves
-            let file = path.with_file_name("mutated-sweep.toml");
-            let shown = format!("{} after {edit:?}", file.display());
-            bounded(&shown, move || {
-                if let Err(e) = model_spec::sweep::Sweep::from_toml_str(&mutated, &file) {
-                    let name = file.display().to_string();
-                    if let Some(error) = e.errors.iter().find(|e| e.file != name) {
-                        return Err(format!("an error without the file: {error}"));
-                    }
-                }
-                Ok(())
-            });
-            Ok(())
-        })
-        .unwrap_or_else(|e| panic!("{e}"));
+    mutated_toml_files(
+        &sweeps,
+        // in the shipped file's folder, so that its scene reference still resolves
+        |path| path.with_file_name("mutated-sweep.toml"),
+        |text, file| model_spec::sweep::Sweep::from_toml_str(text, file).map(|_| ()),
+    );
 }
 
 #[test]
-fn mutated_load_records_load_or_name_the_file() {
+fn mutated_load_records_load_or_name_the_file_and_place() {
     let (_, text) = shipped("model-spec/scenes/records/wind-sine.csv");
     let mut runner = TestRunner::new(config());
     let strategy = (
@@ -373,12 +379,10 @@ fn mutated_load_records_load_or_name_the_file() {
             let shown = format!("record with {insert:?} at {k} (cut: {cut})");
             bounded(&shown, move || {
                 let file = Path::new("mutated/record.csv");
-                if let Err(e) = model_spec::record::LoadRecord::from_csv_str(&mutated, file) {
-                    if let Some(error) = e.errors.iter().find(|e| e.file != "mutated/record.csv") {
-                        return Err(format!("an error without the file: {error}"));
-                    }
+                match model_spec::record::LoadRecord::from_csv_str(&mutated, file) {
+                    Ok(_) => Ok(()),
+                    Err(e) => name_the_file_and_place("mutated/record.csv", &e),
                 }
-                Ok(())
             });
             Ok(())
         })
@@ -422,8 +426,20 @@ fn json_replacement(r: &Replacement) -> String {
     }
 }
 
+/// Whether a state file's error says where in the file: the JSON parser's line and column, or
+/// the place of the value that does not fit the scene.
+fn has_place(error: &StateFileError) -> bool {
+    match error {
+        StateFileError::Io { .. } => false,
+        StateFileError::Json { source, .. } => source.line() > 0,
+        StateFileError::Length { location, .. } | StateFileError::NotFinite { location, .. } => {
+            location.is_some()
+        }
+    }
+}
+
 #[test]
-fn mutated_state_files_are_used_or_name_the_file() {
+fn mutated_state_files_are_used_or_name_the_file_and_place() {
     let scene = Scene::from_toml_str(&shipped(SCENES[0]).1, Path::new("pendulum.toml"))
         .expect("the pendulum loads");
     let (n, k) = (scene.initial_coordinates().len(), scene.actuators.len());
@@ -469,12 +485,13 @@ fn mutated_state_files_are_used_or_name_the_file() {
             let shown = format!("{mutation:?} at {path:?}");
             bounded(&shown, move || {
                 let name = file.display().to_string();
-                let result = StateFile::read(&file).and_then(|s| s.check(&file, n, k));
+                let result = StateFile::load(&file, n, k);
                 let _ = std::fs::remove_file(&file);
                 match result {
                     Err(e) if !e.to_string().starts_with(&name) => {
                         Err(format!("an error without the file: {e}"))
                     }
+                    Err(e) if !has_place(&e) => Err(format!("an error without its place: {e}")),
                     _ => Ok(()),
                 }
             });

@@ -81,11 +81,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     }
 
     let state = match &args.state {
-        Some(path) => {
-            let state = StateFile::read(path)?;
-            state.check(path, n, k)?;
-            state
-        }
+        Some(path) => StateFile::load(path, n, k)?,
         None => StateFile::default(),
     };
     let q = state.q.unwrap_or_else(|| scene.initial_coordinates());

@@ -452,9 +452,8 @@ fn continue_from(prepared: &mut Prepared<'_>, run: &Run, path: &Path) -> Result<
             run.name
         )));
     }
-    let state = StateFile::read(path)?;
     let layout = prepared.model.layout();
-    state.check(path, layout.coordinates(), layout.actuators())?;
+    let state = StateFile::load(path, layout.coordinates(), layout.actuators())?;
     if state.t >= prepared.settings.t_end {
         return Err(CliError::Input(format!(
             "{}: the state's t = {} s is not before the end time {} s (--t-end)",
