@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use model_spec::settings::{ActuatorMode, Run};
+use model_spec::settings::{ActuatorMode, ControllerSpec, Run};
 use model_spec::{Load, Scene};
 use serde::Serialize;
 
@@ -30,6 +30,22 @@ pub struct ControllerSetup {
     pub servo: &'static str,
     /// `static` or `model`.
     pub feedforward: &'static str,
+}
+
+impl ControllerSetup {
+    /// The record of the controller `c`.
+    pub fn of(c: &ControllerSpec) -> Self {
+        ControllerSetup {
+            period: c.period,
+            lag: c.lag,
+            kp: c.kp,
+            kv: c.kv,
+            measurement_noise: c.measurement_noise,
+            reference: c.ideal.name(),
+            servo: c.servo.name(),
+            feedforward: c.feedforward.name(),
+        }
+    }
 }
 
 /// The wind of a run.
@@ -173,16 +189,7 @@ impl RunSetup {
                 })
                 .collect(),
             step: array(&run.step),
-            controller: run.controller.as_ref().map(|c| ControllerSetup {
-                period: c.period,
-                lag: c.lag,
-                kp: c.kp,
-                kv: c.kv,
-                measurement_noise: c.measurement_noise,
-                reference: c.ideal.name(),
-                servo: c.servo.name(),
-                feedforward: c.feedforward.name(),
-            }),
+            controller: run.controller.as_ref().map(ControllerSetup::of),
             wind: run.wind.as_ref().map(|w| WindSetup {
                 body: body(w.body),
                 seed: w.seed,

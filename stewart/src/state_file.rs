@@ -3,11 +3,15 @@
 //! and of `summary.json`'s `final_state`:
 //! `{"t": .., "q": [..], "qd": [..], "u": [..]}`, per body `x y z e0 e1 e2 e3` in spec order (m,
 //! unit Euler parameters), velocities likewise (m/s, 1/s), actuator forces in N; every key
-//! optional.
+//! optional. The final state of a run with a controller also holds `controller`
+//! ([`SavedController`]): the controller's whole state and what it belongs to, so that
+//! `stewart run --initial-state` goes on as the run would have (the wind is a function of time
+//! alone and needs nothing).
 
 use std::path::{Path, PathBuf};
 
 use model_spec::Location;
+use runtime::control::controller::ControllerState;
 use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
@@ -24,6 +28,24 @@ pub struct StateFile {
     pub qd: Option<Vec<f64>>,
     /// Actuator forces, N, one per actuator.
     pub u: Option<Vec<f64>>,
+    /// The controller of the run the state was taken from, if it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<SavedController>,
+}
+
+/// A controller's state in a state file, with what it belongs to: a run continues from it only
+/// on the same scene, with the same controller settings and step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SavedController {
+    /// The fingerprint of the scene simulated on (as `summary.json`'s `setup` has it).
+    pub scene_fingerprint: String,
+    /// The controller's settings, as `setup.controller` records them.
+    pub settings: serde_json::Value,
+    /// The step of the platform's ideal position, m.
+    pub step: [f64; 3],
+    /// The controller's state at the file's `t`.
+    pub state: ControllerState,
 }
 
 /// Why a state file cannot be used.

@@ -448,6 +448,7 @@ fn mutated_state_files_are_used_or_name_the_file_and_place() {
         q: Some(scene.initial_coordinates()),
         qd: Some(vec![0.0; n]),
         u: Some(vec![0.0; k]),
+        controller: None,
     })
     .expect("JSON");
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("hostile-states");

@@ -293,21 +293,117 @@ fn summary_json_records_what_made_the_run() {
             assert!(!setup["wind"][key].is_null(), "wind.{key}");
         }
     }
-    // a controlled run is not continued from a state file: its controller's memory is not there
-    let output = stewart(&[
+}
+
+/// Runs fast-cabin's `run` (wind and controller) at a tight tolerance into `dir` with `extra`;
+/// its exit status and stderr.
+fn controlled(dir: &std::path::Path, run: &str, extra: &[&str]) -> (Option<i32>, String) {
+    let mut args = vec![
         "run",
         "fast-cabin",
         "--run",
-        "wind",
-        "--initial-state",
-        paper.join("summary.json").to_str().unwrap(),
+        run,
+        "--tol",
+        "1e-10",
+        "--no-animation",
         "--quiet",
         "--out",
-        out_dir("run-setup-continue").to_str().unwrap(),
-    ]);
-    assert_eq!(output.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("has a controller"), "{stderr}");
+        dir.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    let output = stewart(&args);
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    (output.status.code(), stderr)
+}
+
+#[test]
+fn a_run_with_a_controller_and_wind_continues_from_its_final_state() {
+    let whole = out_dir("run-controlled-whole");
+    let first = out_dir("run-controlled-first");
+    let second = out_dir("run-controlled-second");
+    assert_eq!(controlled(&whole, "wind", &["--t-end", "2"]).0, Some(0));
+    assert_eq!(controlled(&first, "wind", &["--t-end", "1"]).0, Some(0));
+    let from = first.join("summary.json");
+    let from_arg = from.to_str().unwrap();
+    let (status, stderr) = controlled(
+        &second,
+        "wind",
+        &["--t-end", "2", "--initial-state", from_arg],
+    );
+    assert_eq!(status, Some(0), "{stderr}");
+    let state = |dir: &std::path::Path| summary_of(dir)["final_state"].clone();
+    let saved = &state(&first)["controller"];
+    assert_eq!(
+        saved["state"]["next_sample"], 10,
+        "the sample at 1 s is still to come"
+    );
+    let (a, b) = (state(&whole), state(&second));
+    assert_eq!((a["t"].as_f64(), b["t"].as_f64()), (Some(2.0), Some(2.0)));
+    let mut worst = 0.0_f64;
+    for key in ["q", "qd"] {
+        let (a, b) = (a[key].as_array().unwrap(), b[key].as_array().unwrap());
+        assert_eq!(a.len(), b.len(), "{key}");
+        for (x, y) in a.iter().zip(b) {
+            worst = worst.max((x.as_f64().unwrap() - y.as_f64().unwrap()).abs());
+        }
+    }
+    // the two runs take different steps after t = 1 s (the continued one starts its integrator
+    // afresh there): agreement to the tolerance's order, in m and m/s
+    assert!(worst < 1e-7, "largest difference {worst:e}");
+    println!("largest difference of q, qd at 2 s: {worst:e}");
+    // the controller goes on as it would have: the same samples ahead, the same memory
+    let (ca, cb) = (&a["controller"]["state"], &b["controller"]["state"]);
+    assert_eq!(ca["next_sample"], cb["next_sample"]);
+    assert_eq!(ca["noise"], cb["noise"]);
+    let sample_a = ca["position"][0].as_array().unwrap();
+    let sample_b = cb["position"][0].as_array().unwrap();
+    for (x, y) in sample_a.iter().zip(sample_b) {
+        assert!((x.as_f64().unwrap() - y.as_f64().unwrap()).abs() < 1e-7);
+    }
+
+    // another controller's state is refused, and so is one of another scene
+    let refused = out_dir("run-controlled-refused");
+    let (status, stderr) = controlled(
+        &refused,
+        "wind-fast",
+        &["--t-end", "2", "--initial-state", from_arg],
+    );
+    assert_eq!(status, Some(1));
+    assert!(stderr.contains("of another controller"), "{stderr}");
+    let mut other = summary_of(&first);
+    other["final_state"]["controller"]["scene_fingerprint"] = "0123456789abcdef".into();
+    std::fs::create_dir_all(&refused).unwrap();
+    let other_file = refused.join("other-scene.json");
+    std::fs::write(&other_file, other.to_string()).unwrap();
+    let (status, stderr) = controlled(
+        &refused,
+        "wind",
+        &[
+            "--t-end",
+            "2",
+            "--initial-state",
+            other_file.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(status, Some(1));
+    assert!(stderr.contains("of another scene"), "{stderr}");
+    // a state without a controller's state is refused for a controlled run
+    let mut bare = state(&first);
+    bare.as_object_mut().unwrap().remove("controller");
+    let bare_file = refused.join("bare.json");
+    std::fs::write(&bare_file, bare.to_string()).unwrap();
+    let (status, stderr) = controlled(
+        &refused,
+        "wind",
+        &[
+            "--t-end",
+            "2",
+            "--initial-state",
+            bare_file.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(status, Some(1));
+    assert!(stderr.contains("the state holds none"), "{stderr}");
 }
 
 #[test]

@@ -43,6 +43,17 @@ impl Rng {
         rng
     }
 
+    /// The generator's 256 bits, to continue its stream later ([`Rng::from_state`]).
+    pub fn state(&self) -> [u64; 4] {
+        self.state
+    }
+
+    /// The generator at `state` (as [`Rng::state`] gave it); `None` for the all-zero state, which
+    /// xoshiro never reaches.
+    pub fn from_state(state: [u64; 4]) -> Option<Self> {
+        (state != [0; 4]).then_some(Rng { state })
+    }
+
     /// Next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         let s = &mut self.state;

@@ -75,6 +75,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
             q: Some(scene.initial_coordinates()),
             qd: Some(vec![0.0; n]),
             u: Some(vec![0.0; k]),
+            controller: None,
         };
         print_json(&state)?;
         return Ok(ExitCode::SUCCESS);

@@ -26,9 +26,10 @@ use crate::report::{
     self, analyse_divergence, runs_summary, write_report_html, ReportOptions, RunLine, Verdict,
     AXES, REPORT_HTML_FILE,
 };
-use crate::run_setup::RunSetup;
-use crate::state_file::StateFile;
+use crate::run_setup::{ControllerSetup, RunSetup};
+use crate::state_file::{SavedController, StateFile};
 use runtime::constraints::ConstraintHandling;
+use runtime::control::controller::ControllerState;
 use runtime::control::wind::WindTables;
 use runtime::integrate::Method;
 use runtime::model::Model;
@@ -101,8 +102,9 @@ pub struct Args {
     output_velocities: bool,
     /// Continue from this state file (`summary.json`'s `final_state`, or the format of `stewart
     /// eval --state`) instead of the run's initial state: the run starts at its `t` with its `q`
-    /// and `qd`; the actuator forces are the run's. Not for a run with a controller, whose memory
-    /// (its samples, its prediction) the file does not hold.
+    /// and `qd`; the actuator forces are the run's. A run with a controller also takes the
+    /// controller's state from it (a completed controlled run's final state holds it), which
+    /// must be of the same scene, controller settings and step.
     #[arg(long)]
     initial_state: Option<PathBuf>,
     /// Baumgarte's velocity feedback α, 1/s (with `--constraints baumgarte`).
@@ -441,19 +443,64 @@ fn run_one(
     )
 }
 
-/// Starts `prepared` from the state file at `path` (its `t`, `q`, `qd`; the run's actuator
-/// forces), for a run without a controller.
+/// The controller of `run` on `scene` as a state file records it (its state at `t` from
+/// `controller`), so that a continued run can tell whether the state is its own.
+fn saved_controller(scene: &Scene, run: &Run, state: ControllerState) -> Option<SavedController> {
+    let settings = serde_json::to_value(ControllerSetup::of(run.controller.as_ref()?)).ok()?;
+    Some(SavedController {
+        scene_fingerprint: format!("{:016x}", model_spec::fingerprint(scene)),
+        settings,
+        step: run.step.into(),
+        state,
+    })
+}
+
+/// Starts `prepared` from the state file at `path`: its `t`, `q`, `qd` (the run's actuator
+/// forces), and for a run with a controller the controller's state, which must be of this run's
+/// controller on this scene.
 fn continue_from(prepared: &mut Prepared<'_>, run: &Run, path: &Path) -> Result<(), CliError> {
-    if run.controller.is_some() {
-        return Err(CliError::Input(format!(
-            "{}: run {} has a controller, whose memory (its samples, its prediction) a state file \
-             does not hold: it cannot continue from one",
-            path.display(),
-            run.name
-        )));
-    }
     let layout = prepared.model.layout();
-    let state = StateFile::load(path, layout.coordinates(), layout.actuators())?;
+    let mut state = StateFile::load(path, layout.coordinates(), layout.actuators())?;
+    let refuse = |why: String| CliError::Input(format!("{}: {why}", path.display()));
+    match (run.controller.is_some(), state.controller.take()) {
+        (false, None) => {}
+        (false, Some(_)) => {
+            return Err(refuse(format!(
+                "the state holds a controller's state, but run {} has no controller",
+                run.name
+            )))
+        }
+        (true, None) => {
+            return Err(refuse(format!(
+                "run {} has a controller, and the state holds none (it is not the final state \
+                 of a completed run with a controller)",
+                run.name
+            )))
+        }
+        (true, Some(saved)) => {
+            let expected = saved_controller(prepared.scene, run, saved.state.clone())
+                .ok_or_else(|| refuse("the controller's settings cannot be recorded".into()))?;
+            if saved.scene_fingerprint != expected.scene_fingerprint {
+                return Err(refuse(format!(
+                    "the controller's state is of another scene (fingerprint {}, this one {})",
+                    saved.scene_fingerprint, expected.scene_fingerprint
+                )));
+            }
+            if saved.settings != expected.settings || saved.step != expected.step {
+                return Err(refuse(format!(
+                    "the controller's state is of another controller (settings {}, step {:?}; \
+                     run {} has {}, step {:?})",
+                    saved.settings, saved.step, run.name, expected.settings, expected.step
+                )));
+            }
+            let controller = prepared.experiment.inputs.controller_mut();
+            if let Some(controller) = controller {
+                controller
+                    .set_state(&saved.state)
+                    .map_err(|e| refuse(e.to_string()))?;
+            }
+        }
+    }
     if state.t >= prepared.settings.t_end {
         return Err(CliError::Input(format!(
             "{}: the state's t = {} s is not before the end time {} s (--t-end)",
@@ -556,6 +603,13 @@ fn write_run(
         u: last_forces
             .filter(|(t, _)| *t == reached.state.t)
             .map(|(_, u)| u),
+        // the controller as it is at the end: of the state reached only when the run completed
+        controller: match (&outcome, prepared.experiment.inputs.controller()) {
+            (Outcome::Completed, Some(controller)) => {
+                saved_controller(scene, run, controller.state())
+            }
+            _ => None,
+        },
     };
     let mut line = RunLine {
         run: run.name.clone(),

@@ -84,6 +84,11 @@ impl<const N: usize> Differentiator<N> {
         self.history = Some(history);
     }
 
+    /// Replaces the earlier samples, or forgets them (`None`: as before the first sample).
+    pub fn restore(&mut self, history: Option<History<N>>) {
+        self.history = history;
+    }
+
     /// Takes the sample `r(k)` and returns the prediction polynomial about it.
     pub fn push(&mut self, value: SVector<f64, N>) -> Quadratic<N> {
         let history = self.history.unwrap_or(History {

@@ -108,6 +108,7 @@
 //! ```
 
 pub mod estimate;
+mod snapshot;
 
 use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 
@@ -119,6 +120,7 @@ use crate::control::noise::Rng;
 use crate::model::ModelError;
 use crate::state::Pose;
 use estimate::{BaseMotion, BasePrediction, Differentiator, History};
+pub use snapshot::{ControllerState, StageState};
 
 /// Why a [`StaticForces`] has no forces for a base pose.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -248,6 +250,9 @@ pub enum ControllerError {
         /// The lag event waited for.
         pending: Event,
     },
+    /// A [`ControllerState`] does not fit the controller it was given to.
+    #[error("controller state: {0}")]
+    State(String),
     /// The feedforward could not be computed.
     #[error("controller: static forces for the sample at t = {t} s failed: {source}")]
     Feedforward {
