@@ -138,15 +138,20 @@ fn swaying_motion(t: f64) -> Motion {
 /// values), handling every lag event, and stops just after the last sample's lag event.
 fn drive<F: StaticForces>(c: &mut Controller<F>, motion: fn(f64) -> Motion, samples: u64) {
     for k in 0..samples {
-        let sample = c.next_event();
-        assert_eq!((sample.kind, sample.index), (EventKind::Sample, k));
-        let m = motion(sample.time);
-        let (l, ld) = geometry(&m);
-        c.on_sample(sample.time, &m.pose, &l, &ld)
-            .expect("on schedule");
-        let lag = c.next_event();
-        c.on_lag(lag.time).expect("on schedule");
+        drive_on(c, motion, k);
     }
+}
+
+/// Sample `k` of `motion` and its lag event.
+fn drive_on<F: StaticForces>(c: &mut Controller<F>, motion: fn(f64) -> Motion, k: u64) {
+    let sample = c.next_event();
+    assert_eq!((sample.kind, sample.index), (EventKind::Sample, k));
+    let m = motion(sample.time);
+    let (l, ld) = geometry(&m);
+    c.on_sample(sample.time, &m.pose, &l, &ld)
+        .expect("on schedule");
+    let lag = c.next_event();
+    c.on_lag(lag.time).expect("on schedule");
 }
 
 #[test]
@@ -766,5 +771,46 @@ fn a_memory_set_from_another_controller_makes_it_act_as_that_one() {
         let t = 5.0 * T + 0.05;
         assert!(max_difference(&forces(&swaying, t), &forces(&resting, t)) < 1e-9);
         assert_eq!(swaying.memory(), resting.memory());
+    }
+}
+
+#[test]
+fn a_fresh_controller_given_the_state_of_another_goes_on_as_that_one() {
+    for (mode, servo) in [
+        (IdealMode::Extrapolate, Servo::Continuous),
+        (IdealMode::Hold, Servo::Sampled),
+    ] {
+        let mut swaying = controller(mode, servo);
+        drive(&mut swaying, swaying_motion, 4);
+        // taken while a sample's result waits for its lag event
+        let sample = swaying_motion(4.0 * T);
+        let (l, r) = geometry(&sample);
+        swaying
+            .on_sample(4.0 * T, &sample.pose, &l, &r)
+            .expect("on schedule");
+        let state = swaying.state();
+        assert!(state.pending.is_some(), "a result waits");
+        let mut fresh = controller(mode, servo);
+        fresh.set_state(&state).expect("a state of its kind");
+        assert_eq!(fresh.state(), state);
+        assert_eq!(fresh.next_event(), swaying.next_event());
+        for c in [&mut swaying, &mut fresh] {
+            c.on_lag(4.0 * T + LAG).expect("on schedule");
+        }
+        drive_on(&mut swaying, swaying_motion, 5);
+        drive_on(&mut fresh, swaying_motion, 5);
+        let (lengths, rates) = geometry(&swaying_motion(5.0 * T + LAG));
+        let forces = |c: &Controller<ConstantForces>| {
+            let mut u = [0.0; 6];
+            c.force(5.0 * T + 0.05, &lengths, &rates, &mut u)
+                .expect("in the window");
+            u
+        };
+        assert_eq!(forces(&swaying), forces(&fresh));
+        // a state of another hexapod (fewer legs) is refused, naming what does not fit
+        let mut short = state.clone();
+        short.active.feedforward.pop();
+        let e = fresh.set_state(&short).expect_err("five legs");
+        assert!(e.to_string().contains("feedforward"), "{e}");
     }
 }
