@@ -17,14 +17,14 @@
 //! are listed; the fixed `ground` has none. `A = E Gᵀ` maps body-frame vectors to the world frame.
 //!
 //! Modules, each using only those before it: `error` (located messages) and [`kinematics`] (Euler
-//! parameter matrices) stand alone; `mechanism` (bodies, joints, primitives, force elements, the
+//! parameter matrices) stand alone, [`record`] (load records) uses only `error`; `mechanism` (bodies, joints, primitives, force elements, the
 //! hexapod record) ← [`settings`] (runs, wind, controller) ← `scene` (the two together: counts,
 //! names, run lookup); then `joints` (joint types → primitives), `residuals` (Φ at a state) and
 //! [`validate`] (plausibility, initial pose, rank), the file format [`raw`], the `hexapod` expansion,
 //! and `resolve` (file → [`Scene`]: [`Scene::from_toml_str`], [`Scene::load`]); `shipped` finds the
 //! shipped scene files; [`fingerprint`](mod@fingerprint) hashes what the kernel generator reads of
 //! a scene. [`overrides`] (run overrides as values) uses [`settings`]; [`sweep`] (sweep file → cases)
-//! uses it, `scene`, `resolve`, `shipped` and `fingerprint`; [`record`] (load records) only `error`.
+//! uses it, `scene`, `resolve`, `shipped`, `fingerprint` and [`record`].
 
 #![forbid(unsafe_code)]
 

@@ -1,14 +1,16 @@
 //! Run overrides as values: one change each to a resolved [`Run`] — its end time, a controller
-//! setting or a wind setting — and the range rules of those values. A scene file's `[[runs]]` set
+//! setting or a wind setting (its record included) — and the range rules of those values. A scene file's `[[runs]]` set
 //! them and a sweep ([`crate::sweep`]) varies them; both apply them with [`Override::set`] and
 //! check them with [`Override::check`] and [`ControllerSpec::check_lag`].
 
 use std::fmt;
+use std::sync::Arc;
 
+use crate::record::LoadRecord;
 use crate::settings::{ControllerSpec, Feedforward, IdealMode, Run, Servo};
 
 /// One change to a run, with its new value (units as in the scene file's `[[runs]]`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Override {
     /// End time, s (> 0).
     TEnd(f64),
@@ -32,6 +34,15 @@ pub enum Override {
     WindScale(f64),
     /// Wind: seed of the random phases.
     Seed(u64),
+    /// Wind: the record its force is replayed from ([`Run::wind_record`]).
+    WindRecord {
+        /// The file as the scene or sweep file names it (relative to that file): the value's
+        /// text in case labels, so that a case's id does not depend on where the sweep is read
+        /// from.
+        file: String,
+        /// The record read from it.
+        record: Arc<LoadRecord>,
+    },
 }
 
 /// A section of a run that an override changes, which the run must have switched on.
@@ -55,7 +66,7 @@ impl fmt::Display for Section {
 impl Override {
     /// The names of the overrides, as keys of a run and axes of a sweep, in the order in which a
     /// sweep's grid varies them (the first slowest).
-    pub const NAMES: [&'static str; 11] = [
+    pub const NAMES: [&'static str; 12] = [
         "t_end",
         "period",
         "lag",
@@ -67,6 +78,7 @@ impl Override {
         "measurement_noise",
         "wind_scale",
         "seed",
+        "wind_record",
     ];
 
     /// The key of this override in a run (one of [`Override::NAMES`]).
@@ -83,6 +95,7 @@ impl Override {
             Override::MeasurementNoise(_) => "measurement_noise",
             Override::WindScale(_) => "wind_scale",
             Override::Seed(_) => "seed",
+            Override::WindRecord { .. } => "wind_record",
         }
     }
 
@@ -97,7 +110,8 @@ impl Override {
             Override::Ideal(_)
             | Override::Servo(_)
             | Override::Feedforward(_)
-            | Override::Seed(_) => return Ok(()),
+            | Override::Seed(_)
+            | Override::WindRecord { .. } => return Ok(()),
         };
         let name = self.name();
         match (positive, value.is_finite()) {
@@ -114,6 +128,10 @@ impl Override {
             run.controller.as_mut().ok_or(Section::Controller)
         }
         match *self {
+            Override::WindRecord { ref record, .. } => {
+                run.wind.as_ref().ok_or(Section::Wind)?;
+                run.wind_record = Some(Arc::clone(record));
+            }
             Override::TEnd(v) => run.t_end = v,
             Override::Period(v) => controller(run)?.period = v,
             Override::Lag(v) => controller(run)?.lag = v,
@@ -150,6 +168,7 @@ impl fmt::Display for Override {
             Override::Servo(s) => write!(f, "{name}={}", s.name()),
             Override::Feedforward(ff) => write!(f, "{name}={}", ff.name()),
             Override::Seed(s) => write!(f, "{name}={s}"),
+            Override::WindRecord { file, .. } => write!(f, "{name}={file}"),
         }
     }
 }

@@ -64,6 +64,8 @@
 //! # wind = true                  # the [wind] section's force during the run (default false)
 //! # wind_scale = 1.0             # factor on the whole wind force; seed = 7 overrides [wind]'s seed
 //! # wind_fluctuation = false     # the wind's mean only (default true: mean and fluctuation)
+//! # wind_record = "records/wind-sine.csv"   # with wind = true: the wind's force replayed from
+//! #                              # a CSV record (relative to this file, see `model_spec::record`)
 //! # controller = true            # the [controller] drives the actuators (then no `actuators`)
 //! # period = 0.02                # overrides of [controller]: period, reference, servo,
 //! #                              # feedforward, measurement_noise, lag, kp, kv
@@ -330,6 +332,9 @@ pub struct RawRun {
     pub wind_fluctuation: Option<Spanned<bool>>,
     /// Seed of the wind's phases, instead of the `[wind]` section's.
     pub seed: Option<Spanned<u64>>,
+    /// A CSV record (relative to the scene file) the wind's force is replayed from, instead of
+    /// the `[wind]` section's synthesis (with `wind = true`).
+    pub wind_record: Option<Spanned<String>>,
     /// Switch the scene's `[controller]` on (default false).
     #[serde(default)]
     pub controller: bool,

@@ -16,6 +16,7 @@
 //! serving only as the end of the last interval (for a seamless loop it repeats the first row's
 //! values). Blank lines are ignored; any other line starting with `#!` is an error.
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Location, SpecError, SpecErrors};
@@ -26,7 +27,7 @@ const COLUMNS: [&str; 7] = ["t", "fx", "fy", "fz", "tx", "ty", "tz"];
 const MAX_ERRORS: usize = 20;
 
 /// A validated load record.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct LoadRecord {
     /// The file as given.
     pub file: PathBuf,
@@ -38,6 +39,19 @@ pub struct LoadRecord {
     pub torques: Option<Vec<[f64; 3]>>,
     /// Whether the record repeats (`#! repeat`).
     pub repeats: bool,
+}
+
+/// The record's content without its file: the same record read from elsewhere prints the same
+/// (a sweep's fingerprint hashes this text).
+impl fmt::Debug for LoadRecord {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("LoadRecord")
+            .field("times", &self.times)
+            .field("forces", &self.forces)
+            .field("torques", &self.torques)
+            .field("repeats", &self.repeats)
+            .finish_non_exhaustive()
+    }
 }
 
 /// A time a non-repeating record does not cover.
@@ -64,6 +78,17 @@ impl LoadRecord {
             SpecErrors::single(path.display().to_string(), format!("cannot read: {e}"))
         })?;
         LoadRecord::from_csv_str(&text, path)
+    }
+
+    /// The record a scene or sweep file names as `name`, a CSV file relative to `dir` (the folder
+    /// of the naming file). `Err`: one message per problem, for the place that names it — the file
+    /// cannot be read, or each of its own problems with its `file:line:column`.
+    pub fn named(dir: &Path, name: &str) -> Result<LoadRecord, Vec<String>> {
+        let path = dir.join(name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| vec![format!("cannot read the record {}: {e}", path.display())])?;
+        LoadRecord::from_csv_str(&text, &path)
+            .map_err(|e| e.errors.iter().map(|e| format!("the record {e}")).collect())
     }
 
     /// Parses and validates a record from `text`; `path` names the file in messages. Problems are
@@ -153,6 +178,22 @@ impl LoadRecord {
         let lerp = |v: &[[f64; 3]]| std::array::from_fn(|a| v[k][a] + f * (v[k + 1][a] - v[k][a]));
         let torque = self.torques.as_deref().map_or([0.0; 3], lerp);
         Ok((lerp(&self.forces), torque))
+    }
+
+    /// The mean force and torque over the record's time range (exact for the linear
+    /// interpolation: the trapezoidal rule over the rows).
+    pub fn mean(&self) -> ([f64; 3], [f64; 3]) {
+        let (start, end) = self.time_range();
+        let mean = |v: &[[f64; 3]]| {
+            std::array::from_fn(|a| {
+                let area: f64 = (1..self.times.len())
+                    .map(|k| (self.times[k] - self.times[k - 1]) * (v[k][a] + v[k - 1][a]) / 2.0)
+                    .sum();
+                area / (end - start)
+            })
+        };
+        let torque = self.torques.as_deref().map_or([0.0; 3], mean);
+        (mean(&self.forces), torque)
     }
 
     /// The interval `k` (between rows `k` and `k + 1`) holding `t`, and the fraction of it at `t`.
@@ -295,6 +336,13 @@ mod tests {
         assert_eq!(r.at(0.25), Ok(([1.0, 10.0, -1.0], [0.0; 3])));
         assert_eq!(r.at(2.0), Ok(([2.0, 5.0, 1.0], [0.0; 3])));
         assert_eq!(r.at(3.0), Ok(([0.0; 3], [0.0; 3])));
+    }
+
+    #[test]
+    fn the_mean_is_that_of_the_interpolation() {
+        // a triangle 0 → 4 → 0 over 0..1..3 s: area 6 N s over 3 s
+        let r = record("t,fx,fy,fz,tx,ty,tz\n0,0,1,0,0,0,2\n1,4,1,0,0,0,2\n3,0,1,0,0,0,2\n");
+        assert_eq!(r.mean(), ([2.0, 1.0, 0.0], [0.0, 0.0, 2.0]));
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //! re-exports [`GROUND`].
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
@@ -17,6 +18,7 @@ use crate::kinematics::{from_axis_angle, rotation, z_onto};
 use crate::mechanism::{Actuator, Body, BodyRef, Joint, Load, Spring};
 use crate::overrides::{Override, Section};
 use crate::raw::{Name, RawBody, RawJoint, RawLoad, RawPointPair, RawRun, RawScene};
+use crate::record::LoadRecord;
 use crate::scene::Scene;
 use crate::settings::{ActuatorMode, InitialVelocity, Run, Settings, WindSpec};
 use crate::validate::{body_properties, initial_pose, redundant_rows, zero_lengths};
@@ -50,6 +52,7 @@ impl Scene {
         let mut scene = Resolver {
             c: &mut c,
             names: HashMap::new(),
+            dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         }
         .scene(raw, default_name);
         if c.is_empty() {
@@ -102,6 +105,8 @@ struct Resolver<'c, 'a> {
     c: &'c mut Collector<'a>,
     /// Moving bodies by name.
     names: HashMap<String, usize>,
+    /// The scene file's folder, which the files it names (records) are relative to.
+    dir: PathBuf,
 }
 
 impl Resolver<'_, '_> {
@@ -306,6 +311,7 @@ impl Resolver<'_, '_> {
             loads,
             wind,
             wind_scale: 1.0,
+            wind_record: None,
             controller,
             step: Vector3::zeros(),
             scene: run.scene.clone(),
@@ -313,6 +319,7 @@ impl Resolver<'_, '_> {
             bench: run.bench,
         };
         self.run_overrides(&what, run, &mut resolved);
+        self.wind_record(&what, run, &mut resolved);
         if let Some(step) = &run.step {
             if run.controller {
                 resolved.step = vector(*step.get_ref());
@@ -365,6 +372,44 @@ impl Resolver<'_, '_> {
         if let Some(c) = &run.controller {
             if let Err(e) = c.check_lag() {
                 self.c.error(format!("{what}: {e}"));
+            }
+        }
+    }
+
+    /// A run's `wind_record`: with `wind = true`, the record read from its file (relative to the
+    /// scene file) and set as the run's wind; each problem reported at the key (a record's own
+    /// problems with their place in it).
+    fn wind_record(&mut self, what: &str, raw: &RawRun, run: &mut Run) {
+        let Some(file) = &raw.wind_record else {
+            return;
+        };
+        if !raw.wind {
+            self.c.at(
+                file.span(),
+                format!("{what}: wind_record needs wind = true"),
+            );
+            return;
+        }
+        if let Some(f) = &raw.wind_fluctuation {
+            self.c.at(
+                f.span(),
+                format!("{what}: wind_fluctuation does not apply to a wind_record"),
+            );
+        }
+        match LoadRecord::named(&self.dir, file.get_ref()) {
+            Ok(record) => {
+                let o = Override::WindRecord {
+                    file: file.get_ref().clone(),
+                    record: Arc::new(record),
+                };
+                // fails only without a [wind] section, which `run` reports
+                o.set(run).ok();
+            }
+            Err(problems) => {
+                for problem in problems {
+                    self.c
+                        .at(file.span(), format!("{what}: wind_record: {problem}"));
+                }
             }
         }
     }

@@ -1,12 +1,16 @@
 //! Run-time settings of a scene beyond the mechanism: runs, wind and controller (the plant's are
 //! described in `docs/plant.md`). Typed data only; the runtime gives them their behaviour.
 //!
-//! Uses only the mechanism's [`Load`] (a run may add loads); [`Scene`](crate::Scene) joins the two.
+//! Uses only the mechanism's [`Load`] (a run may add loads) and [`LoadRecord`] (a run's wind may
+//! be replayed from one); [`Scene`](crate::Scene) joins the two.
+
+use std::sync::Arc;
 
 use nalgebra::Vector3;
 use serde::Deserialize;
 
 use crate::mechanism::Load;
+use crate::record::LoadRecord;
 
 /// Run-time settings of a scene, beyond the mechanism. Sections are typed; later work adds fields
 /// here (never to the mechanism types), so code that builds a [`Scene`](crate::Scene) by hand can
@@ -41,6 +45,12 @@ pub struct Run {
     pub wind: Option<WindSpec>,
     /// Factor on the whole wind force (`wind_scale`, ≥ 0; default 1).
     pub wind_scale: f64,
+    /// The record the wind's force (and torque) is replayed from instead of being synthesised
+    /// (`wind_record`, a CSV file relative to the scene file, see [`crate::record`]): world frame,
+    /// at the centre of mass of the wind's body, times `wind_scale`; `wind` keeps its seed (which
+    /// also seeds the measurement noise), its other numbers are not used. Only with `wind`; clones
+    /// of the run share the record. `None`: the synthesised wind.
+    pub wind_record: Option<Arc<LoadRecord>>,
     /// The controller during the run (`controller = true`): the scene's `[controller]` with the
     /// run's overrides (`period`, `reference`, `servo`, `feedforward`, `measurement_noise`, `lag`,
     /// `kp`, `kv`); it

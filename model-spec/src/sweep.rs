@@ -25,12 +25,14 @@
 //! seed = { from = 1, to = 100 }  # an integer range: every integer from..to
 //! kp = { from = 1e5, to = 4e5, steps = 4, spacing = "log" }   # or "linear" (the default)
 //! t_end = 50.0                   # a single value: the same for every case of the block
+//! # wind_record = ["../scenes/records/wind-sine.csv", "gusts.csv"]   # files relative to this one
 //! ```
 //!
 //! The axes are `run` (a run of the scene) and the run overrides [`Override::NAMES`] (`t_end`,
 //! the controller's `period`, `lag`, `kp`, `kv`, `reference`, `servo`, `feedforward`,
-//! `measurement_noise`, the wind's `wind_scale` and `seed`), with the values and units of a scene
-//! file's `[[runs]]`; any other key of a block is an error naming them. An axis takes a list, a
+//! `measurement_noise`, the wind's `wind_scale`, `seed` and `wind_record`), with the values and
+//! units of a scene file's `[[runs]]` (a `wind_record` is a file relative to the sweep file, read
+//! once per value of the axis); any other key of a block is an error naming them. An axis takes a list, a
 //! single value, or a range: numbers `{ from, to, steps }` (both ends included, `steps` ≥ 2,
 //! `spacing` linear or log, values rounded to 12 significant digits so that a range meets the
 //! numbers a list would give), seeds `{ from, to }` (every integer). Every case is checked against
@@ -55,6 +57,7 @@ use toml::Spanned;
 use crate::error::{Collector, Location, SpecError, SpecErrors};
 use crate::fingerprint::fnv1a;
 use crate::overrides::Override;
+use crate::record::LoadRecord;
 use crate::settings::Run;
 use crate::Scene;
 
@@ -94,7 +97,8 @@ pub struct Sweep {
     /// loaded once for the whole sweep.
     pub variants: BTreeMap<String, Scene>,
     /// A hash of the resolved scene (every number of it, its runs included), of every scene
-    /// variant a case runs on, the settings, what is kept and every case's label: two sweeps with
+    /// variant a case runs on, of every record a case's `wind_record` names (every number of
+    /// it), the settings, what is kept and every case's label: two sweeps with
     /// the same fingerprint run the same cases the same way (16 hex digits).
     pub fingerprint: String,
 }
@@ -377,8 +381,9 @@ impl Sweep {
             },
         };
         let mut first: HashMap<String, usize> = HashMap::new();
+        let dir = path.parent().unwrap_or(Path::new(""));
         for block in &raw.cases {
-            for mut case in block_cases(&mut c, block, base, &scene) {
+            for mut case in block_cases(&mut c, block, base, &scene, dir) {
                 case.index = cases.len();
                 if let Some(k) = first.insert(case.id.clone(), case.index) {
                     c.at(
@@ -418,6 +423,17 @@ impl Sweep {
         );
         for (name, variant) in &variants {
             canonical += &format!("variant {name}: {variant:?}\n");
+        }
+        let records: BTreeMap<&str, &LoadRecord> = cases
+            .iter()
+            .flat_map(|case| &case.overrides)
+            .filter_map(|o| match o {
+                Override::WindRecord { file, record } => Some((file.as_str(), &**record)),
+                _ => None,
+            })
+            .collect();
+        for (file, record) in records {
+            canonical += &format!("record {file}: {record:?}\n");
         }
         for case in &cases {
             canonical += &case.label();
@@ -557,6 +573,8 @@ enum AxisType {
     Integer(fn(u64) -> Override),
     /// Names of a setting's choices.
     Choice(fn(&str) -> Result<Override, String>),
+    /// Record files, relative to the sweep file.
+    Record,
 }
 
 /// The axis called `name`, `None` if there is none.
@@ -574,6 +592,7 @@ fn axis_type(name: &str) -> Option<AxisType> {
         "measurement_noise" => AxisType::Number(Override::MeasurementNoise),
         "wind_scale" => AxisType::Number(Override::WindScale),
         "seed" => AxisType::Integer(Override::Seed),
+        "wind_record" => AxisType::Record,
         _ => return None,
     })
 }
@@ -589,9 +608,15 @@ fn choice<T: DeserializeOwned>(name: &str) -> Result<T, String> {
 }
 
 impl AxisType {
-    /// One value, checked.
-    fn value(&self, name: &str, scalar: &Scalar) -> Result<AxisValue, String> {
+    /// One value, checked (a record read from its file, relative to `dir`).
+    fn value(&self, name: &str, scalar: &Scalar, dir: &Path) -> Result<AxisValue, String> {
         let value = match (self, scalar) {
+            (AxisType::Record, Scalar::Text(file)) => Override::WindRecord {
+                file: file.clone(),
+                record: LoadRecord::named(dir, file)
+                    .map(std::sync::Arc::new)
+                    .map_err(|problems| format!("{name}: {}", problems.join("; ")))?,
+            },
             (AxisType::Run, Scalar::Text(s)) => return Ok(AxisValue::Run(s.clone())),
             (AxisType::Number(make), Scalar::Float(x)) => make(*x),
             (AxisType::Number(make), Scalar::Integer(i)) => make(*i as f64),
@@ -606,6 +631,7 @@ impl AxisType {
                     AxisType::Number(_) => "a number",
                     AxisType::Integer(_) => "an integer",
                     AxisType::Choice(_) => "a name",
+                    AxisType::Record => "a file",
                 };
                 return Err(format!("{name}: expected {expected}, got {other}"));
             }
@@ -672,7 +698,7 @@ impl AxisType {
                     })
                     .collect())
             }
-            AxisType::Run | AxisType::Choice(_) => {
+            AxisType::Run | AxisType::Choice(_) | AxisType::Record => {
                 Err(format!("{name}: a range needs a numeric axis; give a list"))
             }
         }
@@ -698,6 +724,7 @@ fn block_cases(
     block: &Spanned<RawBlock>,
     base: Base,
     scene: &Scene,
+    dir: &Path,
 ) -> Vec<Case> {
     let mut axes = Vec::new();
     let mut zip = None;
@@ -721,7 +748,7 @@ fn block_cases(
             failed = true;
             continue;
         };
-        match axis_values(c, name, value) {
+        match axis_values(c, name, value, dir) {
             Some(values) => axes.push(Axis {
                 name,
                 span: value.span(),
@@ -756,7 +783,7 @@ fn block_cases(
             match value {
                 // an unknown run was reported by `base_runs`
                 AxisValue::Run(name) => base_run = scene.run(name).ok(),
-                AxisValue::Set(o) => overrides.push(*o),
+                AxisValue::Set(o) => overrides.push(o.clone()),
             }
         }
         overrides.sort_by_key(|o| Override::NAMES.iter().position(|n| *n == o.name()));
@@ -774,8 +801,14 @@ fn block_cases(
     cases
 }
 
-/// The values of axis `name`, checked (`None` after reporting a problem).
-fn axis_values(c: &mut Collector, name: &str, raw: &Spanned<RawAxis>) -> Option<Vec<AxisValue>> {
+/// The values of axis `name`, checked (`None` after reporting a problem); files are relative to
+/// `dir`.
+fn axis_values(
+    c: &mut Collector,
+    name: &str,
+    raw: &Spanned<RawAxis>,
+    dir: &Path,
+) -> Option<Vec<AxisValue>> {
     let axis_type = axis_type(name)?;
     let scalars: Vec<(Scalar, Range<usize>)> = match raw.get_ref() {
         RawAxis::One(s) => vec![(s.clone(), raw.span())],
@@ -798,7 +831,7 @@ fn axis_values(c: &mut Collector, name: &str, raw: &Spanned<RawAxis>) -> Option<
     let mut values = Vec::new();
     let mut ok = true;
     for (scalar, span) in &scalars {
-        match axis_type.value(name, scalar) {
+        match axis_type.value(name, scalar, dir) {
             Ok(v) => values.push(v),
             Err(e) => {
                 c.at(span.clone(), e);
@@ -1134,9 +1167,10 @@ mod tests {
                     }
                     .into(),
                 ),
+                AxisType::Record => Scalar::Text("records/wind-sine.csv".into()),
                 AxisType::Run => panic!("{name} is no run"),
             };
-            match axis.value(name, &scalar) {
+            match axis.value(name, &scalar, &crate::scenes_dir()) {
                 Ok(AxisValue::Set(o)) => assert_eq!(o.name(), name),
                 other => panic!("{name}: {other:?}"),
             }

@@ -84,3 +84,25 @@ fn the_shipped_record_replays_its_sine() {
         }
     }
 }
+
+#[test]
+fn the_shipped_record_is_fast_cabins_mean_wind_plus_the_sine_and_its_wind_record_run_replays_it() {
+    let scene = model_spec::Scene::load(&model_spec::scenes_dir().join("fast-cabin.toml"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let wind = scene.settings.wind.as_ref().expect("fast-cabin has a wind");
+    assert_eq!(wind.mean, nalgebra::Vector3::repeat(MEAN));
+    let record = LoadRecord::load(&path()).unwrap_or_else(|e| panic!("{e}"));
+    // over its whole period the sine averages out (up to the file's rounding to 1 mN)
+    let (mean, torque) = record.mean();
+    assert_eq!(torque, [0.0; 3]);
+    for m in mean {
+        assert!((m - MEAN).abs() < 1e-3, "mean {m} N");
+    }
+    let run = scene.run("wind-record").unwrap_or_else(|e| panic!("{e}"));
+    let replayed = run
+        .wind_record
+        .as_deref()
+        .expect("the run replays a record");
+    assert_eq!(replayed.file, path());
+    assert_eq!(replayed, &record);
+}

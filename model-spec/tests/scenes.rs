@@ -73,6 +73,7 @@ fn fast_cabin_counts() {
             "wind",
             "wind-fast",
             "wind-model-ff",
+            "wind-record",
             "wind-locked",
             "step-x",
             "step-z",
@@ -128,6 +129,11 @@ fn fast_cabin_counts() {
     assert_eq!(held_wind.mean, Vector3::new(15_000.0, 15_000.0, 15_000.0));
     assert_eq!(held_wind.std, Vector3::zeros());
     assert_eq!(run("wind").wind.as_ref().map(|w| w.std.x), Some(1_000.0));
+    // wind-record: the wind replayed from the shipped record, which repeats every 20 s
+    let record = run("wind-record").wind_record.as_ref().expect("a record");
+    assert!(record.file.ends_with("records/wind-sine.csv") && record.repeats);
+    assert_eq!(record.time_range(), (0.0, 20.0));
+    assert!(run("wind-fast").wind_record.is_none());
     let bench: Vec<&str> = scene.bench_runs().iter().map(|r| r.name.as_str()).collect();
     assert_eq!(bench, ["wind-fast", "held-wind"]);
 }

@@ -18,6 +18,18 @@ fn errors(text: &str) -> Vec<String> {
     }
 }
 
+/// The text of the shipped fast-cabin.toml for a copy in another folder: it names the shipped
+/// record by its path.
+fn shipped_elsewhere() -> String {
+    let scenes = model_spec::scenes_dir();
+    std::fs::read_to_string(scenes.join("fast-cabin.toml"))
+        .expect("fast-cabin.toml")
+        .replace(
+            "\"records/wind-sine.csv\"",
+            &format!("{:?}", scenes.join("records/wind-sine.csv")),
+        )
+}
+
 #[track_caller]
 fn assert_single(text: &str, expected: &str) {
     assert_eq!(errors(text), [expected.to_string()]);
@@ -132,8 +144,7 @@ fn ids_depend_on_the_values_alone() {
     // the same cases on a scene file beside the sweep, once as shipped, once with other gains
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("sweep-scene");
     std::fs::create_dir_all(&dir).expect("folder");
-    let shipped = std::fs::read_to_string(model_spec::scenes_dir().join("fast-cabin.toml"))
-        .expect("fast-cabin.toml");
+    let shipped = shipped_elsewhere();
     let beside = |scene: &str| {
         std::fs::write(dir.join("my-cabin.toml"), scene).expect("scene file");
         let text = STUDY.replace("\"fast-cabin\"", "\"my-cabin.toml\"");
@@ -194,8 +205,8 @@ fn an_unknown_axis_names_the_valid_ones() {
     assert_single(
         "scene = \"fast-cabin\"\nrun = \"wind\"\n[[cases]]\nperod = [0.1]\n",
         "s.toml:4:1: unknown axis `perod`; the axes are run, t_end, period, lag, kp, kv, \
-         reference, servo, feedforward, measurement_noise, wind_scale, seed (and `zip` groups \
-         them)",
+         reference, servo, feedforward, measurement_noise, wind_scale, seed, wind_record (and \
+         `zip` groups them)",
     );
 }
 
@@ -266,7 +277,7 @@ fn cases_are_checked_against_the_scene() {
     assert_single(
         "scene = \"fast-cabin\"\nrun = \"wnd\"\n[[cases]]\n[[cases]]\nkp = [1e5]\n",
         "s.toml:2:7: scene fast-cabin has no run \"wnd\" (runs: wind, wind-fast, \
-         wind-model-ff, wind-locked, step-x, step-z, stiff-servo, storm, long, wind-soft, held, \
+         wind-model-ff, wind-record, wind-locked, step-x, step-z, stiff-servo, storm, long, wind-soft, held, \
          free, held-wind)",
     );
     assert_single(
@@ -462,7 +473,7 @@ fn the_fingerprint_covers_the_scene_variant_a_run_names() {
     let variant = dir.join("variant.toml");
     let locked = std::fs::read_to_string(scenes.join("fast-cabin-locked.toml")).expect("shipped");
     std::fs::write(&variant, &locked).expect("written");
-    let base = std::fs::read_to_string(scenes.join("fast-cabin.toml")).expect("shipped");
+    let base = shipped_elsewhere();
     let named = format!("scene = {:?}", variant.display().to_string());
     assert!(base.contains("scene = \"fast-cabin-locked\""));
     std::fs::write(

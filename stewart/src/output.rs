@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::run_setup::RunSetup;
 use crate::state_file::StateFile;
-use runtime::control::wind::Wind;
+use runtime::control::wind::RunWind;
 use runtime::forces::spring_tension;
 use runtime::sim::{
     Diagnostics, FailureKind, Observer, Sample, SimulationFailure, SimulationSettings,
@@ -46,7 +46,7 @@ pub struct TrajectoryCsv<W: Write> {
     rotations: Vec<Option<Vector3<f64>>>,
     velocities: bool,
     hexapod: Option<Hexapod>,
-    wind: Option<Wind>,
+    wind: Option<RunWind>,
     springs: Vec<Spring>,
     /// The actuators that are not hexapod legs (index in the scene's actuators).
     free_actuators: Vec<usize>,
@@ -64,7 +64,7 @@ impl TrajectoryCsv<BufWriter<File>> {
     pub fn create_with_wind(
         path: &Path,
         scene: &Scene,
-        wind: Option<Wind>,
+        wind: Option<RunWind>,
     ) -> std::io::Result<Self> {
         TrajectoryCsv::with_wind(BufWriter::new(File::create(path)?), scene, wind)
     }
@@ -73,7 +73,7 @@ impl TrajectoryCsv<BufWriter<File>> {
     pub fn create_with_options(
         path: &Path,
         scene: &Scene,
-        wind: Option<Wind>,
+        wind: Option<RunWind>,
         velocities: bool,
     ) -> std::io::Result<Self> {
         TrajectoryCsv::with_options(BufWriter::new(File::create(path)?), scene, wind, velocities)
@@ -87,7 +87,7 @@ impl<W: Write> TrajectoryCsv<W> {
     }
 
     /// Writes the header for `scene` to `out`, with the wind columns when `wind` is given.
-    pub fn with_wind(out: W, scene: &Scene, wind: Option<Wind>) -> std::io::Result<Self> {
+    pub fn with_wind(out: W, scene: &Scene, wind: Option<RunWind>) -> std::io::Result<Self> {
         TrajectoryCsv::with_options(out, scene, wind, false)
     }
 
@@ -96,7 +96,7 @@ impl<W: Write> TrajectoryCsv<W> {
     pub fn with_options(
         mut out: W,
         scene: &Scene,
-        wind: Option<Wind>,
+        wind: Option<RunWind>,
         velocities: bool,
     ) -> std::io::Result<Self> {
         let mut header = vec!["t".to_string()];
@@ -189,7 +189,9 @@ impl<W: Write> Observer for TrajectoryCsv<W> {
             }
         }
         if let Some(wind) = &self.wind {
-            wind.force(s.t).into_iter().for_each(&mut push);
+            // a time the run reached is one its wind covers
+            let force = wind.force(s.t).map_err(std::io::Error::other)?;
+            force.into_iter().for_each(&mut push);
         }
         for spring in &self.springs {
             let (length, rate) = line_length_and_rate(

@@ -53,6 +53,9 @@ pub struct WindSetup {
     pub scale: f64,
     /// Whether the force fluctuates (`wind_fluctuation`; false: the mean only).
     pub fluctuation: bool,
+    /// The record the force is replayed from (`wind_record`), if any: the synthesis's numbers
+    /// above are then not used (the seed still seeds the measurement noise).
+    pub record: Option<String>,
 }
 
 /// An initial velocity of the run.
@@ -193,6 +196,10 @@ impl RunSetup {
                 frequency_range: w.frequency_range,
                 scale: run.wind_scale,
                 fluctuation: w.std.iter().any(|&s| s != 0.0),
+                record: run
+                    .wind_record
+                    .as_ref()
+                    .map(|r| r.file.display().to_string()),
             }),
             initial_state: initial_state.map(|p| p.display().to_string()),
         }

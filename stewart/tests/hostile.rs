@@ -303,7 +303,12 @@ fn mutated_scenes_load_or_name_the_file() {
         .run(&strategy, |(which, edit)| {
             let (path, text) = &scenes[which.index(scenes.len())];
             let mutated = edited_toml(text, &edit);
-            let file = format!("mutated/{}", path.file_name().unwrap().to_string_lossy());
+            // in the shipped file's folder, so that the files it names (records) still resolve
+            let name = path.file_name().unwrap().to_string_lossy();
+            let file = path
+                .with_file_name(format!("mutated-{name}"))
+                .display()
+                .to_string();
             let shown = format!("{file} after {edit:?}");
             bounded(&shown, move || {
                 match Scene::from_toml_str(&mutated, Path::new(&file)) {

@@ -14,6 +14,14 @@ use common::{json_of, out_dir, stewart};
 fn moved_joint_point(name: &str) -> PathBuf {
     let shipped = model_spec::find_scene("fast-cabin").expect("fast-cabin is shipped");
     let text = std::fs::read_to_string(shipped).expect("read fast-cabin.toml");
+    // the copy lies elsewhere: it names the shipped record by its path
+    let text = text.replace(
+        "\"records/wind-sine.csv\"",
+        &format!(
+            "{:?}",
+            model_spec::scenes_dir().join("records/wind-sine.csv")
+        ),
+    );
     let edited = text.replace(
         "platform_angles_deg = [-45, 45, 75, 165, 195, 285]",
         "platform_angles_deg = [-44, 45, 75, 165, 195, 285]",

@@ -244,7 +244,13 @@ fn a_changed_scene_variant_makes_the_sweep_refuse_its_old_results() {
     let variant = dir.join("variant.toml");
     let locked = std::fs::read_to_string(scenes.join("fast-cabin-locked.toml")).expect("shipped");
     std::fs::write(&variant, &locked).expect("written");
-    let base = std::fs::read_to_string(scenes.join("fast-cabin.toml")).expect("shipped");
+    // the copy lies elsewhere: it names the shipped record by its path
+    let base = std::fs::read_to_string(scenes.join("fast-cabin.toml"))
+        .expect("shipped")
+        .replace(
+            "\"records/wind-sine.csv\"",
+            &format!("{:?}", scenes.join("records/wind-sine.csv")),
+        );
     let named = format!("scene = {:?}", variant.display().to_string());
     std::fs::write(
         dir.join("base.toml"),
@@ -273,6 +279,52 @@ fn a_changed_scene_variant_makes_the_sweep_refuse_its_old_results() {
         locked.replacen("mass = 46300.0", "mass = 46763.0", 1),
     )
     .expect("written");
+    let again = stewart(&args);
+    assert!(!again.status.success());
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(stderr.contains("another sweep"), "{stderr}");
+}
+
+#[test]
+fn a_sweep_over_two_wind_records_runs_both_and_refuses_its_results_once_one_changes() {
+    let dir = out_dir("sweep-wind-record");
+    std::fs::create_dir_all(&dir).expect("a folder");
+    // fast-cabin's mean wind, and the same with twice its X component, both constant over 1 s
+    let record = |fx: f64| format!("t,fx,fy,fz\n0,{fx},15000,15000\n1,{fx},15000,15000\n");
+    std::fs::write(dir.join("mean.csv"), record(15_000.0)).expect("written");
+    std::fs::write(dir.join("gust.csv"), record(30_000.0)).expect("written");
+    let file = dir.join("s.toml");
+    std::fs::write(
+        &file,
+        "scene = \"fast-cabin\"\nrun = \"wind-record\"\n[[cases]]\nt_end = 0.5\n\
+         wind_record = [\"mean.csv\", \"gust.csv\"]\n",
+    )
+    .expect("written");
+    let out = dir.join("out");
+    let args = [
+        "sweep",
+        file.to_str().expect("path"),
+        "--quiet",
+        "--out",
+        out.to_str().expect("path"),
+    ];
+    ok(&args);
+    let results: Vec<Value> = canonical(&out.join("results.jsonl"))
+        .iter()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(results.len(), 2);
+    for (result, name) in results.iter().zip(["mean.csv", "gust.csv"]) {
+        assert_eq!(result["status"], "done", "{result}");
+        assert_eq!(result["overrides"]["wind_record"], name);
+    }
+    // the base's RMS in X: twice the force, about twice the motion
+    let base_x = |r: &Value| r["rms"]["rms"]["base"][0].as_f64().expect("base X RMS");
+    let (mean, gust) = (base_x(&results[0]), base_x(&results[1]));
+    assert!(gust > 1.5 * mean, "base X RMS {mean} m and {gust} m");
+    assert!(ok(&args).contains("0 run now"), "the same files resume");
+    // one number of one record changed: the old results are another sweep's
+    std::fs::write(dir.join("gust.csv"), record(30_001.0)).expect("written");
     let again = stewart(&args);
     assert!(!again.status.success());
     let stderr = String::from_utf8_lossy(&again.stderr);

@@ -115,7 +115,10 @@ fn a_sinusoidal_wind_moves_the_platform_as_the_closed_loop_transmissibility_says
         let from = record.t.partition_point(|&t| t < t_end - periods - 1e-9);
         let (t, x) = (&record.t[from..], &record.x[from..]);
         let wind = experiment.inputs.wind().expect("wind");
-        let force: Vec<f64> = t.iter().map(|&t| wind.force(t)[0]).collect();
+        let force: Vec<f64> = t
+            .iter()
+            .map(|&t| wind.force(t).expect("a synthesised wind")[0])
+            .collect();
         let measured = amplitude(t, x, f) / amplitude(t, &force, f);
         eprintln!(
             "{f} Hz: platform X / wind X {measured:.4e} m/N from the run, {predicted:.4e} sampled \

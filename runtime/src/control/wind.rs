@@ -1,6 +1,7 @@
 //! The wind load of docs/plant.md (the seed paper's Section 5.1): a force at the base's centre of mass
 //! with three independent world components, each a mean plus a zero-mean Gaussian-like fluctuation
-//! with the Davenport spectrum, synthesised by harmonic superposition with random phases.
+//! with the Davenport spectrum, synthesised by harmonic superposition with random phases; or, for
+//! a run with a `wind_record`, that record replayed ([`RunWind`]).
 //!
 //! Davenport (along-wind gust spectrum for the mean speed `U10` at 10 m), one-sided, per component:
 //! `f S(f) / σ² = c x² / (1 + x²)^{4/3}`, `x = 1200 f / U10` (f in Hz, U10 in m/s), so
@@ -29,11 +30,13 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
+use model_spec::record::OutOfRange;
 use model_spec::settings::WindSpec;
 use model_spec::BodyRef;
 use nalgebra::Vector3;
 
 use super::noise::Rng;
+use super::recorded::RecordedLoad;
 use crate::forces::add_point_force;
 
 /// Why a wind could not be built.
@@ -426,6 +429,52 @@ impl Wind {
             return 0.0;
         }
         self.scale * self.scale * self.components[axis].density_scale * davenport_shape(f, self.u10)
+    }
+}
+
+/// The wind of a run: synthesised from the scene's `[wind]` ([`Wind`]), or replayed from the
+/// run's `wind_record` ([`RecordedLoad`], force and torque at the centre of mass of the wind's
+/// body, world frame).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunWind {
+    /// Mean plus Davenport fluctuation (boxed: it is much the larger).
+    Synthesised(Box<Wind>),
+    /// A record's load.
+    Recorded(RecordedLoad),
+}
+
+impl RunWind {
+    /// The force at `t` (s): world frame, N, at the centre of mass of its body; an error at a time
+    /// a record that does not repeat does not cover. Allocation-free.
+    pub fn force(&self, t: f64) -> Result<[f64; 3], OutOfRange> {
+        match self {
+            RunWind::Synthesised(wind) => Ok(wind.force(t)),
+            RunWind::Recorded(load) => load.load(t).map(|(force, _)| force),
+        }
+    }
+
+    /// Adds the wind's generalized force at `t` (s) to `out` (n entries, the layout of `q`).
+    pub fn add_generalized_force(
+        &self,
+        q: &[f64],
+        t: f64,
+        out: &mut [f64],
+    ) -> Result<(), OutOfRange> {
+        match self {
+            RunWind::Synthesised(wind) => {
+                wind.add_generalized_force(q, t, out);
+                Ok(())
+            }
+            RunWind::Recorded(load) => load.add_generalized_force(q, t, out),
+        }
+    }
+
+    /// The body it acts on (index into the scene's bodies).
+    pub fn body(&self) -> usize {
+        match self {
+            RunWind::Synthesised(wind) => wind.body(),
+            RunWind::Recorded(load) => load.body(),
+        }
     }
 }
 

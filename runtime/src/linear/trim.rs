@@ -89,16 +89,32 @@ fn load_forces(loads: &[Load], q: &[f64]) -> Vec<f64> {
 }
 
 /// The constant loads of `run` besides the scene's: its own loads and, with wind, the wind's mean
-/// force (times its scale) at the centre of mass of the wind's body, named `wind.mean`.
+/// force (times its scale) at the centre of mass of the wind's body, named `wind.mean` (for a
+/// recorded wind the record's mean force, and its mean torque `wind.mean_torque` if it has one).
 pub fn steady_loads(run: &Run) -> Vec<Load> {
     let mut loads = run.loads.clone();
     if let Some(wind) = &run.wind {
+        let (force, torque) = match &run.wind_record {
+            Some(record) => record.mean(),
+            None => (wind.mean.into(), [0.0; 3]),
+        };
         loads.push(Load::Force {
             name: "wind.mean".to_string(),
             body: wind.body,
             point: Vector3::zeros(),
-            force: wind.mean * run.wind_scale,
+            force: Vector3::from(force) * run.wind_scale,
         });
+        if run
+            .wind_record
+            .as_ref()
+            .is_some_and(|r| r.torques.is_some())
+        {
+            loads.push(Load::Torque {
+                name: "wind.mean_torque".to_string(),
+                body: wind.body,
+                torque: Vector3::from(torque) * run.wind_scale,
+            });
+        }
     }
     loads
 }
@@ -514,6 +530,7 @@ pub fn default_run(scene: &Scene) -> Run {
             loads: Vec::new(),
             wind: None,
             wind_scale: 1.0,
+            wind_record: None,
             controller: None,
             step: Vector3::zeros(),
             scene: None,

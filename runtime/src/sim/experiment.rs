@@ -1,8 +1,10 @@
 //! The paper's experiment (docs/plant.md, Runs): a scene's run with its wind and its controller wired
 //! into the simulation loop of [`crate::sim`].
 //!
-//! - The wind's generalized force ([`Wind::add_generalized_force`], tabulated over the run) is added
-//!   to the applied forces at every right-hand side.
+//! - The wind's generalized force ([`RunWind::add_generalized_force`]: synthesised and tabulated
+//!   over the run, or replayed from the run's record) is added to the applied forces at every
+//!   right-hand side. A record that does not repeat must cover the whole run, `0 … t_end`: a run
+//!   longer than its record is refused at set-up, naming the file and the time.
 //! - The controller's samples and lags are known-time events: the loop stops exactly on each and
 //!   restarts the integrator; at a sample the base pose and the legs' lengths and rates are read
 //!   from the state (the same [`crate::state::leg_length_and_rate`] the CSV uses).
@@ -16,6 +18,7 @@
 //! - Optionally ([`ExperimentInputs::stop_outside_stroke`]) a leg leaving its stroke stops the run
 //!   (a state event per limit), with the leg, the time and the length in the error.
 
+use model_spec::record::OutOfRange;
 use model_spec::settings::Run;
 use model_spec::{BodyRef, Hexapod, Scene};
 
@@ -24,12 +27,14 @@ use super::setup::{prepare_run, State};
 use crate::control::controller::{
     ConstantForces, Controller, ControllerError, EventKind, FeedforwardError, StaticForces,
 };
-use crate::control::wind::{Wind, WindError, WindTables};
+use crate::control::recorded::RecordedLoad;
+use crate::control::wind::{RunWind, WindError, WindTables};
 use crate::model::{Model, ModelError};
 use crate::state::{leg_length_and_rate, Pose};
 use crate::statics::HeldStatics;
 
-/// Node spacing of the wind table, s (interpolation error about 1e-4 N, see [`Wind::tabulated`]).
+/// Node spacing of the wind table, s (interpolation error about 1e-4 N, see
+/// [`crate::control::wind::Wind::tabulated`]).
 const WIND_TABLE_STEP: f64 = 0.01;
 
 /// Why a run could not be set up.
@@ -44,6 +49,14 @@ pub enum ExperimentError {
     /// The controller settings are out of range, or its feedforward failed.
     #[error("{0}")]
     Controller(#[from] ControllerError),
+    /// The run's wind record does not cover the run (and does not repeat).
+    #[error("run {run}: its wind_record is too short: {source}")]
+    Record {
+        /// The run.
+        run: String,
+        /// The first time it does not cover.
+        source: OutOfRange,
+    },
     /// The run does not fit the scene it is run on.
     #[error("run {run}: {message}")]
     Scene {
@@ -96,7 +109,7 @@ impl Control<'_> {
 #[derive(Clone)]
 pub struct ExperimentInputs<'m> {
     constant: ConstantInputs,
-    wind: Option<Wind>,
+    wind: Option<RunWind>,
     control: Option<Control<'m>>,
     /// The hexapod whose legs the stroke events watch (`None`: no stroke events).
     stroke_watch: Option<Hexapod>,
@@ -117,7 +130,7 @@ impl<'m> ExperimentInputs<'m> {
     }
 
     /// The wind of the run, if any.
-    pub fn wind(&self) -> Option<&Wind> {
+    pub fn wind(&self) -> Option<&RunWind> {
         self.wind.as_ref()
     }
 
@@ -155,11 +168,18 @@ impl Inputs for ExperimentInputs<'_> {
         Ok(())
     }
 
-    fn add_forces(&mut self, t: f64, q: &[f64], qd: &[f64], out: &mut [f64]) {
-        self.constant.add_forces(t, q, qd, out);
+    fn add_forces(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), InputError> {
+        self.constant.add_forces(t, q, qd, out)?;
         if let Some(wind) = &self.wind {
-            wind.add_generalized_force(q, t, out);
+            wind.add_generalized_force(q, t, out)?;
         }
+        Ok(())
     }
 
     fn potential(&self, scene: &Scene, q: &[f64]) -> Option<f64> {
@@ -297,11 +317,7 @@ pub fn prepare_experiment_sharing<'m>(
                     settings.body, scene.name
                 )));
             }
-            Some(
-                winds
-                    .tabulated(settings, run.t_end, WIND_TABLE_STEP)?
-                    .scaled(run.wind_scale)?,
-            )
+            Some(run_wind(run, settings, winds)?)
         }
         None => None,
     };
@@ -351,5 +367,34 @@ pub fn prepare_experiment_sharing<'m>(
         },
         t_end: run.t_end,
         step: (run.step != nalgebra::Vector3::zeros()).then(|| run.step.into()),
+    })
+}
+
+/// The wind of `run` (`settings` its wind section): replayed from its record, which must cover
+/// the run unless it repeats, or synthesised and tabulated (the table shared through `winds`).
+fn run_wind(
+    run: &Run,
+    settings: &model_spec::settings::WindSpec,
+    winds: &WindTables,
+) -> Result<RunWind, ExperimentError> {
+    Ok(match &run.wind_record {
+        Some(record) => {
+            record
+                .covers(0.0, run.t_end)
+                .map_err(|source| ExperimentError::Record {
+                    run: run.name.clone(),
+                    source,
+                })?;
+            RunWind::Recorded(RecordedLoad::new(
+                settings.body,
+                record.clone(),
+                run.wind_scale,
+            ))
+        }
+        None => RunWind::Synthesised(Box::new(
+            winds
+                .tabulated(settings, run.t_end, WIND_TABLE_STEP)?
+                .scaled(run.wind_scale)?,
+        )),
     })
 }

@@ -2,6 +2,7 @@
 //! right-hand side) and [`Events`] (known-time events and state functions); [`ConstantInputs`] are
 //! the inputs of a run without a controller; [`InputError`] is why inputs or events stop a run.
 
+use model_spec::record::OutOfRange;
 use model_spec::{Load, Scene};
 
 use crate::control::controller::ControllerError;
@@ -14,6 +15,9 @@ pub enum InputError {
     /// feedforward's static solve.
     #[error(transparent)]
     Controller(#[from] ControllerError),
+    /// A load record (a run's `wind_record`) does not cover the time asked for.
+    #[error(transparent)]
+    Record(#[from] OutOfRange),
     /// A watched leg left its stroke: the run stops there.
     #[error(
         "leg{leg} left the stroke at t = {t:.3} s: length {length:.4} m {side} the limit {limit} m"
@@ -63,8 +67,17 @@ pub trait Inputs {
         u: &mut [f64],
     ) -> Result<(), InputError>;
 
-    /// Adds further generalized forces (wind, …) to `out` (n entries). Default: none.
-    fn add_forces(&mut self, _t: f64, _q: &[f64], _qd: &[f64], _out: &mut [f64]) {}
+    /// Adds further generalized forces (wind, …) to `out` (n entries); an error (e.g. a time a
+    /// load record does not cover) stops the run. Default: none.
+    fn add_forces(
+        &mut self,
+        _t: f64,
+        _q: &[f64],
+        _qd: &[f64],
+        _out: &mut [f64],
+    ) -> Result<(), InputError> {
+        Ok(())
+    }
 
     /// The potential energy (J) of the forces these inputs apply, when they have one (constant
     /// actuator forces, constant point loads); `None` (the default) when they do work that no
@@ -146,10 +159,17 @@ impl Inputs for ConstantInputs {
         Ok(())
     }
 
-    fn add_forces(&mut self, _t: f64, q: &[f64], _qd: &[f64], out: &mut [f64]) {
+    fn add_forces(
+        &mut self,
+        _t: f64,
+        q: &[f64],
+        _qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), InputError> {
         for load in &self.loads {
             apply_load(q, load, out);
         }
+        Ok(())
     }
 
     fn potential(&self, scene: &Scene, q: &[f64]) -> Option<f64> {

@@ -36,7 +36,10 @@ impl Evaluation {
             return Err(StepError::Inputs { t });
         }
         model.applied_forces(q, qd, t, &self.u, &mut self.forces);
-        inputs.add_forces(t, q, qd, &mut self.forces);
+        if let Err(error) = inputs.add_forces(t, q, qd, &mut self.forces) {
+            self.input_error = Some(error);
+            return Err(StepError::Inputs { t });
+        }
         model.accelerations(q, qd, t, &self.forces, &mut self.qdd, &mut self.lambda)?;
         if let Some(baumgarte) = baumgarte {
             baumgarte.correct(model, t, q, qd, &mut self.qdd)?;

@@ -238,6 +238,7 @@ impl SimulationError {
             SimulationError::Inputs { source, .. } | SimulationError::Event { source, .. } => {
                 match source {
                     InputError::Controller(_) => FailureKind::Controller,
+                    InputError::Record(_) => FailureKind::Inputs,
                     InputError::LeftStroke {
                         leg,
                         length,

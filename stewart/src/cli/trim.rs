@@ -140,7 +140,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     };
     if let Some(out) = &args.out {
         let source = std::fs::read_to_string(&path).map_err(io_error(&path))?;
-        let text = trimmed_scene(&source, &report)
+        let text = trimmed_scene(&source, &scene, &report)
             .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
         if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io_error(dir))?;
@@ -245,9 +245,11 @@ fn stored_euler(p: &Vector4<f64>) -> [f64; 4] {
         .into()
 }
 
-/// `source` (the scene file) with the trim's numbers written in: the listed bodies' poses or the
-/// springs' rest lengths, found by name; a header line names the trim.
-fn trimmed_scene(source: &str, report: &TrimReport) -> Result<String, String> {
+/// `source` (the file of `scene`) with the trim's numbers written in: the listed bodies' poses or
+/// the springs' rest lengths, found by name; a header line names the trim. A run's `wind_record`,
+/// named relative to the scene file, becomes the record's absolute path: the trimmed file may lie
+/// elsewhere.
+fn trimmed_scene(source: &str, scene: &Scene, report: &TrimReport) -> Result<String, String> {
     let mut doc: toml_edit::DocumentMut = source.parse().map_err(|e| format!("{e}"))?;
     for body in &report.bodies {
         let table = entry(&mut doc, "bodies", &body.name)?;
@@ -264,6 +266,18 @@ fn trimmed_scene(source: &str, report: &TrimReport) -> Result<String, String> {
             "rest_length",
             toml_edit::Value::from(spring.rest_length),
         );
+    }
+    for run in &scene.settings.runs {
+        if let Some(record) = &run.wind_record {
+            let path = std::fs::canonicalize(&record.file)
+                .map_err(|e| format!("{}: {e}", record.file.display()))?;
+            let table = entry(&mut doc, "runs", &run.name)?;
+            set(
+                table,
+                "wind_record",
+                toml_edit::Value::from(path.display().to_string()),
+            );
+        }
     }
     Ok(format!(
         "# Written by `stewart trim`: the {} trim of {} at rest under run {}'s constant loads;\n\

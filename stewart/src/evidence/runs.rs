@@ -146,7 +146,7 @@ impl SampleRecorder {
 /// What one timed simulation gave.
 struct Timed {
     setup_s: f64,
-    wind: Option<runtime::control::wind::Wind>,
+    wind: Option<runtime::control::wind::RunWind>,
     platform_step: Option<[f64; 3]>,
     simulate_s: f64,
     settings: SimulationSettings,

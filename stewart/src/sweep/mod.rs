@@ -301,18 +301,19 @@ impl CaseResult {
 
 /// An override's value as JSON: numbers as numbers, choices as their names in a scene file.
 fn override_value(o: &Override) -> Value {
-    match *o {
+    match o {
         Override::TEnd(v)
         | Override::Period(v)
         | Override::Lag(v)
         | Override::Kp(v)
         | Override::Kv(v)
         | Override::MeasurementNoise(v)
-        | Override::WindScale(v) => Value::from(v),
+        | Override::WindScale(v) => Value::from(*v),
         Override::Ideal(mode) => Value::from(mode.name()),
         Override::Servo(servo) => Value::from(servo.name()),
         Override::Feedforward(ff) => Value::from(ff.name()),
-        Override::Seed(seed) => Value::from(seed),
+        Override::Seed(seed) => Value::from(*seed),
+        Override::WindRecord { file, .. } => Value::from(file.as_str()),
     }
 }
 

@@ -108,10 +108,15 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'_, M, I> {
         let n = self.n;
         let added = |ode: &mut Self, q: &[f64], qd: &[f64]| {
             let mut out = vec![0.0; n];
-            ode.inputs.add_forces(t, q, qd, &mut out);
-            out
+            match ode.inputs.add_forces(t, q, qd, &mut out) {
+                Ok(()) => Ok(out),
+                Err(error) => {
+                    ode.evaluation.input_error = Some(error);
+                    Err(StepError::Inputs { t })
+                }
+            }
         };
-        let base = added(self, q, qd);
+        let base = added(self, q, qd)?;
         let mut applied = vec![0.0; n];
         self.model.applied_forces(q, qd, t, u, &mut applied);
         let mut out = [DMatrix::zeros(n, n), DMatrix::zeros(n, n)];
@@ -127,7 +132,7 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'_, M, I> {
                     self.evaluation.input_error = Some(error);
                     return Err(StepError::Inputs { t });
                 }
-                let mut column = added(self, &x[0], &x[1]);
+                let mut column = added(self, &x[0], &x[1])?;
                 for (c, b) in column.iter_mut().zip(&base) {
                     *c -= b;
                 }

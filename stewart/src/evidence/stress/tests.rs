@@ -207,6 +207,14 @@ fn an_unknown_case_is_named_with_the_known_ones() {
 fn a_case_on_a_scene_with_stale_kernels_runs_on_the_reference_with_the_note() {
     let shipped = model_spec::find_scene("fast-cabin").expect("shipped");
     let text = std::fs::read_to_string(shipped).expect("read fast-cabin.toml");
+    // the copy lies elsewhere: it names the shipped record by its path
+    let text = text.replace(
+        "\"records/wind-sine.csv\"",
+        &format!(
+            "{:?}",
+            model_spec::scenes_dir().join("records/wind-sine.csv")
+        ),
+    );
     let edited = text.replace(
         "platform_angles_deg = [-45, 45, 75, 165, 195, 285]",
         "platform_angles_deg = [-44, 45, 75, 165, 195, 285]",
