@@ -17,9 +17,9 @@
 //! are listed; the fixed `ground` has none. `A = E Gᵀ` maps body-frame vectors to the world frame.
 //!
 //! Modules, each using only those before it: `error` (located messages) and [`kinematics`] (Euler
-//! parameter matrices) stand alone, [`record`] (load records) uses only `error`; `mechanism` (bodies, joints, primitives, force elements, the
-//! hexapod record) ← [`settings`] (runs, wind, controller) ← `scene` (the two together: counts,
-//! names, run lookup); then `joints` (joint types → primitives), `residuals` (Φ at a state) and
+//! parameter matrices) stand alone, [`record`] (load records) uses only `error`; `mechanism`
+//! (bodies, joints, primitives, force elements, the hexapod record) ← [`settings`] (runs, wind,
+//! controller) ← `scene` (the two together: counts, names, run lookup); then `joints` (joint types → primitives), `residuals` (Φ at a state) and
 //! [`validate`] (plausibility, initial pose, rank), the file format [`raw`], the `hexapod` expansion,
 //! and `resolve` (file → [`Scene`]: [`Scene::from_toml_str`], [`Scene::load`]); `shipped` finds the
 //! shipped scene files; [`fingerprint`](mod@fingerprint) hashes what the kernel generator reads of

@@ -1,7 +1,7 @@
 //! Run overrides as values: one change each to a resolved [`Run`] — its end time, a controller
-//! setting or a wind setting (its record included) — and the range rules of those values. A scene file's `[[runs]]` set
-//! them and a sweep ([`crate::sweep`]) varies them; both apply them with [`Override::set`] and
-//! check them with [`Override::check`] and [`ControllerSpec::check_lag`].
+//! setting or a wind setting (its record included) — and the range rules of those values. A scene
+//! file's `[[runs]]` set them and a sweep ([`crate::sweep`]) varies them; both apply them with
+//! [`Override::set`] and check them with [`Override::check`] and [`ControllerSpec::check_lag`].
 
 use std::fmt;
 use std::sync::Arc;

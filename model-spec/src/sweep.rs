@@ -32,10 +32,10 @@
 //! the controller's `period`, `lag`, `kp`, `kv`, `reference`, `servo`, `feedforward`,
 //! `measurement_noise`, the wind's `wind_scale`, `seed` and `wind_record`), with the values and
 //! units of a scene file's `[[runs]]` (a `wind_record` is a file relative to the sweep file, read
-//! once per value of the axis); any other key of a block is an error naming them. An axis takes a list, a
-//! single value, or a range: numbers `{ from, to, steps }` (both ends included, `steps` ≥ 2,
-//! `spacing` linear or log, values rounded to 12 significant digits so that a range meets the
-//! numbers a list would give), seeds `{ from, to }` (every integer). Every case is checked against
+//! once per value of the axis); any other key of a block is an error naming them. An axis takes a
+//! list, a single value, or a range: numbers `{ from, to, steps }` (both ends included, `steps`
+//! ≥ 2, `spacing` linear or log, values rounded to 12 significant digits so that a range meets
+//! the numbers a list would give), seeds `{ from, to }` (every integer). Every case is checked against
 //! the scene when the sweep is read: its run exists, has the controller or wind its axes change,
 //! and its lag does not exceed its period.
 //!

@@ -277,8 +277,8 @@ fn cases_are_checked_against_the_scene() {
     assert_single(
         "scene = \"fast-cabin\"\nrun = \"wnd\"\n[[cases]]\n[[cases]]\nkp = [1e5]\n",
         "s.toml:2:7: scene fast-cabin has no run \"wnd\" (runs: wind, wind-fast, \
-         wind-model-ff, wind-record, wind-locked, step-x, step-z, stiff-servo, storm, long, wind-soft, held, \
-         free, held-wind)",
+         wind-model-ff, wind-record, wind-locked, step-x, step-z, stiff-servo, storm, long, \
+         wind-soft, held, free, held-wind)",
     );
     assert_single(
         "scene = \"fast-cabin\"\n[[cases]]\nrun = [\"held\", \"wind\"]\nperiod = [0.05]\n",
