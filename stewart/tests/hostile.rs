@@ -338,7 +338,11 @@ fn mutated_scenes_load_or_name_the_file_and_place() {
     let scenes: Vec<(PathBuf, String)> = SCENES.iter().map(|s| shipped(s)).collect();
     mutated_toml_files(
         &scenes,
-        |path| Path::new("mutated").join(path.file_name().expect("a file")),
+        // in the shipped file's folder, so that the files it names (records) still resolve
+        |path| {
+            let name = path.file_name().expect("a file").to_string_lossy();
+            path.with_file_name(format!("mutated-{name}"))
+        },
         |text, file| Scene::from_toml_str(text, file).map(|scene| check_path(&scene)),
     );
 }
