@@ -40,6 +40,24 @@ use crate::Model;
 pub const POSITION_TOLERANCE: f64 = 1e-13;
 /// Tolerance on `Φ_q q̇` relative to `1 + ‖q̇‖∞` (m/s or 1/s).
 pub const VELOCITY_TOLERANCE: f64 = 1e-13;
+/// How close to the constraint manifold a state is brought: `‖Φ‖∞ ≤ position` and
+/// `‖Φ_q q̇‖∞ ≤ velocity · (1 + ‖q̇‖∞)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerances {
+    /// Largest |Φ| (m, m² or dimensionless, as the rows are).
+    pub position: f64,
+    /// Largest |Φ_q q̇| relative to `1 + ‖q̇‖∞`.
+    pub velocity: f64,
+}
+
+impl Tolerances {
+    /// The Newton iterations' tolerances, [`POSITION_TOLERANCE`] and [`VELOCITY_TOLERANCE`].
+    pub const NEWTON: Tolerances = Tolerances {
+        position: POSITION_TOLERANCE,
+        velocity: VELOCITY_TOLERANCE,
+    };
+}
+
 /// A Newton correction this small relative to `1 + ‖q‖∞` means the residual is at round-off level
 /// (for scenes whose coordinates are too large for [`POSITION_TOLERANCE`] to be reachable).
 const ROUNDOFF: f64 = 4.0 * f64::EPSILON;

@@ -30,6 +30,9 @@ pub struct Partitioning {
     /// starts from them).
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// The time of the last reconstruction, while `q`, `qd` hold its result (`None` after a
+    /// failure or a new partition).
+    reconstructed_at: Option<f64>,
     phi: Vec<f64>,
     jac_values: Vec<f64>,
     jac: Vec<f64>,
@@ -56,6 +59,7 @@ impl Partitioning {
             reference_ratio: 1.0,
             q: q.to_vec(),
             qd: vec![0.0; n],
+            reconstructed_at: None,
             phi: vec![0.0; m],
             jac_values: vec![0.0; model.jacobian_pattern().len()],
             jac: vec![0.0; m * n],
@@ -169,6 +173,7 @@ impl Partitioning {
         self.independent = independent;
         self.reference_ratio = 1.0;
         self.q.copy_from_slice(q);
+        self.reconstructed_at = None;
         self.dep_lu = None;
         self.factor_dependent(model, t)?;
         if let Some(lu) = &self.dep_lu {
@@ -215,9 +220,13 @@ impl Partitioning {
         Ok(())
     }
 
-    /// Solves for the dependent coordinates and velocities given the independent ones in `y`
-    /// (chord iterations with the last Φ_u factorization, refreshed when they contract slowly);
-    /// the result is in [`Partitioning::coordinates`].
+    /// Solves for the dependent coordinates and velocities given the independent ones in `y`;
+    /// the result is in [`Partitioning::coordinates`]. The positions start from the last
+    /// reconstruction's, moved along its dependent velocities to `t`, and take chord iterations
+    /// with the last Φ_u factorization (refreshed when they contract slowly); Φ_u is then factored
+    /// at the solution, which solves `Φ_u u̇ = −Φ_v v̇` directly and keeps the next reconstruction's
+    /// chord iterations on a fresh matrix. The same `(t, y)` again (a step's end after its last
+    /// stage) costs nothing.
     pub fn reconstruct<M: Model + ?Sized>(
         &mut self,
         model: &M,
@@ -225,6 +234,15 @@ impl Partitioning {
         y: &[f64],
     ) -> Result<(), StepError> {
         let k = self.independent.len();
+        let mut pairs = self.independent.iter().enumerate();
+        let same = pairs.all(|(i, &c)| self.q[c] == y[i] && self.qd[c] == y[k + i]);
+        if same && self.reconstructed_at == Some(t) {
+            return Ok(());
+        }
+        let dt = self.reconstructed_at.take().map_or(0.0, |last| t - last);
+        for &c in &self.dependent {
+            self.q[c] += dt * self.qd[c];
+        }
         for (i, &c) in self.independent.iter().enumerate() {
             self.q[c] = y[i];
             self.qd[c] = y[k + i];
@@ -264,10 +282,10 @@ impl Partitioning {
                 break;
             }
         }
-        // velocities: Φ_u u̇ = −Φ_v v̇, refined against the exact Φ_q
-        model.jacobian_values(&self.q, t, &mut self.jac_values);
+        // velocities: Φ_u u̇ = −Φ_v v̇ with Φ_u factored here, refined against the exact Φ_q
+        self.factor_dependent(model, t)?;
         let scale = 1.0 + self.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let mut refreshed = false;
+        let mut refreshed = true;
         let mut previous = f64::INFINITY;
         for iteration in 0..=MAX_NEWTON {
             jacobian_times(model, &self.jac_values, &self.qd, &mut self.rows);
@@ -294,6 +312,7 @@ impl Partitioning {
                 self.qd[c] -= self.rows[j];
             }
         }
+        self.reconstructed_at = Some(t);
         Ok(())
     }
 }

@@ -1,22 +1,24 @@
 //! [`Projector`]: the projection of a state onto the constraint manifold, positions then velocities
 //! (see the parent module's documentation for where the simulation uses it).
 
-use super::{
-    jacobian_times, max_abs, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, ROUNDOFF_FLOOR,
-    VELOCITY_TOLERANCE,
-};
+use super::{jacobian_times, max_abs, Tolerances, MAX_NEWTON, ROUNDOFF, ROUNDOFF_FLOOR};
 use crate::integrate::StepError;
 use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
 use crate::Model;
 
+/// An iteration with the kept factorization of `Φ_q Φ_qᵀ` that leaves more than this fraction of
+/// the residual refreshes it: a factorization costs about twenty solves, so slower chord iterations
+/// are still cheaper than refactoring.
+const SLOW_CONTRACTION: f64 = 0.5;
+
 /// Gauss–Newton projection onto the constraint manifold: positions by minimum-norm corrections
-/// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`POSITION_TOLERANCE`] (the normalization rows included,
+/// `Δq = −Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ` until `‖Φ‖∞ ≤` [`super::POSITION_TOLERANCE`] (the normalization rows included,
 /// so Euler-parameter norms too), then velocities `q̇ ← q̇ − Φ_qᵀ (Φ_q Φ_qᵀ)⁻¹ Φ_q q̇`, refined until
-/// `‖Φ_q q̇‖∞ ≤` [`VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)`. The `m × m` normal matrix is formed from the
+/// `‖Φ_q q̇‖∞ ≤` [`super::VELOCITY_TOLERANCE`] `(1 + ‖q̇‖∞)` (or looser [`Tolerances`]). The `m × m` normal matrix is formed from the
 /// sparse entries of Φ_q and factored by a [`SparseLu`] whose minimum-degree order and fill are
 /// analysed at the first factorization and kept for the whole run (the pattern is the mechanism's);
 /// the factorization is kept from one projection to the next and refreshed only when an iteration
-/// contracts by less than 10 (the corrections stay on the manifold; with a slightly old matrix they
+/// fails to halve the residual (the corrections stay on the manifold; with a slightly old matrix they
 /// are minimum-norm only to first order).
 #[derive(Clone, Debug)]
 pub struct Projector {
@@ -80,7 +82,8 @@ impl Projector {
         self.newton_iterations
     }
 
-    /// Projects `q` onto `Φ(q, t) = 0` and `q̇` onto `Φ_q q̇ = 0`, in place.
+    /// Projects `q` onto `Φ(q, t) = 0` and `q̇` onto `Φ_q q̇ = 0`, in place, to
+    /// [`Tolerances::NEWTON`].
     pub fn project<M: Model + ?Sized>(
         &mut self,
         model: &M,
@@ -88,6 +91,20 @@ impl Projector {
         q: &mut [f64],
         qd: &mut [f64],
     ) -> Result<(), StepError> {
+        self.project_within(model, t, q, qd, Tolerances::NEWTON)
+    }
+
+    /// Projects `q` and `q̇` as [`Projector::project`] does, to `tolerances`: a state already
+    /// within them costs one evaluation of Φ and of Φ_q and is left as it is.
+    pub fn project_within<M: Model + ?Sized>(
+        &mut self,
+        model: &M,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        tolerances: Tolerances,
+    ) -> Result<(), StepError> {
+        let Tolerances { position, velocity } = tolerances;
         let mut previous = f64::INFINITY;
         let mut refreshed = false;
         for iteration in 0..=MAX_NEWTON {
@@ -96,7 +113,7 @@ impl Projector {
             if !residual.is_finite() {
                 return Err(StepError::NonFinite { t });
             }
-            if residual <= POSITION_TOLERANCE {
+            if residual <= position {
                 break;
             }
             if iteration == MAX_NEWTON {
@@ -106,8 +123,8 @@ impl Projector {
                     residual,
                 });
             }
-            let slow = residual > 0.1 * previous;
-            if slow && refreshed && residual <= ROUNDOFF_FLOOR * POSITION_TOLERANCE {
+            let slow = residual > SLOW_CONTRACTION * previous;
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * position {
                 break;
             }
             model.jacobian_values(q, t, &mut self.jac_values);
@@ -142,7 +159,7 @@ impl Projector {
         for iteration in 0..=MAX_NEWTON {
             jacobian_times(model, &self.jac_values, qd, &mut self.rows);
             let residual = max_abs(&self.rows);
-            if residual <= VELOCITY_TOLERANCE * scale {
+            if residual <= velocity * scale {
                 break;
             }
             if iteration == MAX_NEWTON || !residual.is_finite() {
@@ -152,8 +169,8 @@ impl Projector {
                     residual,
                 });
             }
-            let slow = residual > 0.1 * previous;
-            if slow && refreshed && residual <= ROUNDOFF_FLOOR * VELOCITY_TOLERANCE * scale {
+            let slow = residual > SLOW_CONTRACTION * previous;
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * velocity * scale {
                 break;
             }
             refreshed = slow;

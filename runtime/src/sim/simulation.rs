@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use model_spec::Scene;
 
-use crate::constraints::{ConstraintHandling, Projector};
+use crate::constraints::{ConstraintHandling, Projector, Tolerances};
 use crate::forces::scene_is_conservative;
 use crate::integrate::{Integrator, Stats, StepError};
 use crate::Model;
@@ -21,6 +21,11 @@ use super::outcome::{BudgetExceeded, RunState, SimulationError, SimulationFailur
 use super::settings::SimulationSettings;
 use super::setup::State;
 use super::state_events::{evaluate_functions, locate_root, sign, Crossing, StateFunctions};
+
+/// A projected run's output samples are projected only when ‖Φ‖∞ or the relative ‖Φ_q q̇‖∞ exceeds
+/// this fraction of the integrator's absolute tolerance: well below the error the interpolant
+/// carries anyway, so the samples move by far less than the run's accuracy.
+pub(crate) const SAMPLE_TOLERANCE: f64 = 1e-3;
 
 /// Simulates `model` (built from `scene`) from `start` to `settings.t_end`, with the run's
 /// inputs and events `events`, handing output samples to `observer`. The initial state is first
@@ -418,11 +423,17 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
                 self.ode
                     .full_state(ts, &self.y_dense, &mut self.sample_q, &mut self.sample_qd);
             if self.settings.handling == ConstraintHandling::Projection && sampled.is_ok() {
-                // the interpolant between projected step ends is off the manifold by about the
-                // tolerance: samples are projected as the step ends are
-                sampled =
-                    self.projector
-                        .project(self.model, ts, &mut self.sample_q, &mut self.sample_qd);
+                // the interpolant between projected step ends leaves the manifold by a fraction of
+                // the integrator's tolerance: a sample is projected only when it is further off
+                // than the sample tolerance
+                let tolerances = self.sample_tolerances();
+                sampled = self.projector.project_within(
+                    self.model,
+                    ts,
+                    &mut self.sample_q,
+                    &mut self.sample_qd,
+                    tolerances,
+                );
             }
             sampled.map_err(|e| self.step_error(ts, e))?;
             self.emit(ts)?;
@@ -492,6 +503,16 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             self.emit(t_end)?;
         }
         Ok(())
+    }
+
+    /// How close to the manifold a projected run's output samples are kept: [`SAMPLE_TOLERANCE`]
+    /// times the integrator's absolute tolerance, and never tighter than the Newton iterations'.
+    fn sample_tolerances(&self) -> Tolerances {
+        let loose = SAMPLE_TOLERANCE * self.settings.step.atol;
+        Tolerances {
+            position: loose.max(Tolerances::NEWTON.position),
+            velocity: loose.max(Tolerances::NEWTON.velocity),
+        }
     }
 
     /// Time of output sample `k`, s.

@@ -438,6 +438,53 @@ mod loop_tests {
         }
     }
 
+    #[test]
+    fn projected_samples_are_left_alone_within_the_sample_tolerance() {
+        // a sample every 2 ms, so that most of them fall inside a step, off its projected ends
+        let (model, q0, qd0) = pendulum(0.8, 1.5);
+        let scene = model.scene().clone();
+        let settings = SimulationSettings {
+            handling: ConstraintHandling::Projection,
+            t_end: 5.0,
+            output_interval: 0.002,
+            ..SimulationSettings::default()
+        };
+        let mut samples = Recorder::default();
+        let start = State {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+        };
+        simulate(
+            &model,
+            &scene,
+            &mut ConstantInputs::new(vec![]),
+            &start,
+            &settings,
+            &mut samples,
+        )
+        .expect("runs");
+        let residual = |row: &Vec<f64>| row[row.len() - 2];
+        let largest = samples.rows.iter().map(residual).fold(0.0, f64::max);
+        let off = samples
+            .rows
+            .iter()
+            .filter(|row| residual(row) > 1e-12)
+            .count();
+        eprintln!(
+            "{} samples, {off} left off the manifold, largest |Φ| {largest:.1e}",
+            samples.rows.len()
+        );
+        assert!(
+            largest <= super::super::simulation::SAMPLE_TOLERANCE * settings.step.atol,
+            "{largest:e}"
+        );
+        assert!(
+            off > samples.rows.len() / 4,
+            "{off} samples left off the manifold"
+        );
+    }
+
     /// Every number of every sample, one row per sample: t, q, q̇, u, residual, energy.
     #[derive(Default)]
     struct Recorder {
