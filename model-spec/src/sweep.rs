@@ -11,7 +11,8 @@
 //!
 //! [settings]                     # how every case is simulated: `stewart run`'s options, same
 //! integrator = "dopri5"          # names and defaults: integrator, constraints, model, tol or
-//! tol = 1e-6                     # step (not both), output_interval
+//! tol = 1e-6                     # step (not both), output_interval, baumgarte_alpha and
+//!                                # baumgarte_beta (1/s, with constraints = "baumgarte")
 //!
 //! [[cases]]                      # a block: every combination of its axes' values (a grid)
 //! reference = ["extrapolate", "hold"]
@@ -89,9 +90,12 @@ pub struct Sweep {
     pub deviation_bound: Option<f64>,
     /// The cases, in sweep order (module documentation).
     pub cases: Vec<Case>,
-    /// A hash of the resolved scene (every number of it, its runs included), the settings, what
-    /// is kept and every case's label: two sweeps with the same fingerprint run the same cases
-    /// the same way (16 hex digits). Not covered: a scene variant a run names (`scene = ..`).
+    /// The scene variants the cases' runs are simulated on (a run's `scene = "…"`), by name,
+    /// loaded once for the whole sweep.
+    pub variants: BTreeMap<String, Scene>,
+    /// A hash of the resolved scene (every number of it, its runs included), of every scene
+    /// variant a case runs on, the settings, what is kept and every case's label: two sweeps with
+    /// the same fingerprint run the same cases the same way (16 hex digits).
     pub fingerprint: String,
 }
 
@@ -123,6 +127,18 @@ impl Case {
         };
         case.id = format!("{:016x}", fnv1a(case.label().as_bytes()));
         case
+    }
+
+    /// An a-priori estimate of the case's cost, to start the longest cases first: the run's
+    /// controller samples (simulated time over the sampling period: each sample ends an
+    /// integrator step, and the step size follows it), or its simulated time in seconds without a
+    /// controller. A case that diverges early costs less than its estimate; the order of the
+    /// estimates, not their size, is what counts.
+    pub fn estimated_cost(&self) -> f64 {
+        match &self.run.controller {
+            Some(controller) => self.run.t_end / controller.period,
+            None => self.run.t_end,
+        }
     }
 
     /// `run=NAME` and the overrides' `name=value`, space separated: the canonical text of the
@@ -223,13 +239,16 @@ pub struct SweepSettings {
     pub step: Option<f64>,
     /// `output_interval`: interval of the output samples, s (> 0).
     pub output_interval: Option<f64>,
+    /// `baumgarte_alpha`, `baumgarte_beta`: Baumgarte's feedbacks α and β, 1/s (≥ 0; with
+    /// `constraints = "baumgarte"`, which the program running the sweep checks).
+    pub baumgarte: [Option<f64>; 2],
 }
 
 impl SweepSettings {
     /// The values without their places: what the fingerprint hashes.
     fn canonical(&self) -> String {
         let name = |v: &Option<Located<String>>| v.as_ref().map(|v| v.value.clone());
-        format!(
+        let text = format!(
             "integrator={:?} constraints={:?} model={:?} tol={:?} step={:?} output_interval={:?}",
             name(&self.integrator),
             name(&self.constraints),
@@ -237,7 +256,12 @@ impl SweepSettings {
             self.tol,
             self.step,
             self.output_interval
-        )
+        );
+        // only when given, so that a sweep without them keeps its fingerprint
+        match self.baumgarte {
+            [None, None] => text,
+            [alpha, beta] => format!("{text} baumgarte={alpha:?},{beta:?}"),
+        }
     }
 }
 
@@ -369,10 +393,32 @@ impl Sweep {
                 cases.push(case);
             }
         }
+        let mut variants = BTreeMap::new();
+        for case in &cases {
+            let Some(name) = &case.run.scene else {
+                continue;
+            };
+            if variants.contains_key(name) {
+                continue;
+            }
+            match crate::find_scene(name).and_then(|p| Scene::load(&p)) {
+                Ok(variant) => {
+                    variants.insert(name.clone(), variant);
+                }
+                Err(e) => c.error(format!(
+                    "case {} ({}): its scene `{name}` does not load: {e}",
+                    case.index,
+                    case.label()
+                )),
+            }
+        }
         let mut canonical = format!(
             "{scene:?}\n{}\nkeep={keep:?}\ndeviation_bound={deviation_bound:?}\n",
             settings.canonical()
         );
+        for (name, variant) in &variants {
+            canonical += &format!("variant {name}: {variant:?}\n");
+        }
         for case in &cases {
             canonical += &case.label();
             canonical.push('\n');
@@ -385,8 +431,18 @@ impl Sweep {
             keep,
             deviation_bound,
             cases,
+            variants,
             fingerprint: format!("{:016x}", fnv1a(canonical.as_bytes())),
         })
+    }
+
+    /// The scene `case` is simulated on: its run's variant, else the sweep's scene.
+    pub fn scene_of(&self, case: &Case) -> &Scene {
+        case.run
+            .scene
+            .as_ref()
+            .and_then(|name| self.variants.get(name))
+            .unwrap_or(&self.scene)
     }
 }
 
@@ -445,6 +501,21 @@ fn settings(c: &mut Collector, raw: &RawSettings, file: &str, source: &str) -> S
             "settings: give tol (adaptive steps) or step (fixed step), not both",
         );
     }
+    let mut gain = |key: &str, v: &Option<Spanned<f64>>| {
+        let v = v.as_ref()?;
+        let value = *v.get_ref();
+        if !(value >= 0.0 && value.is_finite()) {
+            c.at(
+                v.span(),
+                format!("settings: {key} must be finite and ≥ 0, got {value}"),
+            );
+        }
+        Some(value)
+    };
+    let baumgarte = [
+        gain("baumgarte_alpha", &raw.baumgarte_alpha),
+        gain("baumgarte_beta", &raw.baumgarte_beta),
+    ];
     SweepSettings {
         integrator: located(&raw.integrator),
         constraints: located(&raw.constraints),
@@ -452,6 +523,7 @@ fn settings(c: &mut Collector, raw: &RawSettings, file: &str, source: &str) -> S
         tol,
         step,
         output_interval,
+        baumgarte,
     }
 }
 
@@ -914,6 +986,8 @@ struct RawSettings {
     tol: Option<Spanned<f64>>,
     step: Option<Spanned<f64>>,
     output_interval: Option<Spanned<f64>>,
+    baumgarte_alpha: Option<Spanned<f64>>,
+    baumgarte_beta: Option<Spanned<f64>>,
 }
 
 /// A `[[cases]]` block: axis name → values (and `zip`).

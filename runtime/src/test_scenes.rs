@@ -94,7 +94,7 @@ pub enum TestJoint {
 }
 
 /// Every joint kind and the lone primitives.
-pub const ALL_JOINTS: [TestJoint; 9] = [
+pub const ALL_JOINTS: [TestJoint; 10] = [
     TestJoint::Kind(JointKind::Spherical),
     TestJoint::Kind(JointKind::Universal),
     TestJoint::Kind(JointKind::Cylindrical),
@@ -102,6 +102,7 @@ pub const ALL_JOINTS: [TestJoint; 9] = [
     TestJoint::Kind(JointKind::Translational),
     TestJoint::Kind(JointKind::Fixed),
     TestJoint::Kind(JointKind::Distance),
+    TestJoint::Kind(JointKind::Planar),
     TestJoint::Dot1,
     TestJoint::Dot2,
 ];
@@ -156,6 +157,7 @@ pub fn joint(
                     p
                 }
                 JointKind::Fixed => vec![sph, dot1(&f, &g), dot1(&g, &h), dot1(&h, &f)],
+                JointKind::Planar => vec![dot1(&f, &h), dot1(&g, &h), dot2(&h)],
                 JointKind::Distance => vec![Primitive::Distance {
                     s_i: local_point(bodies, bi, &point),
                     s_j: local_point(bodies, bj, &(point + axis)),
@@ -172,6 +174,7 @@ pub fn joint(
         body_i: bi,
         body_j: bj,
         primitives,
+        redundant: Vec::new(),
     }
 }
 
@@ -256,6 +259,7 @@ pub fn pendulum(theta: f64, omega: f64) -> (ReferenceModel, Vec<f64>, Vec<f64>) 
             s_i: Vector3::zeros(),
             s_j: Vector3::new(0.0, 0.0, arm),
         }],
+        redundant: Vec::new(),
     };
     let rho = hanging.position;
     let w = Vector3::new(omega, 0.0, 0.0);

@@ -33,6 +33,13 @@ pub struct Partitioning {
     /// The time of the last reconstruction, while `q`, `qd` hold its result (`None` after a
     /// failure or a new partition).
     reconstructed_at: Option<f64>,
+    /// The full coordinates and velocities at the last accepted step end (recorded by
+    /// [`Partitioning::degraded`]) and its time: a later reconstruction starts from them moved
+    /// along their velocities. Not from the last reconstruction's: that may be a trial point whose
+    /// velocities are far off (an explicit method's first-step probe on a stiff system).
+    anchor_q: Vec<f64>,
+    anchor_qd: Vec<f64>,
+    anchor_t: Option<f64>,
     phi: Vec<f64>,
     jac_values: Vec<f64>,
     jac: Vec<f64>,
@@ -43,6 +50,8 @@ pub struct Partitioning {
     /// `(entry of Φ_q's pattern, slot in dep_lu)` for the entries in dependent columns.
     dep_entries: Vec<(usize, usize)>,
     dep_lu_valid: bool,
+    /// Φ_u was singular at the last [`Partitioning::degraded`] check.
+    singular: bool,
     newton_iterations: usize,
 }
 
@@ -60,6 +69,9 @@ impl Partitioning {
             q: q.to_vec(),
             qd: vec![0.0; n],
             reconstructed_at: None,
+            anchor_q: q.to_vec(),
+            anchor_qd: vec![0.0; n],
+            anchor_t: None,
             phi: vec![0.0; m],
             jac_values: vec![0.0; model.jacobian_pattern().len()],
             jac: vec![0.0; m * n],
@@ -67,6 +79,7 @@ impl Partitioning {
             dep_lu: None,
             dep_entries: Vec::new(),
             dep_lu_valid: false,
+            singular: false,
             newton_iterations: 0,
         };
         partitioning.repartition(model, q, t)?;
@@ -111,15 +124,40 @@ impl Partitioning {
         self.newton_iterations
     }
 
-    /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u).
-    pub fn needs_repartition(&self) -> bool {
-        match &self.dep_lu {
-            Some(lu) if self.dep_lu_valid => {
-                let (lo, hi) = lu.pivot_range();
-                lo / hi < REPARTITION_RATIO * self.reference_ratio
-            }
-            _ => false,
+    /// Refactors Φ_u at the last reconstruction (an accepted step's end, which later
+    /// reconstructions start from), unless that reconstruction ended by factoring it there, and
+    /// says whether the partition's conditioning has degraded there, so that the loop re-partitions before a Newton iteration meets a singular Φ_u (an
+    /// independent coordinate at its extremum, such as the Euler parameter `e3` of a crank where
+    /// `e0` passes through zero). A singular Φ_u counts as degraded.
+    pub fn degraded<M: Model + ?Sized>(&mut self, model: &M, t: f64) -> Result<bool, StepError> {
+        self.anchor_q.copy_from_slice(&self.q);
+        self.anchor_qd.copy_from_slice(&self.qd);
+        self.anchor_t = Some(t);
+        // a successful reconstruction at `t` ends with Φ_u factored at its solution
+        if self.reconstructed_at == Some(t) && self.dep_lu_valid {
+            return Ok(self.needs_repartition());
         }
+        match self.factor_dependent(model, t) {
+            Ok(()) => Ok(self.needs_repartition()),
+            Err(StepError::SingularJacobian { .. }) => {
+                self.singular = true;
+                Ok(true)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Whether the partition's conditioning has degraded (checked at the last factorization of Φ_u,
+    /// which [`Partitioning::degraded`] refreshes).
+    pub fn needs_repartition(&self) -> bool {
+        self.singular
+            || match &self.dep_lu {
+                Some(lu) if self.dep_lu_valid => {
+                    let (lo, hi) = lu.pivot_range();
+                    lo / hi < REPARTITION_RATIO * self.reference_ratio
+                }
+                _ => false,
+            }
     }
 
     /// Chooses the dependent coordinates as the pivot columns of a full-pivoting LU of Φ_q(q).
@@ -172,6 +210,7 @@ impl Partitioning {
         self.dependent = dependent;
         self.independent = independent;
         self.reference_ratio = 1.0;
+        self.singular = false;
         self.q.copy_from_slice(q);
         self.reconstructed_at = None;
         self.dep_lu = None;
@@ -222,11 +261,12 @@ impl Partitioning {
 
     /// Solves for the dependent coordinates and velocities given the independent ones in `y`;
     /// the result is in [`Partitioning::coordinates`]. The positions start from the last
-    /// reconstruction's, moved along its dependent velocities to `t`, and take chord iterations
-    /// with the last Φ_u factorization (refreshed when they contract slowly); Φ_u is then factored
-    /// at the solution, which solves `Φ_u u̇ = −Φ_v v̇` directly and keeps the next reconstruction's
-    /// chord iterations on a fresh matrix. The same `(t, y)` again (a step's end after its last
-    /// stage) costs nothing.
+    /// reconstruction's at the same `t` (a corrector after its predictor), else from the last
+    /// accepted step end's moved along its dependent velocities to `t`, and take chord iterations
+    /// with the last Φ_u factorization (refreshed whenever an iteration on an older one contracts
+    /// slowly); Φ_u is then factored at the solution, which solves `Φ_u u̇ = −Φ_v v̇` directly and
+    /// keeps the next reconstruction's chord iterations on a fresh matrix. The same `(t, y)` again
+    /// (a step's end after its last stage) costs nothing.
     pub fn reconstruct<M: Model + ?Sized>(
         &mut self,
         model: &M,
@@ -239,9 +279,12 @@ impl Partitioning {
         if same && self.reconstructed_at == Some(t) {
             return Ok(());
         }
-        let dt = self.reconstructed_at.take().map_or(0.0, |last| t - last);
-        for &c in &self.dependent {
-            self.q[c] += dt * self.qd[c];
+        let same_time = self.reconstructed_at.take() == Some(t);
+        if let Some(anchor) = self.anchor_t.filter(|&a| !same_time && t >= a) {
+            let dt = t - anchor;
+            for &c in &self.dependent {
+                self.q[c] = self.anchor_q[c] + dt * self.anchor_qd[c];
+            }
         }
         for (i, &c) in self.independent.iter().enumerate() {
             self.q[c] = y[i];
@@ -266,9 +309,10 @@ impl Partitioning {
                     residual,
                 });
             }
-            if !self.dep_lu_valid || (residual > 0.1 * previous && !refreshed) {
+            // a fresh matrix that still contracts slowly is Newton far from the solution: keep it
+            refreshed = !self.dep_lu_valid || (residual > 0.1 * previous && !refreshed);
+            if refreshed {
                 self.factor_dependent(model, t)?;
-                refreshed = true;
             }
             previous = residual;
             if let Some(lu) = &mut self.dep_lu {

@@ -1,7 +1,10 @@
 //! [`Projector`]: the projection of a state onto the constraint manifold, positions then velocities
 //! (see the parent module's documentation for where the simulation uses it).
 
-use super::{jacobian_times, max_abs, Tolerances, MAX_NEWTON, ROUNDOFF, ROUNDOFF_FLOOR};
+use super::{
+    jacobian_times, max_abs, Tolerances, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, ROUNDOFF_FLOOR,
+    VELOCITY_TOLERANCE,
+};
 use crate::integrate::StepError;
 use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
 use crate::Model;
@@ -124,7 +127,7 @@ impl Projector {
                 });
             }
             let slow = residual > SLOW_CONTRACTION * previous;
-            if slow && refreshed && residual <= ROUNDOFF_FLOOR * position {
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * POSITION_TOLERANCE {
                 break;
             }
             model.jacobian_values(q, t, &mut self.jac_values);
@@ -170,7 +173,7 @@ impl Projector {
                 });
             }
             let slow = residual > SLOW_CONTRACTION * previous;
-            if slow && refreshed && residual <= ROUNDOFF_FLOOR * velocity * scale {
+            if slow && refreshed && residual <= ROUNDOFF_FLOOR * VELOCITY_TOLERANCE * scale {
                 break;
             }
             refreshed = slow;

@@ -40,6 +40,8 @@ use super::linearize::LinearModel;
 use super::LinearError;
 use crate::state::{world_point, Pose};
 
+mod simulated;
+
 /// Central-difference step of the ideal legs' Jacobian, m or rad.
 const STEP_POSE: f64 = 1e-6;
 
@@ -58,6 +60,22 @@ pub struct LoopParts {
     pub lengths: DMatrix<f64>,
     /// `C_l̇` (legs × 2dof).
     pub rates: DMatrix<f64>,
+    /// Which states of the linear model's `x` these matrices keep (indices, increasing): all but
+    /// the idle freedoms.
+    pub states: Vec<usize>,
+}
+
+/// The pieces of one period of the loop: the period map is `exp(G (T − lag)) · lag event ·
+/// exp(G lag) · sample`. The loop's state starts with the plant's `x` over the states of
+/// [`active_states`] (in their order); the controller's memory and slots follow.
+#[derive(Clone, Debug)]
+pub struct PeriodPieces {
+    /// `G`, the generator of the flow between events.
+    pub generator: DMatrix<f64>,
+    /// The sample at `kT`.
+    pub sample: DMatrix<f64>,
+    /// The lag event at `kT + lag`.
+    pub lag_event: DMatrix<f64>,
 }
 
 /// The loop's multipliers at one period.
@@ -157,22 +175,33 @@ impl LoopParts {
             ideal_legs,
             lengths,
             rates,
+            states: kept,
         })
     }
 
     /// The period map for the controller `spec` at its own period (module documentation).
     pub fn period_map(&self, spec: &ControllerSpec) -> Result<DMatrix<f64>, LinearError> {
+        let pieces = self.pieces(spec)?;
+        let (t, lag) = (spec.period, spec.lag);
+        let before_lag = (&pieces.generator * lag).exp();
+        let after_lag = (&pieces.generator * (t - lag)).exp();
+        Ok(after_lag * pieces.lag_event * before_lag * pieces.sample)
+    }
+
+    /// The linear maps one period is made of, for `spec` (module documentation): for an analysis
+    /// that adds states of its own to the loop's (a forcing, in [`super::response`]).
+    pub fn pieces(&self, spec: &ControllerSpec) -> Result<PeriodPieces, LinearError> {
         if spec.feedforward != Feedforward::Static {
             return Err(LinearError::NotApplicable(
                 "the period map is built for the static feedforward".into(),
             ));
         }
         let layout = Slots::new(self.a.nrows(), self.lengths.nrows());
-        let (t, lag) = (spec.period, spec.lag);
-        let generator = self.generator(spec, &layout);
-        let before_lag = (&generator * lag).exp();
-        let after_lag = (&generator * (t - lag)).exp();
-        Ok(after_lag * self.lag_event(spec, &layout) * before_lag * self.sample(spec, &layout))
+        Ok(PeriodPieces {
+            generator: self.generator(spec, &layout),
+            sample: self.sample(spec, &layout),
+            lag_event: self.lag_event(spec, &layout),
+        })
     }
 
     /// The multipliers of [`LoopParts::period_map`].
@@ -310,7 +339,8 @@ impl LoopParts {
 /// the kinematic `ż_k` entry, row `dof + k` zero; to 1e-7 of `A`'s scale, well above the central
 /// differences' noise of ~1e-9): a lower leg part's spin.
 /// Left in, each would add a multiplier 1 to every period map, a drift that does nothing.
-fn active_states(a: &DMatrix<f64>) -> Vec<usize> {
+/// Increasing: the kept coordinates, then their rates in the same order.
+pub fn active_states(a: &DMatrix<f64>) -> Vec<usize> {
     let dof = a.nrows() / 2;
     let tiny = 1e-7 * a.amax();
     let idle = |k: usize| {
@@ -343,6 +373,22 @@ struct Slots {
 }
 
 impl Slots {
+    /// The scale of state `j` before a sample, for the steps of [`LoopParts::simulated_period_map`]
+    /// (`None` for the states that are always zero there).
+    fn scale(&self, j: usize, spec: &ControllerSpec) -> Option<f64> {
+        let t = spec.period;
+        let s2 = self.signal + 12;
+        match j {
+            _ if j < self.v1 => Some(1.0),
+            _ if j < self.signal => Some(1.0 / t),
+            _ if j < self.signal + 6 => Some(1.0),
+            _ if j < s2 => Some(1.0 / t),
+            _ if j < self.held => (spec.ideal == IdealMode::Extrapolate).then_some(1.0 / (t * t)),
+            _ if j < self.pending => (spec.servo == Servo::Sampled).then_some(spec.kp),
+            _ => None,
+        }
+    }
+
     fn new(x: usize, legs: usize) -> Self {
         let r1 = x;
         let held = r1 + 3 * 6 + 18;
@@ -409,7 +455,9 @@ mod tests {
     use crate::integrate::StepSettings;
     use crate::linear::fit::dominant_pole;
     use crate::linear::linearize::linearize;
-    use crate::linear::trim::{closed_loop_trim, steady_run};
+    use crate::linear::trim::closed_loop_trim;
+    use crate::linear::trim::steady_run;
+    use crate::model::Model;
     use crate::reference::ReferenceModel;
     use crate::sim::{prepare_experiment, simulate, Observer, Sample, SimulationSettings, State};
     use crate::test_scenes::fast_cabin;
@@ -473,6 +521,204 @@ mod tests {
             z.norm(),
             z.arg().abs() / (std::f64::consts::TAU * spec.period),
         )
+    }
+
+    /// The four reference/servo combinations of the wind run's controller at `period` (the lag
+    /// capped at it).
+    fn combination(
+        run: &model_spec::settings::Run,
+        ideal: IdealMode,
+        servo: Servo,
+        period: f64,
+    ) -> ControllerSpec {
+        let spec = run.controller.clone().unwrap();
+        ControllerSpec {
+            period,
+            lag: spec.lag.min(period),
+            ideal,
+            servo,
+            ..spec
+        }
+    }
+
+    #[test]
+    fn the_period_map_by_simulation_agrees_with_the_matrix_exponentials() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        // continuous servos below and above their T* (0.064–0.074 s), sampled ones below theirs
+        // (0.015 s): one period each is a short run
+        for (ideal, servo, period) in [
+            (IdealMode::Extrapolate, Servo::Continuous, 0.08),
+            (IdealMode::Hold, Servo::Continuous, 0.05),
+            (IdealMode::Extrapolate, Servo::Sampled, 0.01),
+            (IdealMode::Hold, Servo::Sampled, 0.01),
+        ] {
+            let spec = combination(&run, ideal, servo, period);
+            let exact = parts.period_map(&spec).unwrap();
+            let simulated = parts
+                .simulated_period_map(&model, &scene, &run, &linear, &spec)
+                .unwrap();
+            let radius = |m: &DMatrix<f64>| {
+                eigenvalues(m)
+                    .unwrap()
+                    .iter()
+                    .fold(0.0_f64, |a, z| a.max(z.norm()))
+            };
+            let (a, b) = (radius(&exact), radius(&simulated));
+            let difference = (&exact - &simulated).amax() / exact.amax();
+            eprintln!(
+                "{ideal:?}/{servo:?} T = {period}: ρ {a} (exponentials) vs {b} (simulation), largest entry difference {difference:e} of the largest entry"
+            );
+            assert!((a - b).abs() < 1e-4, "{ideal:?}/{servo:?}: {a} vs {b}");
+            assert!(
+                difference < 1e-6,
+                "{ideal:?}/{servo:?}: entries differ by {difference:e}"
+            );
+        }
+    }
+
+    /// The sum of the base's and the platform's pose increments (m, rad) at every output sample: a
+    /// signal in which any mode of the loop shows.
+    struct PoseSum<'a>(&'a crate::linear::coordinates::Coordinates, Vec<f64>);
+
+    impl Observer for PoseSum<'_> {
+        fn sample(&mut self, sample: &Sample<'_>) -> std::io::Result<()> {
+            self.1
+                .push(self.0.of_position(sample.q).iter().take(12).sum());
+            Ok(())
+        }
+    }
+
+    /// The growth per period and the frequency of a nonlinear run of `spec` over `periods` periods,
+    /// kicked along the mode of the multiplier `mu`: the period map's state `kick · Re v / max |Re v|`
+    /// (`v` its eigenvector) as the start of the plant and the controller's memory.
+    #[allow(clippy::too_many_arguments)]
+    fn along_mode(
+        model: &dyn Model,
+        scene: &Scene,
+        run: &model_spec::settings::Run,
+        linear: &LinearModel,
+        parts: &LoopParts,
+        spec: &ControllerSpec,
+        mu: Complex<f64>,
+        (periods, kick): (usize, f64),
+    ) -> (f64, f64) {
+        let v = crate::linear::eigen::eigenvector(&parts.period_map(spec).unwrap(), mu).unwrap();
+        let re = v.map(|c| c.re);
+        let direction = if re.amax() > 0.1 * v.iter().fold(0.0_f64, |m, c| m.max(c.norm())) {
+            re
+        } else {
+            v.map(|c| c.im)
+        };
+        let state = &direction * (kick / direction.amax());
+        let (mut inputs, trim, layout) = parts.nonlinear(model, scene, run, linear, spec).unwrap();
+        let start = parts
+            .start_of(model, linear, &layout, &trim, spec, &state, &mut inputs)
+            .unwrap();
+        let settings = SimulationSettings {
+            t_end: periods as f64 * spec.period,
+            output_interval: spec.period,
+            step: StepSettings {
+                rtol: 1e-3 * kick,
+                atol: 1e-3 * kick,
+                ..StepSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        let mut record = PoseSum(&linear.coordinates, Vec::new());
+        simulate(model, scene, &mut inputs, &start, &settings, &mut record).unwrap();
+        let z = dominant_pole(&record.1, 4).unwrap();
+        (
+            z.norm(),
+            z.arg().abs() / (std::f64::consts::TAU * spec.period),
+        )
+    }
+
+    #[test]
+    fn just_below_and_above_each_critical_period_a_long_run_decays_and_grows_as_predicted() {
+        let scene = fast_cabin();
+        let model = ReferenceModel::new(&scene);
+        let run = scene.run("wind").unwrap().clone();
+        let point = closed_loop_trim(&model, &scene, &run).unwrap();
+        let linear = linearize(&model, &scene, &point, 0).unwrap();
+        let parts = LoopParts::new(&linear, &scene).unwrap();
+        let grid = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
+        // the continuous servos only: for a sampled one the spectral radius is not monotonic
+        // between the grid's 0.01 s and 0.02 s (it exceeds 1 at 0.95 T* of the bisected T*), so
+        // that T* is not the edge of the stable range below it
+        for (ideal, servo) in [
+            (IdealMode::Extrapolate, Servo::Continuous),
+            (IdealMode::Hold, Servo::Continuous),
+        ] {
+            let spec = combination(&run, ideal, servo, 0.1);
+            let critical = critical_period(&parts, &spec, &grid, 1e-6)
+                .unwrap()
+                .unwrap();
+            // the multiplier that crosses the unit circle at T*, followed to either side by its
+            // frequency
+            let crossing = parts
+                .multipliers(&combination(&run, ideal, servo, critical * 1.001))
+                .unwrap();
+            let mut periods = vec![critical * 0.95, critical * 1.05];
+            if (ideal, servo) == (IdealMode::Extrapolate, Servo::Continuous) {
+                // the study's grid period that its 200 s runs call bounded
+                periods.push(0.08);
+            }
+            for period in periods {
+                let side = (period - critical).signum();
+                let at = combination(&run, ideal, servo, period);
+                let multipliers = parts.multipliers(&at).unwrap();
+                let frequency_of =
+                    |z: &Complex<f64>| z.arg().abs() / (std::f64::consts::TAU * period);
+                let mu = multipliers
+                    .values
+                    .iter()
+                    .copied()
+                    .filter(|z| z.im >= 0.0 && z.norm() > 0.5)
+                    .min_by(|a, b| {
+                        (frequency_of(a) - crossing.frequency)
+                            .abs()
+                            .total_cmp(&(frequency_of(b) - crossing.frequency).abs())
+                    })
+                    .unwrap();
+                // some 7 s of the slow oscillation
+                let count = (7.0 / period).round() as usize;
+                let (growth, frequency) = along_mode(
+                    &model,
+                    &scene,
+                    &run,
+                    &linear,
+                    &parts,
+                    &at,
+                    mu,
+                    (count, 1e-5),
+                );
+                eprintln!(
+                    "{ideal:?}/{servo:?}: T* = {critical:.5} s; T = {period:.5} s: the crossing multiplier {:.6} at {:.4} Hz (ρ = {:.6}); a run of {count} periods {growth:.6} per period at {frequency:.4} Hz",
+                    mu.norm(),
+                    frequency_of(&mu),
+                    multipliers.spectral_radius,
+                );
+                // decays below T*, grows above, at the multiplier's rate
+                assert_eq!(
+                    (growth - 1.0).signum(),
+                    side,
+                    "{ideal:?}/{servo:?} T = {period}"
+                );
+                assert!(
+                    ((growth - 1.0) / (mu.norm() - 1.0) - 1.0).abs() < 0.05,
+                    "{ideal:?}/{servo:?} T = {period}: run {growth} per period, multiplier {}",
+                    mu.norm()
+                );
+                if side > 0.0 {
+                    assert!((mu.norm() - multipliers.spectral_radius).abs() < 1e-9);
+                }
+            }
+        }
     }
 
     #[test]

@@ -69,11 +69,11 @@ pub struct Diagnostics {
     pub time_events: usize,
     /// State events located.
     pub state_events: Vec<StateEvent>,
-    /// Largest max-norm of the joint rows of Φ at step ends.
+    /// Largest max-norm of the joint rows of Φ at step ends and output samples.
     pub max_constraint_residual: f64,
-    /// Largest max-norm of `Φ_q q̇` at step ends.
+    /// Largest max-norm of `Φ_q q̇` at step ends and output samples.
     pub max_velocity_residual: f64,
-    /// Largest `|pᵀp − 1|` at step ends.
+    /// Largest `|pᵀp − 1|` at step ends and output samples.
     pub max_norm_error: f64,
     /// Whether the run is conservative (no damping, no torques, inputs with a potential).
     pub conservative: bool,

@@ -24,7 +24,7 @@ use super::setup::{prepare_run, State};
 use crate::control::controller::{
     ConstantForces, Controller, ControllerError, EventKind, FeedforwardError, StaticForces,
 };
-use crate::control::wind::{Wind, WindError};
+use crate::control::wind::{Wind, WindError, WindTables};
 use crate::model::{Model, ModelError};
 use crate::state::{leg_length_and_rate, Pose};
 use crate::statics::HeldStatics;
@@ -104,7 +104,18 @@ pub struct ExperimentInputs<'m> {
     last_event: f64,
 }
 
-impl ExperimentInputs<'_> {
+impl<'m> ExperimentInputs<'m> {
+    /// The run's controller, if it has one.
+    pub fn controller(&self) -> Option<&Controller<impl StaticForces + 'm>> {
+        self.control.as_ref().map(|c| &c.controller)
+    }
+
+    /// The run's controller, to read or set its memory between events
+    /// ([`Controller::set_memory`]).
+    pub fn controller_mut(&mut self) -> Option<&mut Controller<impl StaticForces + 'm>> {
+        self.control.as_mut().map(|c| &mut c.controller)
+    }
+
     /// The wind of the run, if any.
     pub fn wind(&self) -> Option<&Wind> {
         self.wind.as_ref()
@@ -262,6 +273,17 @@ pub fn prepare_experiment<'m>(
     scene: &Scene,
     run: &Run,
 ) -> Result<Experiment<'m>, ExperimentError> {
+    prepare_experiment_sharing(model, scene, run, &WindTables::default())
+}
+
+/// [`prepare_experiment`] with the wind's table taken from `winds` (built there when it is not
+/// yet), for many runs of the same wind.
+pub fn prepare_experiment_sharing<'m>(
+    model: &'m dyn Model,
+    scene: &Scene,
+    run: &Run,
+    winds: &WindTables,
+) -> Result<Experiment<'m>, ExperimentError> {
     let misfit = |message: String| ExperimentError::Scene {
         run: run.name.clone(),
         message,
@@ -276,9 +298,9 @@ pub fn prepare_experiment<'m>(
                 )));
             }
             Some(
-                Wind::new(settings)?
-                    .scaled(run.wind_scale)?
-                    .tabulated(run.t_end, WIND_TABLE_STEP)?,
+                winds
+                    .tabulated(settings, run.t_end, WIND_TABLE_STEP)?
+                    .scaled(run.wind_scale)?,
             )
         }
         None => None,

@@ -10,12 +10,16 @@
 //!   [`SimulationSettings::event_tolerance`], the step is discarded, the integrator re-integrates from
 //!   the step's start to the root (so no step straddles the kink), and restarts there.
 //! - Output samples every [`SimulationSettings::output_interval`] from the dense output of the final
-//!   (not discarded) steps, handed to an [`Observer`] together with diagnostics.
+//!   (not discarded) steps, handed to an [`Observer`] together with diagnostics. With projection a
+//!   sample is projected only when it is off the manifold by more than [`SAMPLE_TOLERANCE`] times
+//!   the absolute tolerance, and then to within that; step ends are projected to the Newton
+//!   tolerance.
 //!
-//! Diagnostics (max ‖Φ‖, ‖Φ_q q̇‖, |pᵀp − 1|, energy) are evaluated at every accepted step end.
+//! Diagnostics (max ‖Φ‖, ‖Φ_q q̇‖, |pᵀp − 1|, energy) are evaluated at every accepted step end and
+//! every output sample: with projection, the largest ‖Φ‖ is within [`SAMPLE_TOLERANCE`] · atol.
 //!
 //! ```
-//! use runtime::sim::{prepare_run, simulate, NoOutput, SimulationSettings};
+//! use runtime::sim::{prepare_run, simulate, NoOutput, SimulationSettings, SAMPLE_TOLERANCE};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let scene = model_spec::Scene::load(&model_spec::find_scene("pendulum")?)?;
 //! let model = runtime::ReferenceModel::new(&scene);
@@ -23,7 +27,9 @@
 //! let settings = SimulationSettings { t_end: 1.0, ..SimulationSettings::default() };
 //! let done = simulate(&model, &scene, &mut run.inputs, &run.start, &settings, &mut NoOutput)?;
 //! assert_eq!(done.state.t, 1.0);
-//! assert!(done.diagnostics.max_constraint_residual <= 1e-10);
+//! // projected (the default): the samples within SAMPLE_TOLERANCE · atol of the manifold
+//! let atol = settings.step.atol;
+//! assert!(done.diagnostics.max_constraint_residual <= SAMPLE_TOLERANCE * atol);
 //! # Ok(())
 //! # }
 //! ```
@@ -51,11 +57,13 @@ mod state_events;
 mod tests;
 
 pub use diagnostics::{Diagnostics, EnergyDrift, StateEvent, StrokeReport};
-pub use experiment::{prepare_experiment, Experiment, ExperimentError, ExperimentInputs};
+pub use experiment::{
+    prepare_experiment, prepare_experiment_sharing, Experiment, ExperimentError, ExperimentInputs,
+};
 pub use inputs::{ConstantInputs, Events, InputError, Inputs, StrokeSide};
 pub use observer::{NoOutput, Observer, Sample};
 pub use ode::MechanismOde;
 pub use outcome::{BudgetExceeded, FailureKind, RunState, SimulationError, SimulationFailure};
-pub use settings::{Budget, SimulationSettings};
+pub use settings::{Budget, NewtonMatrix, SimulationSettings};
 pub use setup::{prepare_run, PreparedRun, State};
-pub use simulation::simulate;
+pub use simulation::{simulate, REDUNDANT_ROWS_HOLD, SAMPLE_TOLERANCE};

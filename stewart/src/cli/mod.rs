@@ -9,12 +9,14 @@ mod linearize;
 mod modes;
 mod precision;
 mod report;
+mod response;
 mod run;
 mod scaling;
 mod stability;
 mod stress;
 mod study;
 mod sweep;
+mod trim;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -70,6 +72,10 @@ enum Command {
     Modes(modes::Args),
     /// The sampled loop's stability from its period map: spectral radius against T, and T*.
     Stability(stability::Args),
+    /// Transmissibility from the wind force to the base's and platform's displacement (Bode).
+    Response(response::Args),
+    /// An equilibrium: the pose (or the cables' rest lengths) at rest, written as a scene file.
+    Trim(trim::Args),
 }
 
 /// Why a command failed; printed as one message, exit code 1.
@@ -116,17 +122,12 @@ pub enum CliError {
         /// What went wrong.
         source: std::io::Error,
     },
-    /// A JSON input did not parse.
-    #[error("{path}: {source}")]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong, with line and column.
-        source: serde_json::Error,
-    },
     /// A linear analysis failed.
     #[error(transparent)]
     Linear(#[from] runtime::linear::LinearError),
+    /// A state file could not be used.
+    #[error(transparent)]
+    State(#[from] crate::state_file::StateFileError),
     /// An input did not fit the scene (wrong length, …).
     #[error("{0}")]
     Input(String),
@@ -171,6 +172,22 @@ pub(crate) fn load_scene(name_or_path: &str) -> Result<Scene, CliError> {
 pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> CliError {
     let path = path.to_path_buf();
     move |source| CliError::Io { path, source }
+}
+
+/// A `LOW..HIGH` range given to `flag` (in `unit`), with 0 < LOW < HIGH.
+pub(crate) fn positive_range(flag: &str, unit: &str, text: &str) -> Result<[f64; 2], CliError> {
+    let bad = || {
+        CliError::Input(format!(
+            "{flag} {text}: expected LOW..HIGH in {unit}, 0 < LOW < HIGH"
+        ))
+    };
+    let (low, high) = text.split_once("..").ok_or_else(bad)?;
+    let low: f64 = low.trim().parse().map_err(|_| bad())?;
+    let high: f64 = high.trim().parse().map_err(|_| bad())?;
+    if !(low > 0.0 && high > low) {
+        return Err(bad());
+    }
+    Ok([low, high])
 }
 
 /// The line that tells which file to open in a browser: its absolute path.
@@ -253,6 +270,8 @@ fn run_command(cli: Cli) -> ExitCode {
         Command::Linearize(args) => linearize::run(&args),
         Command::Modes(args) => modes::run(&args),
         Command::Stability(args) => stability::run(&args),
+        Command::Response(args) => response::run(&args),
+        Command::Trim(args) => trim::run(&args),
     };
     match result {
         Ok(code) => code,
