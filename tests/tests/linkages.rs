@@ -7,7 +7,9 @@
 //!   angle, so its Euler parameter e0 through zero, where partitioning used to fail).
 //! - The generated kernels and the reference assembler give the same run.
 //! - Each adaptive method's error against that reference falls as its tolerance is tightened
-//!   (tolerance proportionality), down to the floor its documentation states.
+//!   (tolerance proportionality), down to the floor its documentation states. The error of a run
+//!   is its largest over the output samples: the error at one instant of a turning crank
+//!   oscillates along the run (Adams at 1e-10 on spatial-rssr: 5e-9 at 1.6 s, 1e-10 at 2 s).
 //!
 //! Horizons are short and the cranks fast, so that the whole file stays cheap in CI (`cargo test`
 //! builds tests optimised: `[profile.test]`).
@@ -36,11 +38,12 @@ fn generated(name: &str) -> GeneratedModel {
 }
 
 /// Counts the turns of the crank (body 0, turning about world z: its angle is `2 atan2(e3, e0)`)
-/// from the output samples, unwrapping the angle between them.
+/// from the output samples, unwrapping the angle between them; keeps the samples' coordinates.
 #[derive(Default)]
 struct CrankTurns {
     last: Option<f64>,
     angle: f64,
+    samples: Vec<Vec<f64>>,
 }
 
 impl CrankTurns {
@@ -57,6 +60,7 @@ impl Observer for CrankTurns {
             self.angle += step - std::f64::consts::TAU * (step / std::f64::consts::TAU).round();
         }
         self.last = Some(angle);
+        self.samples.push(sample.q.to_vec());
         Ok(())
     }
 }
@@ -111,8 +115,22 @@ fn distance(a: &RunState, b: &RunState) -> f64 {
         .fold(0.0, |m, (x, y)| m.max((x - y).abs()))
 }
 
-/// The reference of every comparison: projection with DOPRI5 at [`REFERENCE_TOL`]. Also checks that the crank turns at least [`MIN_TURNS`] times.
-fn reference(name: &str, scene: &Scene) -> RunState {
+/// The largest difference of the bodies' positions and Euler parameters between two runs' output
+/// samples (on the same grid) and final states.
+fn run_distance(a: (&RunState, &CrankTurns), b: (&RunState, &CrankTurns)) -> f64 {
+    assert_eq!(a.1.samples.len(), b.1.samples.len(), "the same output grid");
+    (a.1.samples.iter().zip(&b.1.samples))
+        .map(|(x, y)| {
+            x.iter()
+                .zip(y)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        })
+        .fold(distance(a.0, b.0), f64::max)
+}
+
+/// The reference of every comparison: projection with DOPRI5 at [`REFERENCE_TOL`], and its
+/// samples. Also checks that the crank turns at least [`MIN_TURNS`] times.
+fn reference(name: &str, scene: &Scene) -> (RunState, CrankTurns) {
     let mut turns = CrankTurns::default();
     let out = turn(
         &generated(name),
@@ -132,7 +150,7 @@ fn reference(name: &str, scene: &Scene) -> RunState {
         "{name}: {:.2} turns",
         turns.turns()
     );
-    out
+    (out, turns)
 }
 
 fn handlings() -> [ConstraintHandling; 4] {
@@ -150,7 +168,7 @@ fn every_integrator_and_constraint_handling_turns_the_cranks_and_agrees_with_pro
     for name in LINKAGES {
         let scene = load(name);
         let model = generated(name);
-        let reference = reference(name, &scene);
+        let (reference, _) = reference(name, &scene);
         for method in Method::ALL {
             for handling in handlings() {
                 let tol = if method == Method::Rk4 { 2e-4 } else { 1e-10 };
@@ -214,6 +232,7 @@ fn each_adaptive_methods_error_falls_as_its_tolerance_is_tightened() {
         let scene = load(name);
         let model = generated(name);
         let reference = reference(name, &scene);
+        let reference = (&reference.0, &reference.1);
         for method in [Method::Dopri5, Method::Adams, Method::Radau5] {
             let errors: Vec<f64> = TOLERANCES
                 .iter()
@@ -227,7 +246,7 @@ fn each_adaptive_methods_error_falls_as_its_tolerance_is_tightened() {
                         tol,
                         &mut turns,
                     )
-                    .map_or(f64::INFINITY, |out| distance(&out, &reference))
+                    .map_or(f64::INFINITY, |out| run_distance((&out, &turns), reference))
                 })
                 .collect();
             let table: Vec<String> = errors.iter().map(|e| format!("{e:.1e}")).collect();

@@ -30,6 +30,16 @@ pub struct Partitioning {
     /// starts from them).
     q: Vec<f64>,
     qd: Vec<f64>,
+    /// The time of the last reconstruction, while `q`, `qd` hold its result (`None` after a
+    /// failure or a new partition).
+    reconstructed_at: Option<f64>,
+    /// The full coordinates and velocities at the last accepted step end (recorded by
+    /// [`Partitioning::degraded`]) and its time: a later reconstruction starts from them moved
+    /// along their velocities. Not from the last reconstruction's: that may be a trial point whose
+    /// velocities are far off (an explicit method's first-step probe on a stiff system).
+    anchor_q: Vec<f64>,
+    anchor_qd: Vec<f64>,
+    anchor_t: Option<f64>,
     phi: Vec<f64>,
     jac_values: Vec<f64>,
     jac: Vec<f64>,
@@ -58,6 +68,10 @@ impl Partitioning {
             reference_ratio: 1.0,
             q: q.to_vec(),
             qd: vec![0.0; n],
+            reconstructed_at: None,
+            anchor_q: q.to_vec(),
+            anchor_qd: vec![0.0; n],
+            anchor_t: None,
             phi: vec![0.0; m],
             jac_values: vec![0.0; model.jacobian_pattern().len()],
             jac: vec![0.0; m * n],
@@ -110,12 +124,19 @@ impl Partitioning {
         self.newton_iterations
     }
 
-    /// Refactors Φ_u at the last reconstruction (an accepted step's end) and says whether the
-    /// partition's conditioning has degraded there, so that the loop re-partitions before a
-    /// Newton iteration meets a singular Φ_u (an independent coordinate at its extremum, such as
-    /// the Euler parameter `e3` of a crank where `e0` passes through zero). A singular Φ_u counts
-    /// as degraded.
+    /// Refactors Φ_u at the last reconstruction (an accepted step's end, which later
+    /// reconstructions start from), unless that reconstruction ended by factoring it there, and
+    /// says whether the partition's conditioning has degraded there, so that the loop re-partitions before a Newton iteration meets a singular Φ_u (an
+    /// independent coordinate at its extremum, such as the Euler parameter `e3` of a crank where
+    /// `e0` passes through zero). A singular Φ_u counts as degraded.
     pub fn degraded<M: Model + ?Sized>(&mut self, model: &M, t: f64) -> Result<bool, StepError> {
+        self.anchor_q.copy_from_slice(&self.q);
+        self.anchor_qd.copy_from_slice(&self.qd);
+        self.anchor_t = Some(t);
+        // a successful reconstruction at `t` ends with Φ_u factored at its solution
+        if self.reconstructed_at == Some(t) && self.dep_lu_valid {
+            return Ok(self.needs_repartition());
+        }
         match self.factor_dependent(model, t) {
             Ok(()) => Ok(self.needs_repartition()),
             Err(StepError::SingularJacobian { .. }) => {
@@ -191,6 +212,7 @@ impl Partitioning {
         self.reference_ratio = 1.0;
         self.singular = false;
         self.q.copy_from_slice(q);
+        self.reconstructed_at = None;
         self.dep_lu = None;
         self.factor_dependent(model, t)?;
         if let Some(lu) = &self.dep_lu {
@@ -237,9 +259,14 @@ impl Partitioning {
         Ok(())
     }
 
-    /// Solves for the dependent coordinates and velocities given the independent ones in `y`
-    /// (chord iterations with the last Φ_u factorization, refreshed when they contract slowly);
-    /// the result is in [`Partitioning::coordinates`].
+    /// Solves for the dependent coordinates and velocities given the independent ones in `y`;
+    /// the result is in [`Partitioning::coordinates`]. The positions start from the last
+    /// reconstruction's at the same `t` (a corrector after its predictor), else from the last
+    /// accepted step end's moved along its dependent velocities to `t`, and take chord iterations
+    /// with the last Φ_u factorization (refreshed whenever an iteration on an older one contracts
+    /// slowly); Φ_u is then factored at the solution, which solves `Φ_u u̇ = −Φ_v v̇` directly and
+    /// keeps the next reconstruction's chord iterations on a fresh matrix. The same `(t, y)` again
+    /// (a step's end after its last stage) costs nothing.
     pub fn reconstruct<M: Model + ?Sized>(
         &mut self,
         model: &M,
@@ -247,6 +274,18 @@ impl Partitioning {
         y: &[f64],
     ) -> Result<(), StepError> {
         let k = self.independent.len();
+        let mut pairs = self.independent.iter().enumerate();
+        let same = pairs.all(|(i, &c)| self.q[c] == y[i] && self.qd[c] == y[k + i]);
+        if same && self.reconstructed_at == Some(t) {
+            return Ok(());
+        }
+        let same_time = self.reconstructed_at.take() == Some(t);
+        if let Some(anchor) = self.anchor_t.filter(|&a| !same_time && t >= a) {
+            let dt = t - anchor;
+            for &c in &self.dependent {
+                self.q[c] = self.anchor_q[c] + dt * self.anchor_qd[c];
+            }
+        }
         for (i, &c) in self.independent.iter().enumerate() {
             self.q[c] = y[i];
             self.qd[c] = y[k + i];
@@ -270,9 +309,10 @@ impl Partitioning {
                     residual,
                 });
             }
-            if !self.dep_lu_valid || (residual > 0.1 * previous && !refreshed) {
+            // a fresh matrix that still contracts slowly is Newton far from the solution: keep it
+            refreshed = !self.dep_lu_valid || (residual > 0.1 * previous && !refreshed);
+            if refreshed {
                 self.factor_dependent(model, t)?;
-                refreshed = true;
             }
             previous = residual;
             if let Some(lu) = &mut self.dep_lu {
@@ -286,10 +326,10 @@ impl Partitioning {
                 break;
             }
         }
-        // velocities: Φ_u u̇ = −Φ_v v̇, refined against the exact Φ_q
-        model.jacobian_values(&self.q, t, &mut self.jac_values);
+        // velocities: Φ_u u̇ = −Φ_v v̇ with Φ_u factored here, refined against the exact Φ_q
+        self.factor_dependent(model, t)?;
         let scale = 1.0 + self.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let mut refreshed = false;
+        let mut refreshed = true;
         let mut previous = f64::INFINITY;
         for iteration in 0..=MAX_NEWTON {
             jacobian_times(model, &self.jac_values, &self.qd, &mut self.rows);
@@ -316,6 +356,7 @@ impl Partitioning {
                 self.qd[c] -= self.rows[j];
             }
         }
+        self.reconstructed_at = Some(t);
         Ok(())
     }
 }
