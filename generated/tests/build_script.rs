@@ -136,7 +136,10 @@ fn bad_scenes_stop_the_build_with_their_errors() {
         "exit status; stderr:\n{stderr}"
     );
     let expected = [
-        format!("{}: body \"b\": mass must be > 0, got -1", bad.display()),
+        format!(
+            "{}:3:8: body \"b\": mass must be > 0, got -1",
+            bad.display()
+        ),
         format!(
             "{}:10:10: joint \"j\": unknown body \"nowhere\"",
             bad.display()
