@@ -21,10 +21,10 @@ use plotters::prelude::*;
 use crate::conditions::Conditions;
 use crate::plot_style::{legend_background, line_color, PlotError, LEGEND_BORDER};
 use crate::sweep::{CaseResult, CaseVerdict};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-/// One case of the study.
-#[derive(Clone, Debug, Serialize)]
+/// One case of the study (`study.json` holds them, under `cases` and `noise`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Case {
     /// The ideal's mode, `extrapolate` or `hold` (the scene's `reference`; the JSON keeps the key).
     #[serde(rename = "reference")]
@@ -253,6 +253,125 @@ impl Study {
     }
 }
 
+/// A case of the study beside the linear analysis of its loop (`stewart stability --study`).
+#[derive(Clone, Debug, Serialize)]
+pub struct Reconciled {
+    /// `extrapolate` or `hold`.
+    pub reference: String,
+    /// `continuous` or `sampled`.
+    pub servo: String,
+    /// Sampling period, s.
+    pub period: f64,
+    /// Lag, s.
+    pub lag: f64,
+    /// The spectral radius of the loop's period map: the growth of an increment per period.
+    pub spectral_radius: f64,
+    /// The dominant multiplier's frequency, Hz.
+    pub frequency: f64,
+    /// The study's verdict in words: bounded, growing or diverged (with the time).
+    pub study: String,
+    /// Whether the study called the case bounded.
+    pub bounded: bool,
+    /// The study's measured growth of the platform's motion per period over the run's second half
+    /// (`None` when the run stopped too early for it).
+    pub study_growth: Option<f64>,
+    /// Whether the two agree: the analysis stable (spectral radius below 1) exactly when the study
+    /// calls the case bounded.
+    pub agree: bool,
+}
+
+impl Reconciled {
+    /// `case` beside the spectral radius and dominant frequency (Hz) of its loop.
+    pub fn new(case: &Case, spectral_radius: f64, frequency: f64) -> Self {
+        let study = if case.bounded {
+            "bounded".to_string()
+        } else if case.growing {
+            "growing".to_string()
+        } else {
+            format!("diverged at {:.1} s", case.t_final)
+        };
+        Reconciled {
+            reference: case.ideal.clone(),
+            servo: case.servo.clone(),
+            period: case.period,
+            lag: case.lag,
+            spectral_radius,
+            frequency,
+            study,
+            bounded: case.bounded,
+            study_growth: case.growth_per_period,
+            agree: (spectral_radius < 1.0) == case.bounded,
+        }
+    }
+}
+
+/// The table of `cells` (the noise-free cases of the study of `scene` / `run`, runs of `t_end`
+/// s, each beside its loop's analysis), with a note on every cell where the two disagree.
+pub fn reconciled_markdown(scene: &str, run: &str, t_end: f64, cells: &[Reconciled]) -> String {
+    let agreeing = cells.iter().filter(|c| c.agree).count();
+    let mut out = format!(
+        "The stability study of `{scene}` / `{run}` ({t_end} s runs) beside the linear analysis \
+         of each case's loop: the spectral radius of its period map (the growth of an increment \
+         per period, stable below 1) against the study's verdict and its measured growth per \
+         period (the envelope of the platform's motion over the run's second half; – where the run \
+         stopped too early). The two agree on {agreeing} of {} cases.\n\n\
+         | reference / servo | T (s) | spectral radius | analysis | study: growth per period | \
+         study | agree |\n|---|---:|---:|---|---:|---|---|\n",
+        cells.len()
+    );
+    for c in cells {
+        out += &format!(
+            "| {} / {} | {} | {:.5} ({:.2} Hz) | {} | {} | {} | {} |\n",
+            c.reference,
+            c.servo,
+            c.period,
+            c.spectral_radius,
+            c.frequency,
+            if c.spectral_radius < 1.0 {
+                "stable"
+            } else {
+                "unstable"
+            },
+            c.study_growth
+                .map_or("–".to_string(), |g| format!("{g:.5}")),
+            c.study,
+            if c.agree { "yes" } else { "**no**" }
+        );
+    }
+    for c in cells.iter().filter(|c| !c.agree) {
+        let over_half = c.spectral_radius.powf(0.5 * t_end / c.period);
+        let measured = c.study_growth.map_or(String::new(), |g| {
+            format!(", measured growth {g:.5} per period")
+        });
+        let which = if c.spectral_radius >= 1.0 {
+            format!(
+                "the analysis is right about small increments: a growth of {:.5} per period is a \
+                 factor {over_half:.3} over the run's second half, {} the study's tolerance of {} \
+                 per period",
+                c.spectral_radius,
+                if c.spectral_radius - 1.0 <= crate::sweep::GROWTH_TOLERANCE {
+                    "within"
+                } else {
+                    "beyond"
+                },
+                1.0 + crate::sweep::GROWTH_TOLERANCE
+            )
+        } else {
+            "the study is right about its run: the analysis holds for small increments about the \
+             trim, and the run left them"
+                .to_string()
+        };
+        out += &format!(
+            "\n- {} / {} T = {} s: the study {}{measured}; {which}.",
+            c.reference, c.servo, c.period, c.study
+        );
+    }
+    if cells.iter().any(|c| !c.agree) {
+        out.push('\n');
+    }
+    out
+}
+
 /// `reference/servo` of a case.
 fn combination_of(case: &Case) -> String {
     format!("{}/{}", case.ideal, case.servo)
@@ -358,7 +477,7 @@ impl Study {
     }
 
     /// The summary the README embeds (`study-summary.md`): per combination the largest stable
-    /// period and the first unstable one with the time it diverged, the range of the bounded
+    /// period and the first unstable one with how (the time it diverged, or its growth), the range of the bounded
     /// cases' platform RMS, and the noise cases.
     pub fn summary(&self) -> String {
         let periods: Vec<String> = self.periods.iter().map(|p| p.to_string()).collect();
@@ -366,8 +485,10 @@ impl Study {
             format!(
             "`{}` run `{}` ({} s) for every reference × servo at the periods T = {} s, unstable \
              from the first time a leg leaves its stroke (the run stops), the solver fails or the \
-             platform strays {} m from its ideal position ({}; lag min({} s, T)). {}\n\n\
-             | reference / servo | largest stable T (s) | first unstable T (s), diverged at |\n\
+             platform strays {} m from its ideal position, or growing when the envelope of its \
+             motion over the run's second half grows by more than {} per period ({}; lag min({} \
+             s, T)). {}\n\n\
+             | reference / servo | largest stable T (s) | first unstable T (s) |\n\
              |---|---|---|\n",
             self.scene,
             self.run,
@@ -375,6 +496,7 @@ impl Study {
             periods.join(", "),
             self.deviation_bound
                 .map_or("an unbounded distance".to_string(), |b| b.to_string()),
+            1.0 + crate::sweep::GROWTH_TOLERANCE,
             self.settings,
             self.lag,
             self.conditions.as_ref().map_or(String::new(), Conditions::sentence)
@@ -395,8 +517,9 @@ impl Study {
                 },
                 largest.map_or("none".to_string(), |p| p.to_string()),
                 first_unstable.map_or("none".to_string(), |c| format!(
-                    "{} ({:.1} s)",
-                    c.period, c.t_final
+                    "{} ({})",
+                    c.period,
+                    cell(c)
                 ))
             );
         }

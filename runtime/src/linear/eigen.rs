@@ -1,5 +1,12 @@
-//! Eigenvalues and eigenvectors of a general real matrix: nalgebra's real Schur form for the
-//! eigenvalues, inverse iteration in complex arithmetic for an eigenvector.
+//! Eigenvalues and eigenvectors of a general real matrix: nalgebra's real Schur form of the
+//! balanced matrix for the eigenvalues, inverse iteration in complex arithmetic for an
+//! eigenvector.
+//!
+//! **Balancing** (a diagonal similarity by powers of 2 that evens out the norms of each row and
+//! its column, Parlett–Reinsch, as LAPACK's `dgeev` does) comes first because the period maps mix
+//! units: metres, per-period rates and newtons, entries from ~1e-6 to ~1e5. Unbalanced, the
+//! Schur form's round-off is ~1e-16 of the largest entry, and a nearly defective cluster of
+//! multipliers (the six alike legs) turns it into errors of a few percent in their moduli.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -10,9 +17,11 @@ const SCHUR_ITERATIONS: usize = 100_000;
 /// Inverse-iteration sweeps (each gains ~10 digits on a shift 1e-10 from the eigenvalue).
 const INVERSE_SWEEPS: usize = 3;
 
-/// The eigenvalues of the square matrix `a`.
+/// The eigenvalues of the square matrix `a` (module documentation: balanced first).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, LinearError> {
-    let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, SCHUR_ITERATIONS)
+    let mut balanced = a.clone();
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
+    let schur = nalgebra::linalg::Schur::try_new(balanced, f64::EPSILON, SCHUR_ITERATIONS)
         .ok_or_else(|| LinearError::Singular("the Schur decomposition did not converge".into()))?;
     Ok(schur.complex_eigenvalues().iter().copied().collect())
 }

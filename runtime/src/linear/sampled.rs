@@ -25,11 +25,13 @@
 //! and an increment grows by that factor per period.
 //!
 //! **Conditioning.** The six legs are alike, so some multipliers come in tight clusters that are
-//! nearly defective: a perturbation of the period map at round-off (1e-15) moves them by up to
-//! ~1e-3. With a continuous servo the dominant multiplier is a single one and is found to ~1e-6
-//! (the run at T = 0.1 s in the tests agrees to 1e-5); with a sampled servo the dominant
-//! multipliers are such a cluster (at 8 Hz for T = 0.02 s), and its spectral radius holds to about
-//! 0.5 %.
+//! nearly defective (with a sampled servo the dominant ones: at 8 Hz for T = 0.02 s), and the
+//! state mixes metres, per-period rates and newtons. The eigenvalues are those of the balanced
+//! map ([`super::eigen`]): unbalanced, the cluster's moduli scatter by a few percent from one
+//! period to the next; balanced, the spectral radius is a smooth function of the period.
+//!
+//! Over a range of periods, [`scan`] finds where the loop is stable: every stable interval, and
+//! the critical period `T*` that ends the first.
 
 use model_spec::settings::{ControllerSpec, Feedforward, IdealMode, Servo};
 use model_spec::{BodyRef, Scene};
@@ -40,6 +42,7 @@ use super::linearize::LinearModel;
 use super::LinearError;
 use crate::state::{world_point, Pose};
 
+pub mod scan;
 mod simulated;
 
 /// Central-difference step of the ideal legs' Jacobian, m or rad.
@@ -408,47 +411,6 @@ impl Slots {
     }
 }
 
-/// The critical period: the first `T` of `periods` (increasing, s) where the spectral radius crosses
-/// 1 from below, located by bisection to `tolerance` (s) between the two grid periods around it;
-/// `spec` with its period replaced (and its lag capped at it). `None` when no grid period is stable
-/// or none after a stable one is unstable.
-pub fn critical_period(
-    parts: &LoopParts,
-    spec: &ControllerSpec,
-    periods: &[f64],
-    tolerance: f64,
-) -> Result<Option<f64>, LinearError> {
-    let unstable = |t: f64| -> Result<bool, LinearError> {
-        let at = ControllerSpec {
-            period: t,
-            lag: spec.lag.min(t),
-            ..spec.clone()
-        };
-        Ok(parts.multipliers(&at)?.spectral_radius >= 1.0)
-    };
-    let mut last_stable = None;
-    for &t in periods {
-        if !unstable(t)? {
-            last_stable = Some(t);
-            continue;
-        }
-        let Some(mut a) = last_stable else {
-            continue;
-        };
-        let mut b = t;
-        while b - a > tolerance {
-            let mid = 0.5 * (a + b);
-            if unstable(mid)? {
-                b = mid;
-            } else {
-                a = mid;
-            }
-        }
-        return Ok(Some(0.5 * (a + b)));
-    }
-    Ok(None)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,32 +485,57 @@ mod tests {
         )
     }
 
-    /// The four reference/servo combinations of the wind run's controller at `period` (the lag
-    /// capped at it).
-    fn combination(
-        run: &model_spec::settings::Run,
-        ideal: IdealMode,
-        servo: Servo,
-        period: f64,
-    ) -> ControllerSpec {
-        let spec = run.controller.clone().unwrap();
-        ControllerSpec {
-            period,
-            lag: spec.lag.min(period),
-            ideal,
-            servo,
-            ..spec
-        }
+    /// fast-cabin's `wind` run with its loop about the closed-loop trim: what every test here
+    /// starts from.
+    struct Loop {
+        scene: Scene,
+        model: ReferenceModel,
+        run: model_spec::settings::Run,
+        linear: LinearModel,
+        parts: LoopParts,
     }
 
-    #[test]
-    fn the_period_map_by_simulation_agrees_with_the_matrix_exponentials() {
+    fn fast_cabin_loop() -> Loop {
         let scene = fast_cabin();
         let model = ReferenceModel::new(&scene);
         let run = scene.run("wind").unwrap().clone();
         let point = closed_loop_trim(&model, &scene, &run).unwrap();
         let linear = linearize(&model, &scene, &point, 0).unwrap();
         let parts = LoopParts::new(&linear, &scene).unwrap();
+        Loop {
+            scene,
+            model,
+            run,
+            linear,
+            parts,
+        }
+    }
+
+    /// The wind run's controller with the reference `ideal` and the servo `servo` at `period` (the
+    /// lag capped at it).
+    fn combination(
+        run: &model_spec::settings::Run,
+        ideal: IdealMode,
+        servo: Servo,
+        period: f64,
+    ) -> ControllerSpec {
+        let spec = ControllerSpec {
+            ideal,
+            servo,
+            ..run.controller.clone().unwrap()
+        };
+        scan::at_period(&spec, period)
+    }
+
+    #[test]
+    fn the_period_map_by_simulation_agrees_with_the_matrix_exponentials() {
+        let Loop {
+            scene,
+            model,
+            run,
+            linear,
+            parts,
+        } = fast_cabin_loop();
         // continuous servos below and above their T* (0.064–0.074 s), sampled ones below theirs
         // (0.015 s): one period each is a short run
         for (ideal, servo, period) in [
@@ -638,97 +625,154 @@ mod tests {
         )
     }
 
-    #[test]
-    fn just_below_and_above_each_critical_period_a_long_run_decays_and_grows_as_predicted() {
-        let scene = fast_cabin();
-        let model = ReferenceModel::new(&scene);
-        let run = scene.run("wind").unwrap().clone();
-        let point = closed_loop_trim(&model, &scene, &run).unwrap();
-        let linear = linearize(&model, &scene, &point, 0).unwrap();
-        let parts = LoopParts::new(&linear, &scene).unwrap();
-        let grid = [0.01, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2];
-        // the continuous servos only: for a sampled one the spectral radius is not monotonic
-        // between the grid's 0.01 s and 0.02 s (it exceeds 1 at 0.95 T* of the bisected T*), so
-        // that T* is not the edge of the stable range below it
-        for (ideal, servo) in [
-            (IdealMode::Extrapolate, Servo::Continuous),
-            (IdealMode::Hold, Servo::Continuous),
-        ] {
-            let spec = combination(&run, ideal, servo, 0.1);
-            let critical = critical_period(&parts, &spec, &grid, 1e-6)
-                .unwrap()
+    /// The scan of `stewart stability`'s default range for the wind run's controller with
+    /// `ideal` and `servo`.
+    fn default_scan(l: &Loop, ideal: IdealMode, servo: Servo) -> scan::PeriodScan {
+        let spec = combination(&l.run, ideal, servo, 0.1);
+        let settings = scan::ScanSettings {
+            range: [0.005, 0.2],
+            steps: 40,
+            resolution: 0.005 / 64.0,
+            tolerance: 1e-6,
+        };
+        scan::scan_periods(&l.parts, &spec, &settings).unwrap()
+    }
+
+    /// At periods just below and just above the critical period of `ideal`/`servo` (and at
+    /// `extra`), a run kicked along the multiplier that crosses the unit circle at `T*` decays and
+    /// grows at its rate: within 2e-4 per period or 5 % of `|μ| − 1`, whichever is tighter.
+    fn check_critical_period(l: &Loop, ideal: IdealMode, servo: Servo, extra: &[f64]) {
+        let critical = default_scan(l, ideal, servo).critical.unwrap();
+        // the multiplier that crosses the unit circle at T*, followed to either side by its
+        // frequency
+        let crossing = l
+            .parts
+            .multipliers(&combination(&l.run, ideal, servo, critical * 1.001))
+            .unwrap();
+        for &period in [critical * 0.95, critical * 1.05].iter().chain(extra) {
+            let side = (period - critical).signum();
+            let at = combination(&l.run, ideal, servo, period);
+            let multipliers = l.parts.multipliers(&at).unwrap();
+            let frequency_of = |z: &Complex<f64>| z.arg().abs() / (std::f64::consts::TAU * period);
+            let mu = multipliers
+                .values
+                .iter()
+                .copied()
+                .filter(|z| z.im >= 0.0 && z.norm() > 0.5)
+                .min_by(|a, b| {
+                    (frequency_of(a) - crossing.frequency)
+                        .abs()
+                        .total_cmp(&(frequency_of(b) - crossing.frequency).abs())
+                })
                 .unwrap();
-            // the multiplier that crosses the unit circle at T*, followed to either side by its
-            // frequency
-            let crossing = parts
-                .multipliers(&combination(&run, ideal, servo, critical * 1.001))
-                .unwrap();
-            let mut periods = vec![critical * 0.95, critical * 1.05];
-            if (ideal, servo) == (IdealMode::Extrapolate, Servo::Continuous) {
-                // the study's grid period that its 200 s runs call bounded
-                periods.push(0.08);
+            // with it the multipliers within 1 % of its frequency: a nearly defective cluster (two
+            // legs' triplets) that a run of a few hundred periods cannot tell apart
+            let cluster: Vec<f64> = multipliers
+                .values
+                .iter()
+                .filter(|z| z.im >= 0.0 && (frequency_of(z) / frequency_of(&mu) - 1.0).abs() < 0.01)
+                .map(|z| z.norm())
+                .collect();
+            let (lowest, highest) = cluster.iter().fold((mu.norm(), mu.norm()), |(lo, hi), &r| {
+                (lo.min(r), hi.max(r))
+            });
+            // five cycles of the mode and at least 100 periods, but no more than a growth by 100
+            let cycles = (5.0 / (frequency_of(&mu) * period)).max(100.0);
+            let count = cycles.min(100f64.ln() / mu.norm().ln().max(1e-12)) as usize;
+            let (growth, frequency) = along_mode(
+                &l.model,
+                &l.scene,
+                &l.run,
+                &l.linear,
+                &l.parts,
+                &at,
+                mu,
+                (count, 1e-5),
+            );
+            eprintln!(
+                "{ideal:?}/{servo:?}: T* = {critical:.5} s; T = {period:.5} s: the crossing multiplier {:.6} at {:.4} Hz (its cluster {lowest:.6}–{highest:.6}; ρ = {:.6}); a run of {count} periods {growth:.6} per period at {frequency:.4} Hz",
+                mu.norm(),
+                frequency_of(&mu),
+                multipliers.spectral_radius,
+            );
+            // decays below T*, grows above, at the multipliers' rate
+            assert_eq!(
+                (growth - 1.0).signum(),
+                side,
+                "{ideal:?}/{servo:?} T = {period}"
+            );
+            let tolerance = (0.05 * (mu.norm() - 1.0).abs()).min(2e-4);
+            assert!(
+                growth > lowest - tolerance && growth < highest + tolerance,
+                "{ideal:?}/{servo:?} T = {period}: run {growth} per period, multipliers {lowest}–{highest}"
+            );
+            assert!((frequency / frequency_of(&mu) - 1.0).abs() < 0.01);
+            if side > 0.0 {
+                // the growing cluster is the dominant one
+                assert!((highest - multipliers.spectral_radius).abs() < 1e-9);
             }
-            for period in periods {
-                let side = (period - critical).signum();
-                let at = combination(&run, ideal, servo, period);
-                let multipliers = parts.multipliers(&at).unwrap();
-                let frequency_of =
-                    |z: &Complex<f64>| z.arg().abs() / (std::f64::consts::TAU * period);
-                let mu = multipliers
-                    .values
-                    .iter()
-                    .copied()
-                    .filter(|z| z.im >= 0.0 && z.norm() > 0.5)
-                    .min_by(|a, b| {
-                        (frequency_of(a) - crossing.frequency)
-                            .abs()
-                            .total_cmp(&(frequency_of(b) - crossing.frequency).abs())
-                    })
-                    .unwrap();
-                // some 7 s of the slow oscillation
-                let count = (7.0 / period).round() as usize;
-                let (growth, frequency) = along_mode(
-                    &model,
-                    &scene,
-                    &run,
-                    &linear,
-                    &parts,
-                    &at,
-                    mu,
-                    (count, 1e-5),
-                );
+        }
+    }
+
+    #[test]
+    fn just_below_and_above_the_critical_period_of_a_continuous_servo_runs_decay_and_grow_as_predicted(
+    ) {
+        let l = fast_cabin_loop();
+        // with the study's grid period that its 200 s runs call bounded
+        check_critical_period(&l, IdealMode::Extrapolate, Servo::Continuous, &[0.08]);
+        check_critical_period(&l, IdealMode::Hold, Servo::Continuous, &[]);
+    }
+
+    #[test]
+    fn just_below_and_above_the_critical_period_of_a_sampled_servo_runs_decay_and_grow_as_predicted(
+    ) {
+        let l = fast_cabin_loop();
+        check_critical_period(&l, IdealMode::Hold, Servo::Sampled, &[]);
+        check_critical_period(&l, IdealMode::Extrapolate, Servo::Sampled, &[]);
+    }
+
+    #[test]
+    fn below_the_critical_period_every_period_is_stable_and_just_above_it_none() {
+        let l = fast_cabin_loop();
+        for ideal in [IdealMode::Extrapolate, IdealMode::Hold] {
+            for servo in [Servo::Continuous, Servo::Sampled] {
+                let scan = default_scan(&l, ideal, servo);
+                let critical = scan.critical.unwrap();
                 eprintln!(
-                    "{ideal:?}/{servo:?}: T* = {critical:.5} s; T = {period:.5} s: the crossing multiplier {:.6} at {:.4} Hz (ρ = {:.6}); a run of {count} periods {growth:.6} per period at {frequency:.4} Hz",
-                    mu.norm(),
-                    frequency_of(&mu),
-                    multipliers.spectral_radius,
+                    "{ideal:?}/{servo:?}: T* = {critical:.6} s, stable {:?}, {} periods scanned",
+                    scan.stable,
+                    scan.samples.len()
                 );
-                // decays below T*, grows above, at the multiplier's rate
-                assert_eq!(
-                    (growth - 1.0).signum(),
-                    side,
-                    "{ideal:?}/{servo:?} T = {period}"
-                );
-                assert!(
-                    ((growth - 1.0) / (mu.norm() - 1.0) - 1.0).abs() < 0.05,
-                    "{ideal:?}/{servo:?} T = {period}: run {growth} per period, multiplier {}",
-                    mu.norm()
-                );
-                if side > 0.0 {
-                    assert!((mu.norm() - multipliers.spectral_radius).abs() < 1e-9);
+                assert_eq!(scan.stable[0], [0.005, critical]);
+                let radius = |t: f64| {
+                    l.parts
+                        .multipliers(&combination(&l.run, ideal, servo, t))
+                        .unwrap()
+                        .spectral_radius
+                };
+                // an even grid far finer than the scan's own, from its low end up to T*
+                for k in 0..200 {
+                    let t = 0.005 + (critical - 0.005) * k as f64 / 200.0;
+                    assert!(
+                        radius(t) < 1.0,
+                        "{ideal:?}/{servo:?}: ρ({t}) = {}",
+                        radius(t)
+                    );
                 }
+                assert!(radius(critical * (1.0 + 1e-4)) > 1.0);
             }
         }
     }
 
     #[test]
     fn at_the_papers_period_the_loop_diverges_at_the_rate_a_run_shows() {
-        let scene = fast_cabin();
-        let model = ReferenceModel::new(&scene);
-        let run = scene.run("wind").unwrap().clone();
-        let point = closed_loop_trim(&model, &scene, &run).unwrap();
-        let linear = linearize(&model, &scene, &point, 0).unwrap();
-        let parts = LoopParts::new(&linear, &scene).unwrap();
+        let Loop {
+            scene,
+            model,
+            run,
+            linear,
+            parts,
+        } = fast_cabin_loop();
         let spec = run.controller.clone().unwrap();
         let at = parts.multipliers(&spec).unwrap();
         eprintln!(
@@ -749,12 +793,13 @@ mod tests {
 
     #[test]
     fn a_sampled_servo_at_twice_the_rate_diverges_as_its_multipliers_say() {
-        let scene = fast_cabin();
-        let model = ReferenceModel::new(&scene);
-        let run = scene.run("wind").unwrap().clone();
-        let point = closed_loop_trim(&model, &scene, &run).unwrap();
-        let linear = linearize(&model, &scene, &point, 0).unwrap();
-        let parts = LoopParts::new(&linear, &scene).unwrap();
+        let Loop {
+            scene,
+            model,
+            run,
+            linear,
+            parts,
+        } = fast_cabin_loop();
         for ideal in [IdealMode::Extrapolate, IdealMode::Hold] {
             let spec = ControllerSpec {
                 period: 0.02,

@@ -71,6 +71,13 @@ enum Command {
     /// The modes of a run at its operating point: frequency, damping ratio, shape.
     Modes(modes::Args),
     /// The sampled loop's stability from its period map: spectral radius against T, and T*.
+    ///
+    /// The spectral radius of the period map is the growth of a small increment per sampling
+    /// period: the loop is stable at a period when it is below 1. The scan starts from --steps
+    /// evenly spaced periods of --periods, refines the grid where the radius crosses 1 or turns,
+    /// and bisects every crossing. It reports every stable interval of the range; T*, the critical
+    /// period, ends the first: when the shortest period of the range is stable, every period from
+    /// there up to T* is, and a period just above T* is not.
     Stability(stability::Args),
     /// Transmissibility from the wind force to the base's and platform's displacement (Bode).
     Response(response::Args),

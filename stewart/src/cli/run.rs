@@ -28,6 +28,7 @@ use crate::report::{
 };
 use crate::run_setup::RunSetup;
 use crate::state_file::StateFile;
+use crate::sweep::growth_check;
 use runtime::constraints::ConstraintHandling;
 use runtime::control::wind::WindTables;
 use runtime::integrate::Method;
@@ -566,6 +567,7 @@ fn write_run(
         diagnostics: diagnostics.clone(),
         report: None,
         growth: None,
+        envelope: None,
     };
     let summary = Summary {
         outcome: outcome.clone(),
@@ -664,6 +666,10 @@ fn write_run(
             append_divergence(dir, &text).map_err(io_error(&dir.join(report::REPORT_FILE)))?;
             line.growth = Some(text);
         }
+    }
+    if let (Verdict::Bounded, Some(period)) = (&report.verdict, line.period) {
+        let trajectory = report::Trajectory::load(&csv_path)?;
+        line.envelope = growth_check(&trajectory, &options, period);
     }
     if matches!(report.verdict, Verdict::Diverged { .. }) {
         eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);

@@ -1,8 +1,10 @@
 //! `stewart stability SCENE`: the sampled loop's stability in closed form
 //! ([`runtime::linear::sampled`]): for each reference × servo combination asked for, the spectral
 //! radius of the period map (the growth of an increment per period) and the dominant multiplier's
-//! frequency over a grid of periods (and the study's), and the critical period `T*` where the
-//! radius crosses 1, by bisection. Writes `stability.md`, `stability.json`, `stability.svg`
+//! frequency over the scanned range of periods ([`runtime::linear::sampled::scan`]: an even grid,
+//! refined where the radius crosses 1 or turns) and at the study's, every stable interval of the
+//! range and the critical period `T*` that ends the first, by bisection. Writes `stability.md`,
+//! `stability.json`, `stability.svg`
 //! (the spectral radius against the period, `T*` marked) and `multipliers.svg` (the multipliers at
 //! the run's own period in the complex plane, with the unit circle) to the output directory
 //! (default `out/<scene>/stability/`).
@@ -15,18 +17,22 @@ use model_spec::settings::{ControllerSpec, IdealMode, Servo};
 use model_spec::sweep::{sweeps_dir, Sweep};
 use nalgebra::Complex;
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{io_error, load_scene, print_json, print_text, CliError};
 use crate::plot_style::{draw_legend, legend_line, line_color, PlotError, BOLD_GRID, LIGHT_GRID};
+use crate::study::{reconciled_markdown, Case, Reconciled};
 use runtime::linear::linearize::linearize;
-use runtime::linear::sampled::{critical_period, LoopParts};
+use runtime::linear::sampled::scan::{radius_at, scan_periods, RadiusAt, ScanSettings};
+use runtime::linear::sampled::LoopParts;
 use runtime::linear::trim::closed_loop_trim;
 use runtime::linear::wind_body;
 use runtime::model_choice::SceneModels;
 
-/// Width of the bracket `T*` is located to, s.
+/// Width of the bracket each crossing of 1 (`T*` among them) is located to, s.
 const CRITICAL_TOLERANCE: f64 = 1e-6;
+/// How many times the scan may halve the grid's step where the radius crosses 1 or turns.
+const REFINEMENTS: i32 = 6;
 
 /// Arguments of `stewart stability`.
 #[derive(Debug, clap::Args)]
@@ -42,12 +48,18 @@ pub struct Args {
     /// Where the PD law is evaluated: continuous or sampled (default: both).
     #[arg(long, value_parser = ["continuous", "sampled"])]
     servo: Option<String>,
-    /// The range of sampling periods, s, as LOW..HIGH.
+    /// The range of sampling periods scanned, s, as LOW..HIGH: T* is the first period of it past
+    /// which the loop is unstable.
     #[arg(long, default_value = "0.005..0.2")]
     periods: String,
-    /// Number of periods in the range (evenly spaced), besides the study's.
+    /// Number of evenly spaced periods the scan starts from (it refines the grid where the spectral
+    /// radius crosses 1 or turns); the study's periods are evaluated besides.
     #[arg(long, default_value_t = 40)]
     steps: usize,
+    /// A folder with the stability study's `study.json` (written by `stewart study --out DIR`):
+    /// write each of its cases beside the analysis of its loop to `stability-vs-study.md`.
+    #[arg(long)]
+    study: Option<PathBuf>,
     /// Output directory (default out/<scene>/stability/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -74,13 +86,28 @@ struct Point {
 struct Combination {
     reference: &'static str,
     servo: &'static str,
-    /// The critical period, s: the first crossing of the spectral radius from below 1 to above on
-    /// the grid, bisected (`null`: none in the range).
+    /// The critical period `T*`, s: the end of the first stable interval, where the spectral
+    /// radius first crosses 1 from below (`null`: no stable period in the range, or stable up to
+    /// its end).
     critical_period: Option<f64>,
-    /// The grid of the range.
+    /// The stable intervals of the range, `[from, to]`, s: each end a crossing of 1 or an end of
+    /// the range.
+    stable_intervals: Vec<[f64; 2]>,
+    /// Every period the scan evaluated, increasing (the grid and its refinements).
     points: Vec<Point>,
     /// The study's periods.
     study: Vec<Point>,
+}
+
+impl From<&RadiusAt> for Point {
+    fn from(r: &RadiusAt) -> Self {
+        Point {
+            period: r.period,
+            lag: r.lag,
+            spectral_radius: r.spectral_radius,
+            frequency: r.frequency,
+        }
+    }
 }
 
 /// What `stability.json` holds; the key names are stable.
@@ -93,6 +120,18 @@ struct StabilityJson {
     /// Largest acceleration left at the closed-loop trim, m/s², rad/s².
     trim_residual: f64,
     combinations: Vec<Combination>,
+    /// With `--study`: each noise-free case of the study beside its loop's analysis.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    study_cases: Option<Vec<Reconciled>>,
+}
+
+/// What `stability` reads of a study's `study.json`.
+#[derive(Debug, Deserialize)]
+struct StudyFile {
+    scene: String,
+    run: String,
+    t_end: f64,
+    cases: Vec<Case>,
 }
 
 /// Runs `stewart stability`.
@@ -124,23 +163,12 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
         Some(_) => vec![Servo::Continuous],
         None => vec![Servo::Continuous, Servo::Sampled],
     };
-    let at = |spec: &ControllerSpec, period: f64| -> Result<Point, CliError> {
-        let spec = ControllerSpec {
-            period,
-            lag: spec.lag.min(period),
-            ..spec.clone()
-        };
-        let m = parts.multipliers(&spec)?;
-        Ok(Point {
-            period,
-            lag: spec.lag,
-            spectral_radius: m.spectral_radius,
-            frequency: m.frequency,
-        })
+    let settings = ScanSettings {
+        range,
+        steps: args.steps,
+        resolution: (range[1] - range[0]) / (args.steps - 1) as f64 * 0.5_f64.powi(REFINEMENTS),
+        tolerance: CRITICAL_TOLERANCE,
     };
-    let grid: Vec<f64> = (0..args.steps)
-        .map(|k| range[0] + (range[1] - range[0]) * k as f64 / (args.steps - 1) as f64)
-        .collect();
     let study_periods = study_periods()?;
     let mut combinations = Vec::new();
     let mut own_period = Vec::new();
@@ -155,27 +183,66 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
                 format!("{} / {}", ideal.name(), servo.name()),
                 parts.multipliers(&spec)?.values,
             ));
+            let scan = scan_periods(&parts, &spec, &settings)?;
             combinations.push(Combination {
                 reference: ideal.name(),
                 servo: servo.name(),
-                critical_period: critical_period(&parts, &spec, &grid, CRITICAL_TOLERANCE)?,
-                points: grid
-                    .iter()
-                    .map(|&t| at(&spec, t))
-                    .collect::<Result<_, _>>()?,
+                critical_period: scan.critical,
+                stable_intervals: scan.stable,
+                points: scan.samples.iter().map(Point::from).collect(),
                 study: study_periods
                     .iter()
-                    .map(|&t| at(&spec, t))
+                    .map(|&t| radius_at(&parts, &spec, t).map(|r| Point::from(&r)))
                     .collect::<Result<_, _>>()?,
             });
         }
     }
+    let study_cases = match &args.study {
+        Some(dir) => {
+            let path = dir.join("study.json");
+            let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
+            let study: StudyFile = serde_json::from_str(&text)
+                .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+            if (study.scene.as_str(), study.run.as_str())
+                != (scene.name.as_str(), run.name.as_str())
+            {
+                return Err(CliError::Input(format!(
+                    "{}: a study of {} / {}, not of {} / {}",
+                    path.display(),
+                    study.scene,
+                    study.run,
+                    scene.name,
+                    run.name
+                )));
+            }
+            let cells = study
+                .cases
+                .iter()
+                .map(|case| {
+                    let mode = |name: &str| serde_json::Value::String(name.to_string());
+                    let combination = ControllerSpec {
+                        ideal: serde_json::from_value(mode(&case.ideal))
+                            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?,
+                        servo: serde_json::from_value(mode(&case.servo))
+                            .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?,
+                        lag: case.lag,
+                        ..spec.clone()
+                    };
+                    let r = radius_at(&parts, &combination, case.period)?;
+                    Ok(Reconciled::new(case, r.spectral_radius, r.frequency))
+                })
+                .collect::<Result<Vec<_>, CliError>>()?;
+            Some((study.t_end, cells))
+        }
+        None => None,
+    };
     let report = StabilityJson {
         scene: scene.name.clone(),
         run: run.name.clone(),
         range,
         trim_residual: point.residual,
         combinations,
+        study_cases: study_cases.as_ref().map(|(_, cells)| cells.clone()),
     };
     let dir = args
         .out
@@ -188,14 +255,24 @@ pub fn run(args: &Args) -> Result<ExitCode, CliError> {
     let json = serde_json::to_string_pretty(&report).map_err(CliError::JsonOutput)?;
     std::fs::write(dir.join("stability.json"), json + "\n")
         .map_err(io_error(&dir.join("stability.json")))?;
+    if let Some((t_end, cells)) = &study_cases {
+        let path = dir.join("stability-vs-study.md");
+        let text = reconciled_markdown(&scene.name, &run.name, *t_end, cells);
+        std::fs::write(&path, text).map_err(io_error(&path))?;
+    }
     plot_radius(&report, &dir.join("stability.svg"))?;
     plot_multipliers(&own_period, spec.period, &dir.join("multipliers.svg"))?;
     if args.json {
         print_json(&report)?;
     } else {
         print_text(&format!(
-            "{markdown}\nwrote {}/stability.md, stability.json, stability.svg, multipliers.svg\n",
-            dir.display()
+            "{markdown}\nwrote {}/stability.md, stability.json, stability.svg, multipliers.svg{}\n",
+            dir.display(),
+            if study_cases.is_some() {
+                ", stability-vs-study.md"
+            } else {
+                ""
+            }
         ))?;
     }
     Ok(ExitCode::SUCCESS)
@@ -219,28 +296,48 @@ fn study_periods() -> Result<Vec<f64>, CliError> {
     Ok(periods)
 }
 
-/// The markdown of the report: `T*` per combination, then the spectral radius (growth per period)
-/// and dominant frequency at the study's periods.
+/// The markdown of the report: per combination `T*` and the stable intervals of the range, then
+/// the spectral radius (growth per period) and dominant frequency at the study's periods.
 fn markdown(r: &StabilityJson) -> String {
     let mut s = format!(
         "Sampled-loop stability of {} / {} (period map about the closed-loop trim; spectral radius = \
-         growth of an increment per period, > 1 unstable):\n\n\
-         | reference / servo | T* (s) |",
-        r.scene, r.run
+         growth of an increment per period, > 1 unstable), periods {}–{} s scanned; T* = the end \
+         of the first stable interval:\n\n\
+         | reference / servo | T* (s) | stable periods (s) | periods evaluated |\n|---|---:|---|---:|\n",
+        r.scene, r.run, r.range[0], r.range[1]
     );
+    for c in &r.combinations {
+        let critical = c
+            .critical_period
+            .map_or_else(|| "none".to_string(), |t| format!("{t:.5}"));
+        let stable = if c.stable_intervals.is_empty() {
+            "none".to_string()
+        } else {
+            let intervals: Vec<String> = c
+                .stable_intervals
+                .iter()
+                .map(|[from, to]| format!("{from:.5}–{to:.5}"))
+                .collect();
+            intervals.join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "| {} / {} | {critical} | {stable} | {} |",
+            c.reference,
+            c.servo,
+            c.points.len()
+        );
+    }
+    s.push_str("\nSpectral radius (and the dominant multiplier's frequency) at the study's periods:\n\n| reference / servo |");
     let study_periods = r.combinations.first().map_or(&[][..], |c| &c.study[..]);
     for p in study_periods {
         let _ = write!(s, " T = {} s |", p.period);
     }
-    s.push_str("\n|---|---:|");
+    s.push_str("\n|---|");
     s.push_str(&"---:|".repeat(study_periods.len()));
     s.push('\n');
     for c in &r.combinations {
-        let critical = c.critical_period.map_or_else(
-            || format!("none in {}–{} s", r.range[0], r.range[1]),
-            |t| format!("{t:.4}"),
-        );
-        let _ = write!(s, "| {} / {} | {critical} |", c.reference, c.servo);
+        let _ = write!(s, "| {} / {} |", c.reference, c.servo);
         for p in &c.study {
             let _ = write!(s, " {:.4} ({:.2} Hz) |", p.spectral_radius, p.frequency);
         }
@@ -271,7 +368,7 @@ fn plot_radius(r: &StabilityJson, path: &std::path::Path) -> Result<(), PlotErro
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..r.range[1] * 1.02, (lo * 0.995..hi * 1.1).log_scale())
+        .build_cartesian_2d(0.0..r.range[1] * 1.02, (lo * 0.995..hi * 4.0).log_scale())
         .map_err(|e| fail(&e))?;
     chart
         .configure_mesh()
@@ -306,7 +403,7 @@ fn plot_radius(r: &StabilityJson, path: &std::path::Path) -> Result<(), PlotErro
         if let Some(t) = c.critical_period {
             chart
                 .draw_series(DashedLineSeries::new(
-                    [(t, lo * 0.995), (t, hi * 1.1)],
+                    [(t, lo * 0.995), (t, hi * 4.0)],
                     6,
                     4,
                     color.stroke_width(1),

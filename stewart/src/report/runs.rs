@@ -11,6 +11,7 @@ use super::stats::{Verdict, AXES, AXIS_UNITS};
 use super::{RunReport, PAPER_TABLE_1};
 use crate::conditions::Conditions;
 use crate::output::{failure_tag, Outcome};
+use crate::sweep::GrowthCheck;
 
 /// One run of the overview.
 #[derive(Clone, Debug)]
@@ -29,6 +30,9 @@ pub struct RunLine {
     pub report: Option<RunReport>,
     /// The divergence analysis ([`super::Growth::describe`]), when it diverged.
     pub growth: Option<String>,
+    /// The growth of the platform's motion per period over the run's second half, when it stayed
+    /// bounded under a controller.
+    pub envelope: Option<GrowthCheck>,
 }
 
 /// What a failed outcome says in a table cell: its kind, and for a leg leaving its stroke which
@@ -69,7 +73,13 @@ pub fn runs_summary(
         let d = &line.diagnostics;
         let verdict = match (&line.report, &line.outcome) {
             (Some(r), _) => match &r.verdict {
-                Verdict::Bounded => "bounded".to_string(),
+                Verdict::Bounded => match &line.envelope {
+                    Some(g) => format!(
+                        "bounded; growth {:.5} per period over {:.0}–{:.0} s",
+                        g.per_period, g.span[0], g.span[1]
+                    ),
+                    None => "bounded".to_string(),
+                },
                 Verdict::Diverged { t, .. } => match &line.outcome {
                     Outcome::Failed { failure, .. } => {
                         format!("diverged at {t:.2} s: {}", failure_cell(failure))

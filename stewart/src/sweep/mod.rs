@@ -346,7 +346,7 @@ fn deviation_check(
 
 /// The [`GrowthCheck`] of `trajectory` for sampling period `period` (s); `None` when the second
 /// half of the record is too short for four windows or the platform's columns are missing.
-fn growth_check(
+pub fn growth_check(
     trajectory: &Trajectory,
     options: &ReportOptions,
     period: f64,
