@@ -804,10 +804,16 @@ measurement_noise = 0.001
         let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("| ")).collect();
         assert_eq!(
             rows[1],
-            "| extrapolate / continuous (the run's own) | 0.08 | 0.1 (57.0 s) |"
+            "| extrapolate / continuous (the run's own) | 0.08 | 0.1 (diverged at 57.0 s) |"
         );
-        assert_eq!(rows[2], "| hold / continuous | 0.01 | 0.02 (54.0 s) |");
-        assert_eq!(rows[3], "| extrapolate / sampled | none | 0.01 (1.4 s) |");
+        assert_eq!(
+            rows[2],
+            "| hold / continuous | 0.01 | 0.02 (diverged at 54.0 s) |"
+        );
+        assert_eq!(
+            rows[3],
+            "| extrapolate / sampled | none | 0.01 (diverged at 1.4 s) |"
+        );
         // the bounded cases' platform RMS: X from the shortest to the longest bounded period
         assert!(
             text.contains(
