@@ -28,6 +28,7 @@ use crate::report::{
 };
 use crate::run_setup::{ControllerSetup, RunSetup};
 use crate::state_file::{SavedController, StateFile};
+use crate::sweep::growth_check;
 use runtime::constraints::ConstraintHandling;
 use runtime::control::controller::ControllerState;
 use runtime::control::wind::WindTables;
@@ -619,6 +620,7 @@ fn write_run(
         diagnostics: diagnostics.clone(),
         report: None,
         growth: None,
+        envelope: None,
     };
     let summary = Summary {
         outcome: outcome.clone(),
@@ -717,6 +719,10 @@ fn write_run(
             append_divergence(dir, &text).map_err(io_error(&dir.join(report::REPORT_FILE)))?;
             line.growth = Some(text);
         }
+    }
+    if let (Verdict::Bounded, Some(period)) = (&report.verdict, line.period) {
+        let trajectory = report::Trajectory::load(&csv_path)?;
+        line.envelope = growth_check(&trajectory, &options, period);
     }
     if matches!(report.verdict, Verdict::Diverged { .. }) {
         eprintln!("{} / {}: {verdict}", scene_of_runs.name, run.name);
