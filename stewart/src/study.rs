@@ -10,8 +10,8 @@
 //! leaves it is diverged from the first output sample beyond it; the run itself goes on), and
 //! its motion does not grow: a mode that grows by 0.1 % per period stays within any bound over a
 //! 200 s run, so a case whose platform motion's envelope grows by more than
-//! [`crate::sweep::GROWTH_TOLERANCE`] per period over the run's second half
-//! ([`crate::sweep::GrowthCheck`]) is *growing*, not bounded.
+//! [`crate::report::GROWTH_TOLERANCE`] per period over the run's second half
+//! ([`crate::report::GrowthCheck`]) is *growing*, not bounded.
 
 use std::path::Path;
 
@@ -50,7 +50,7 @@ pub struct Case {
     /// Largest platform deviation (norm), m, when the sweep has a deviation bound.
     pub max_platform_deviation: Option<f64>,
     /// The growth of the platform's motion per period over the run's second half
-    /// ([`crate::sweep::GrowthCheck`]), when the result has it.
+    /// ([`crate::report::GrowthCheck`]), when the result has it.
     pub growth_per_period: Option<f64>,
     /// Within its bounds to its end, but growing faster than the tolerance (then not
     /// [`Case::bounded`]).
@@ -349,12 +349,12 @@ pub fn reconciled_markdown(scene: &str, run: &str, t_end: f64, cells: &[Reconcil
                  factor {over_half:.3} over the run's second half, {} the study's tolerance of {} \
                  per period",
                 c.spectral_radius,
-                if c.spectral_radius - 1.0 <= crate::sweep::GROWTH_TOLERANCE {
+                if c.spectral_radius - 1.0 <= crate::report::GROWTH_TOLERANCE {
                     "within"
                 } else {
                     "beyond"
                 },
-                1.0 + crate::sweep::GROWTH_TOLERANCE
+                1.0 + crate::report::GROWTH_TOLERANCE
             )
         } else {
             "the study is right about its run: the analysis holds for small increments about the \
@@ -402,7 +402,7 @@ impl Study {
             self.run,
             self.deviation_bound
                 .map_or("no bound".to_string(), |b| b.to_string()),
-            1.0 + crate::sweep::GROWTH_TOLERANCE,
+            1.0 + crate::report::GROWTH_TOLERANCE,
             self.settings,
             self.conditions
                 .as_ref()
@@ -496,7 +496,7 @@ impl Study {
             periods.join(", "),
             self.deviation_bound
                 .map_or("an unbounded distance".to_string(), |b| b.to_string()),
-            1.0 + crate::sweep::GROWTH_TOLERANCE,
+            1.0 + crate::report::GROWTH_TOLERANCE,
             self.settings,
             self.lag,
             self.conditions.as_ref().map_or(String::new(), Conditions::sentence)

@@ -23,12 +23,11 @@ use crate::animation::{write_animation, AnimationOptions};
 use crate::conditions::Conditions;
 use crate::output::{output_files, write_summary, Outcome, Summary, TrajectoryCsv};
 use crate::report::{
-    self, analyse_divergence, runs_summary, write_report_html, ReportOptions, RunLine, Verdict,
-    AXES, REPORT_HTML_FILE,
+    self, analyse_divergence, growth_check, runs_summary, write_report_html, ReportOptions,
+    RunLine, Verdict, AXES, REPORT_HTML_FILE,
 };
 use crate::run_setup::{ControllerSetup, RunSetup};
 use crate::state_file::{SavedController, StateFile};
-use crate::sweep::growth_check;
 use runtime::constraints::ConstraintHandling;
 use runtime::control::controller::ControllerState;
 use runtime::control::wind::WindTables;

@@ -9,6 +9,7 @@
 //! directory, [`RunReport::compute`] on a [`Trajectory`] in memory.
 
 mod divergence;
+mod growth;
 mod html;
 mod markdown;
 mod mechanism;
@@ -27,6 +28,7 @@ use crate::output::Outcome;
 use crate::plot_style::PlotError;
 
 pub use divergence::{analyse_divergence, Growth};
+pub use growth::{growth_check, GrowthCheck, GROWTH_TOLERANCE, GROWTH_WINDOW};
 pub use html::{report_html, write_report_html, REPORT_HTML_FILE};
 pub use markdown::{console_table, report_markdown};
 pub use mechanism::{write_mechanism_report, BodyMotion, MechanismReport};

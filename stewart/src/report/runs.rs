@@ -8,10 +8,10 @@ use runtime::sim::{Diagnostics, FailureKind, SimulationSettings};
 
 use super::markdown::{factor, sig};
 use super::stats::{Verdict, AXES, AXIS_UNITS};
+use super::GrowthCheck;
 use super::{RunReport, PAPER_TABLE_1};
 use crate::conditions::Conditions;
 use crate::output::{failure_tag, Outcome};
-use crate::sweep::GrowthCheck;
 
 /// One run of the overview.
 #[derive(Clone, Debug)]
