@@ -437,6 +437,21 @@ mod tests {
     /// Growth per period and frequency of a nonlinear run of `spec` from the closed-loop trim with
     /// the base kicked along x at `kick` m/s, sampled at the sampling instants, after `settle`
     /// periods.
+    /// A kicked run's settings: `periods` sampling periods, one output sample per period, and
+    /// tolerances well below the kick's motion.
+    fn kicked_run_settings(spec: &ControllerSpec, periods: usize, kick: f64) -> SimulationSettings {
+        SimulationSettings {
+            t_end: periods as f64 * spec.period,
+            output_interval: spec.period,
+            step: StepSettings {
+                rtol: 1e-3 * kick,
+                atol: 1e-3 * kick,
+                ..StepSettings::default()
+            },
+            ..SimulationSettings::default()
+        }
+    }
+
     fn simulated(
         model: &ReferenceModel,
         scene: &Scene,
@@ -455,17 +470,7 @@ mod tests {
             .coordinates
             .velocity(model, &q, &zd, &mut qd)
             .unwrap();
-        // tolerances well below the kick's motion
-        let settings = SimulationSettings {
-            t_end: periods as f64 * spec.period,
-            output_interval: spec.period,
-            step: StepSettings {
-                rtol: 1e-3 * kick,
-                atol: 1e-3 * kick,
-                ..StepSettings::default()
-            },
-            ..SimulationSettings::default()
-        };
+        let settings = kicked_run_settings(spec, periods, kick);
         let mut record = PlatformX(Vec::new());
         let start = State { t: 0.0, q, qd };
         simulate(
@@ -606,16 +611,7 @@ mod tests {
         let start = parts
             .start_of(model, linear, &layout, &trim, spec, &state, &mut inputs)
             .unwrap();
-        let settings = SimulationSettings {
-            t_end: periods as f64 * spec.period,
-            output_interval: spec.period,
-            step: StepSettings {
-                rtol: 1e-3 * kick,
-                atol: 1e-3 * kick,
-                ..StepSettings::default()
-            },
-            ..SimulationSettings::default()
-        };
+        let settings = kicked_run_settings(spec, periods, kick);
         let mut record = PoseSum(&linear.coordinates, Vec::new());
         simulate(model, scene, &mut inputs, &start, &settings, &mut record).unwrap();
         let z = dominant_pole(&record.1, 4).unwrap();
