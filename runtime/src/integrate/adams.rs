@@ -166,7 +166,7 @@ impl Adams {
         self.t_prev = self.t;
         self.t = self.starter.t();
         self.y.copy_from_slice(self.starter.y());
-        self.f_new.copy_from_slice(self.starter.derivative());
+        self.f_new.copy_from_slice(self.starter.derivative(sys)?);
         let (t, f) = (self.t, std::mem::take(&mut self.f_new));
         self.push_point(t, &f);
         self.f_new = f;
@@ -256,7 +256,7 @@ impl Integrator for Adams {
         self.t_prev = t;
         self.y.copy_from_slice(y);
         self.history = 0;
-        self.f_new.copy_from_slice(self.starter.derivative());
+        self.f_new.copy_from_slice(self.starter.derivative(sys)?);
         let f = std::mem::take(&mut self.f_new);
         self.push_point(t, &f);
         self.f_new = f;

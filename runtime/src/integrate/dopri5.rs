@@ -49,7 +49,8 @@ const FAC_MAX: f64 = 10.0;
 const BETA: f64 = 0.04;
 
 /// Dormand–Prince 5(4): 6 evaluations per accepted step (first same as last), 7 when a projection
-/// moves the state. Propagates the 5th-order solution; the 4th-order embedded one gives the error,
+/// moves the state (the first stage at the projected state is then evaluated when the next step
+/// needs it, so a restart at that state does not pay for it twice). Propagates the 5th-order solution; the 4th-order embedded one gives the error,
 /// controlled with Hairer's PI controller (`β = 0.04`, safety 0.9, step ratio in `[0.2, 10]`).
 /// Dense output of order 4 (Hairer's `contd5`). With [`StepSettings::fixed_step`] it steps without
 /// error control.
@@ -67,6 +68,9 @@ pub struct Dopri5 {
     stage: Vec<f64>,
     err: Vec<f64>,
     cont: [Vec<f64>; 5],
+    /// `k[0]` is not yet `f(t, y)`: the last step end was projected, and the evaluation there
+    /// waits for the next step (or [`Dopri5::derivative`]).
+    first_stage_due: bool,
     stats: Stats,
 }
 
@@ -87,13 +91,27 @@ impl Dopri5 {
             stage: v(),
             err: v(),
             cont: std::array::from_fn(|_| v()),
+            first_stage_due: false,
             stats: Stats::new(),
         }
     }
 
-    /// Derivative at the current point (valid after [`Integrator::start`] and every step).
-    pub(crate) fn derivative(&self) -> &[f64] {
-        &self.k[0]
+    /// Derivative at the current point (after [`Integrator::start`] and every step), evaluated
+    /// now if the step end was projected.
+    pub(crate) fn derivative(&mut self, sys: &mut dyn OdeSystem) -> Result<&[f64], StepError> {
+        self.evaluate_first_stage(sys)?;
+        Ok(&self.k[0])
+    }
+
+    /// `k[0] = f(t, y)` when it is due (see `first_stage_due`).
+    fn evaluate_first_stage(&mut self, sys: &mut dyn OdeSystem) -> Result<(), StepError> {
+        if self.first_stage_due {
+            sys.rhs(self.t, &self.y, &mut self.k[0])?;
+            self.stats.rhs_evaluations += 1;
+            check_finite(self.t, &self.k[0])?;
+            self.first_stage_due = false;
+        }
+        Ok(())
     }
 
     /// The step size the controller proposes next, s.
@@ -169,6 +187,7 @@ impl Integrator for Dopri5 {
         self.y.copy_from_slice(y);
         self.last_rejected = false;
         self.err_old = 1e-4;
+        self.first_stage_due = false;
         sys.rhs(t, &self.y, &mut self.k[0])?;
         self.stats.rhs_evaluations += 1;
         check_finite(t, &self.k[0])?;
@@ -187,6 +206,7 @@ impl Integrator for Dopri5 {
 
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError> {
         let s = self.settings;
+        self.evaluate_first_stage(sys)?;
         if self.h.is_nan() {
             let [k1, k2, ..] = &mut self.k;
             self.h = initial_step(
@@ -235,11 +255,10 @@ impl Integrator for Dopri5 {
                 std::mem::swap(&mut self.y, &mut self.y_new);
                 let [k1, .., k7] = &mut self.k;
                 std::mem::swap(k1, k7);
-                if sys.project(t_new, &mut self.y)? {
-                    sys.rhs(t_new, &self.y, &mut self.k[0])?;
-                    self.stats.rhs_evaluations += 1;
+                self.first_stage_due = sys.project(t_new, &mut self.y)?;
+                if !self.first_stage_due {
+                    check_finite(t_new, &self.k[0])?;
                 }
-                check_finite(t_new, &self.k[0])?;
                 self.stats.record_step(h);
                 if s.fixed_step.is_none() {
                     // A step shortened to land on a stop says little about the next one: keep the
