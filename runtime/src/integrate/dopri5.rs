@@ -204,6 +204,18 @@ impl Integrator for Dopri5 {
         Ok(())
     }
 
+    /// Starts over at `(t, y)` but keeps the step size the controller proposed: an event jumps the
+    /// inputs, not the time scale of the solution, so the step size estimate of a fresh start
+    /// (one more evaluation) would only re-learn it.
+    fn restart(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError> {
+        let proposed = self.h;
+        self.start(sys, t, y)?;
+        if self.h.is_nan() && proposed.is_finite() && proposed > 0.0 {
+            self.h = proposed;
+        }
+        Ok(())
+    }
+
     fn step(&mut self, sys: &mut dyn OdeSystem, t_stop: f64) -> Result<(), StepError> {
         let s = self.settings;
         self.evaluate_first_stage(sys)?;

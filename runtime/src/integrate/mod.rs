@@ -245,7 +245,7 @@ pub trait Integrator {
 
     /// Restarts at `(t, y)` after a jump of the inputs (an event) on the same variables: the
     /// solution's history goes as in [`Integrator::start`], but what describes the system may stay
-    /// (Radau IIA keeps its Jacobian and step size, refreshed as soon as Newton's iteration stalls;
+    /// (DOPRI5 keeps its step size; Radau IIA its Jacobian and step size, refreshed as soon as Newton's iteration stalls;
     /// a controller's events come every few steps). The default starts over.
     fn restart(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError> {
         self.start(sys, t, y)

@@ -289,7 +289,14 @@ mod loop_tests {
                 "{}: event run vs chained runs differ by {diff:.1e}",
                 method.name()
             );
-            assert!(diff <= 1e-12, "{}: {diff}", method.name());
+            // DOPRI5's restart at the event keeps its step size where the chained run's start
+            // chooses one: their steps differ after 1 s, so they agree to the tolerance only
+            let bound = if method == Method::Dopri5 {
+                1e-10
+            } else {
+                1e-12
+            };
+            assert!(diff <= bound, "{}: {diff}", method.name());
         }
     }
 
