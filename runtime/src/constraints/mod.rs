@@ -63,6 +63,16 @@ impl Tolerances {
     };
 }
 
+/// Φ and Φ_q q̇ at a state, computed by whoever brought it there ([`Projector::residuals_at`]), so
+/// that a measurement of the same state need not compute them again.
+#[derive(Clone, Copy, Debug)]
+pub struct Residuals<'a> {
+    /// Φ, `m` rows.
+    pub phi: &'a [f64],
+    /// Φ_q q̇, `m` rows.
+    pub velocity: &'a [f64],
+}
+
 /// A Newton correction this small relative to `1 + ‖q‖∞` means the residual is at round-off level
 /// (for scenes whose coordinates are too large for [`POSITION_TOLERANCE`] to be reachable).
 const ROUNDOFF: f64 = 4.0 * f64::EPSILON;

@@ -2,8 +2,8 @@
 //! (see the parent module's documentation for where the simulation uses it).
 
 use super::{
-    jacobian_times, max_abs, Tolerances, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF, ROUNDOFF_FLOOR,
-    VELOCITY_TOLERANCE,
+    jacobian_times, max_abs, Residuals, Tolerances, MAX_NEWTON, POSITION_TOLERANCE, ROUNDOFF,
+    ROUNDOFF_FLOOR, VELOCITY_TOLERANCE,
 };
 use crate::integrate::StepError;
 use crate::linalg::{Pivoting, SingularMatrix, SparseLu};
@@ -39,6 +39,11 @@ pub struct Projector {
     /// Whether `normal_lu` holds a factorization (of a nearby state: the iterations refresh it when
     /// they contract slowly).
     factored: bool,
+    /// The state the last successful projection left, at which `phi` holds Φ and `rows` Φ_q q̇
+    /// ([`Projector::residuals_at`]).
+    left_at: Option<f64>,
+    left_q: Vec<f64>,
+    left_qd: Vec<f64>,
     newton_iterations: usize,
 }
 
@@ -76,6 +81,9 @@ impl Projector {
             correction: vec![0.0; n],
             normal_lu: None,
             factored: false,
+            left_at: None,
+            left_q: vec![0.0; n],
+            left_qd: vec![0.0; n],
             newton_iterations: 0,
         }
     }
@@ -97,6 +105,15 @@ impl Projector {
         self.project_within(model, t, q, qd, Tolerances::NEWTON)
     }
 
+    /// Φ and Φ_q q̇ at `(t, q, q̇)` when that is the state the last successful projection left
+    /// (which computed them there), else `None`.
+    pub fn residuals_at(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<Residuals<'_>> {
+        (self.left_at == Some(t) && self.left_q == q && self.left_qd == qd).then_some(Residuals {
+            phi: &self.phi,
+            velocity: &self.rows,
+        })
+    }
+
     /// Projects `q` and `q̇` as [`Projector::project`] does, to `tolerances`: a state already
     /// within them costs one evaluation of Φ and of Φ_q and is left as it is.
     pub fn project_within<M: Model + ?Sized>(
@@ -108,10 +125,14 @@ impl Projector {
         tolerances: Tolerances,
     ) -> Result<(), StepError> {
         let Tolerances { position, velocity } = tolerances;
+        self.left_at = None;
         let mut previous = f64::INFINITY;
         let mut refreshed = false;
+        // whether `phi` holds Φ(q) (not a solve's result)
+        let mut phi_current = false;
         for iteration in 0..=MAX_NEWTON {
             model.constraints(q, t, &mut self.phi);
+            phi_current = true;
             let residual = max_abs(&self.phi);
             if !residual.is_finite() {
                 return Err(StepError::NonFinite { t });
@@ -138,6 +159,7 @@ impl Projector {
             previous = residual;
             if let Some(lu) = &mut self.normal_lu {
                 lu.solve(&mut self.phi);
+                phi_current = false;
             }
             self.correction.fill(0.0);
             for (&(r, c), v) in model.jacobian_pattern().iter().zip(&self.jac_values) {
@@ -150,6 +172,9 @@ impl Projector {
             if max_abs(&self.correction) <= ROUNDOFF * (1.0 + max_abs(q)) {
                 break;
             }
+        }
+        if !phi_current {
+            model.constraints(q, t, &mut self.phi);
         }
         // velocities against the exact Φ_q at the corrected positions
         model.jacobian_values(q, t, &mut self.jac_values);
@@ -188,6 +213,10 @@ impl Projector {
                 qd[c] -= v * self.rows[r];
             }
         }
+        // `rows` holds Φ_q q̇ at the final q̇: every exit above follows its evaluation
+        self.left_q.copy_from_slice(q);
+        self.left_qd.copy_from_slice(qd);
+        self.left_at = Some(t);
         Ok(())
     }
 
@@ -222,5 +251,38 @@ impl Projector {
         lu.factor().map_err(singular)?;
         self.factored = true;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::constraints::{dense_jacobian, jacobian_times};
+    use crate::test_scenes::pendulum;
+
+    /// The residuals a projection leaves are Φ and Φ_q q̇ at the state it left, and only there.
+    #[test]
+    fn residuals_at_the_projected_state_are_its_own() {
+        let (model, mut q, mut qd) = pendulum(0.4, 2.0);
+        q[0] += 1e-3; // off the joint and the Euler-parameter norm
+        q[4] += 1e-3;
+        qd[1] += 0.3;
+        let mut projector = Projector::new(&model);
+        assert!(projector.residuals_at(0.0, &q, &qd).is_none());
+        projector.project(&model, 0.0, &mut q, &mut qd).unwrap();
+        let known = projector
+            .residuals_at(0.0, &q, &qd)
+            .expect("just projected");
+        let (mut phi, mut rows) = (vec![0.0; 4], vec![0.0; 4]);
+        model.constraints(&q, 0.0, &mut phi);
+        let (mut values, mut jac) = (vec![0.0; model.jacobian_pattern().len()], vec![0.0; 28]);
+        dense_jacobian(&model, &q, 0.0, &mut values, &mut jac);
+        jacobian_times(&model, &values, &qd, &mut rows);
+        assert_eq!(known.phi, phi);
+        assert_eq!(known.velocity, rows);
+        let mut moved = qd.clone();
+        moved[2] += 1e-9;
+        assert!(projector.residuals_at(0.0, &q, &moved).is_none());
+        assert!(projector.residuals_at(0.1, &q, &qd).is_none());
     }
 }

@@ -3,7 +3,7 @@
 
 use model_spec::{BodyRef, Scene};
 
-use crate::constraints::{jacobian_times, max_abs};
+use crate::constraints::{jacobian_times, max_abs, Residuals};
 use crate::forces::scene_energy;
 use crate::integrate::Stats;
 use crate::state::world_point;
@@ -127,7 +127,8 @@ impl Monitor {
         }
     }
 
-    /// Measures the state `(t, q, q̇)` into `diagnostics` (residuals, leg lengths, energy drift);
+    /// Measures the state `(t, q, q̇)` into `diagnostics` (residuals, leg lengths, energy drift),
+    /// with its Φ and Φ_q q̇ from `known` when given (a projection that ended there computed them);
     /// returns (‖Φ‖∞, total energy in J, the inputs' potential included when they have one).
     pub fn check<M: Model + ?Sized, I: Inputs + ?Sized>(
         &mut self,
@@ -136,16 +137,27 @@ impl Monitor {
         inputs: &I,
         diagnostics: &mut Diagnostics,
         (t, q, qd): (f64, &[f64], &[f64]),
+        known: Option<Residuals<'_>>,
     ) -> (f64, f64) {
         let joints = model.layout().joint_constraints();
-        model.constraints(q, t, &mut self.phi);
-        model.jacobian_values(q, t, &mut self.jac_values);
-        jacobian_times(model, &self.jac_values, qd, &mut self.rows);
+        let Residuals { phi, velocity } = match known {
+            Some(known) => known,
+            None => {
+                model.constraints(q, t, &mut self.phi);
+                model.jacobian_values(q, t, &mut self.jac_values);
+                jacobian_times(model, &self.jac_values, qd, &mut self.rows);
+                Residuals {
+                    phi: &self.phi,
+                    velocity: &self.rows,
+                }
+            }
+        };
         let d = diagnostics;
-        let joint_residual = max_abs(&self.phi[..joints]);
+        let joint_residual = max_abs(&phi[..joints]);
         d.max_constraint_residual = d.max_constraint_residual.max(joint_residual);
-        d.max_norm_error = d.max_norm_error.max(max_abs(&self.phi[joints..]));
-        d.max_velocity_residual = d.max_velocity_residual.max(max_abs(&self.rows));
+        d.max_norm_error = d.max_norm_error.max(max_abs(&phi[joints..]));
+        d.max_velocity_residual = d.max_velocity_residual.max(max_abs(velocity));
+        let phi_norm = max_abs(phi);
         let (kinetic, mut energy) = scene_energy(model, scene, q, qd, &mut self.mass_blocks);
         if let Some(p) = inputs.potential(scene, q) {
             energy += p;
@@ -162,6 +174,6 @@ impl Monitor {
             e.max_drift = e.max_drift.max((energy - e.initial).abs());
             e.relative_drift = e.max_drift / self.max_kinetic;
         }
-        (max_abs(&self.phi), energy)
+        (phi_norm, energy)
     }
 }

@@ -2,7 +2,9 @@
 //! [`OdeSystem`] the integrators step, its constraints kept as [`ConstraintHandling`] says
 //! (see [`crate::constraints`]).
 
-use crate::constraints::{Baumgarte, ConstraintHandling, Partitioning, Projector};
+use crate::constraints::{
+    Baumgarte, ConstraintHandling, Partitioning, Projector, Residuals, Tolerances,
+};
 use crate::integrate::{forward_differences, OdeSystem, StepError};
 use crate::Model;
 
@@ -58,8 +60,9 @@ pub struct MechanismOde<'a, M: Model + ?Sized, I: Inputs + ?Sized> {
     partitioning: Option<Partitioning>,
     /// The stabilization, for Baumgarte's handling.
     baumgarte: Option<Baumgarte>,
-    /// The projection after every accepted step, for projection.
-    projector: Projector,
+    /// The projection after every accepted step (for projection) and of the states the loop
+    /// projects: the initial one, after events, output samples. Made when first needed.
+    projector: Option<Projector>,
     evaluation: Evaluation,
     newton_matrix: NewtonMatrix,
 }
@@ -93,7 +96,7 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
             n,
             partitioning,
             baumgarte,
-            projector: Projector::new(model),
+            projector: None,
             evaluation: Evaluation {
                 u: vec![0.0; layout.actuators()],
                 forces: vec![0.0; n],
@@ -109,6 +112,37 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
     pub fn with_newton_matrix(mut self, source: NewtonMatrix) -> Self {
         self.newton_matrix = source;
         self
+    }
+
+    /// The ODE with `projector` (one that already projected the initial state: its analysis and
+    /// factorization serve on).
+    pub fn with_projector(mut self, projector: Projector) -> Self {
+        self.projector = Some(projector);
+        self
+    }
+
+    fn projector(&mut self) -> &mut Projector {
+        let model = self.model;
+        self.projector.get_or_insert_with(|| Projector::new(model))
+    }
+
+    /// Projects the full state `(q, q̇)` at `t` onto the constraints to `tolerances` (see
+    /// [`Projector::project_within`]), with the projector of the step ends.
+    pub fn project_state(
+        &mut self,
+        t: f64,
+        q: &mut [f64],
+        qd: &mut [f64],
+        tolerances: Tolerances,
+    ) -> Result<(), StepError> {
+        let model = self.model;
+        self.projector().project_within(model, t, q, qd, tolerances)
+    }
+
+    /// Φ and Φ_q q̇ at `(t, q, q̇)` when the last projection left that state (see
+    /// [`Projector::residuals_at`]).
+    pub fn residuals_at(&self, t: f64, q: &[f64], qd: &[f64]) -> Option<Residuals<'_>> {
+        self.projector.as_ref()?.residuals_at(t, q, qd)
     }
 
     /// The run's inputs.
@@ -131,7 +165,10 @@ impl<'a, M: Model + ?Sized, I: Inputs + ?Sized> MechanismOde<'a, M, I> {
         self.partitioning
             .as_ref()
             .map_or(0, Partitioning::newton_iterations)
-            + self.projector.newton_iterations()
+            + self
+                .projector
+                .as_ref()
+                .map_or(0, Projector::newton_iterations)
     }
 
     /// Length of the ODE state: `2 (n − m)` when partitioned, else `2 n`.
@@ -259,7 +296,7 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> OdeSystem for MechanismOde<'_, M, I>
     fn project(&mut self, t: f64, y: &mut [f64]) -> Result<bool, StepError> {
         if self.handling == ConstraintHandling::Projection {
             let (q, qd) = y.split_at_mut(self.n);
-            self.projector.project(self.model, t, q, qd)?;
+            self.project_state(t, q, qd, Tolerances::NEWTON)?;
             Ok(true)
         } else {
             Ok(false)

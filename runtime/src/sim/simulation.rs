@@ -72,8 +72,6 @@ struct Simulation<'s, M: Model + ?Sized, E: Events + ?Sized> {
     reached: &'s mut RunState,
     ode: MechanismOde<'s, M, E>,
     integrator: Box<dyn Integrator>,
-    /// Projects the initial state, the state after events and the samples of a projected run.
-    projector: Projector,
     monitor: Monitor,
     functions: StateFunctions,
     /// Whether the integrator restarts before the next step (an event was applied, the partition
@@ -125,6 +123,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
         let functions = StateFunctions::new(scene, &*events, (t0, q, qd));
         let ode = MechanismOde::new(model, events, settings.handling, q, t0)
             .map_err(not_started)?
+            .with_projector(projector)
             .with_newton_matrix(settings.newton_matrix);
         let dim = ode.state_len();
         let n = model.layout().coordinates();
@@ -136,7 +135,6 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             reached,
             ode,
             integrator: settings.method.build(dim, settings.step),
-            projector,
             monitor: Monitor::new(model),
             functions,
             restart: false,
@@ -189,7 +187,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
     }
 
     fn newton_iterations(&self) -> usize {
-        self.ode.newton_iterations() + self.projector.newton_iterations()
+        self.ode.newton_iterations()
     }
 
     /// A step error at `t` with the integrator's counters; for a failure of the inputs, the
@@ -289,7 +287,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
     fn restart(&mut self) -> Result<(), SimulationError> {
         let t = self.t();
         let State { q, qd, .. } = &mut self.reached.state;
-        let projected = self.projector.project(self.model, t, q, qd);
+        let projected = self.ode.project_state(t, q, qd, Tolerances::NEWTON);
         projected.map_err(|e| self.step_error(t, e))?;
         let repartitioned = self.ode.needs_repartition();
         if repartitioned {
@@ -469,13 +467,9 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
                 // the integrator's tolerance: a sample is projected only when it is further off
                 // than the sample tolerance
                 let tolerances = self.sample_tolerances();
-                sampled = self.projector.project_within(
-                    self.model,
-                    ts,
-                    &mut self.sample_q,
-                    &mut self.sample_qd,
-                    tolerances,
-                );
+                sampled =
+                    self.ode
+                        .project_state(ts, &mut self.sample_q, &mut self.sample_qd, tolerances);
             }
             sampled.map_err(|e| self.step_error(ts, e))?;
             self.emit(ts)?;
@@ -612,6 +606,7 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             self.ode.inputs(),
             &mut self.reached.diagnostics,
             (t, q, qd),
+            self.ode.residuals_at(t, q, qd),
         )
     }
 
