@@ -10,10 +10,10 @@
 //!   [`SimulationSettings::event_tolerance`], the step is discarded, the integrator re-integrates from
 //!   the step's start to the root (so no step straddles the kink), and restarts there.
 //! - Output samples every [`SimulationSettings::output_interval`] from the dense output of the final
-//!   (not discarded) steps, handed to an [`Observer`] together with diagnostics. With projection a
-//!   sample is projected only when it is off the manifold by more than [`SAMPLE_TOLERANCE`] times
-//!   the absolute tolerance, and then to within that; step ends are projected to the Newton
-//!   tolerance.
+//!   (not discarded) steps, handed to an [`Observer`] together with diagnostics; a sample at a step
+//!   end is that step's state. With projection a sample inside a step is projected only when it is
+//!   off the manifold by more than [`SAMPLE_TOLERANCE`] times the absolute tolerance, and then to
+//!   within that; step ends are projected to the Newton tolerance.
 //!
 //! Diagnostics (max ‖Φ‖, ‖Φ_q q̇‖, |pᵀp − 1|, energy) are evaluated at every accepted step end and
 //! every output sample: with projection, the largest ‖Φ‖ is within [`SAMPLE_TOLERANCE`] · atol.

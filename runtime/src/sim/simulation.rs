@@ -458,11 +458,22 @@ impl<'s, M: Model + ?Sized, E: Events + ?Sized> Simulation<'s, M, E> {
             if ts > self.settings.t_end {
                 break;
             }
-            self.integrator.interpolate(ts, &mut self.y_dense);
+            // a sample at the step end is its (projected) state, not the interpolant's end
+            if ts == t_new {
+                self.y_dense.copy_from_slice(self.integrator.y());
+            } else {
+                self.integrator.interpolate(ts, &mut self.y_dense);
+            }
             let mut sampled =
                 self.ode
                     .full_state(ts, &self.y_dense, &mut self.sample_q, &mut self.sample_qd);
-            if self.settings.handling == ConstraintHandling::Projection && sampled.is_ok() {
+            let projected = (self.ode)
+                .residuals_at(ts, &self.sample_q, &self.sample_qd)
+                .is_some();
+            if self.settings.handling == ConstraintHandling::Projection
+                && sampled.is_ok()
+                && !projected
+            {
                 // the interpolant between projected step ends leaves the manifold by a fraction of
                 // the integrator's tolerance: a sample is projected only when it is further off
                 // than the sample tolerance

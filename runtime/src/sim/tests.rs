@@ -27,6 +27,48 @@ mod loop_tests {
         }
     }
 
+    /// Keeps the last output sample's state.
+    struct LastSample(f64, Vec<f64>, Vec<f64>);
+
+    impl Observer for LastSample {
+        fn sample(&mut self, s: &Sample<'_>) -> std::io::Result<()> {
+            *self = LastSample(s.t, s.q.to_vec(), s.qd.to_vec());
+            Ok(())
+        }
+    }
+
+    /// A projected run's sample at a step end is the step's projected state, not the end of
+    /// the interpolant (which the projection moved away from).
+    #[test]
+    fn a_sample_at_a_step_end_is_the_projected_step_end() {
+        let (model, q0, qd0) = pendulum(0.8, 1.5);
+        let scene = model.scene().clone();
+        for method in [Method::Dopri5, Method::Adams, Method::Rk4] {
+            let mut settings = tight(method, 1.0);
+            settings.handling = ConstraintHandling::Projection;
+            settings.step.rtol = 1e-5;
+            settings.step.atol = 1e-5;
+            settings.step.fixed_step = (method == Method::Rk4).then_some(0.01);
+            let mut last = LastSample(0.0, vec![], vec![]);
+            let out = simulate(
+                &model,
+                &scene,
+                &mut ConstantInputs::new(vec![]),
+                &State {
+                    t: 0.0,
+                    q: q0.clone(),
+                    qd: qd0.clone(),
+                },
+                &settings,
+                &mut last,
+            )
+            .expect("runs");
+            assert_eq!(last.0, 1.0, "{}", method.name());
+            assert_eq!(last.1, out.state.q, "{}", method.name());
+            assert_eq!(last.2, out.state.qd, "{}", method.name());
+        }
+    }
+
     #[test]
     fn conservative_pendulum_keeps_its_energy_with_the_adaptive_methods() {
         let (model, q0, qd0) = pendulum(0.8, 1.5);
