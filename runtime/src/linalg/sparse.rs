@@ -51,8 +51,9 @@ pub struct SparseLu {
     /// `(slot of the multiplier l, end of its updates)`; its updates start where the previous
     /// elimination's end.
     eliminations: Vec<(usize, usize)>,
-    /// `(target slot, slot of the pivot row's entry)`: `target −= l · entry`.
-    updates: Vec<(usize, usize)>,
+    /// Target slots: the `i`-th update of an elimination at step `k` is `target −= l · u_i`, with
+    /// `u_i` the `i`-th entry of pivot row `k`'s U part (every elimination runs over all of it).
+    updates: Vec<usize>,
     /// Slots of pivot row `k`: `row_starts[k]..row_starts[k + 1]`, L's part before `diagonal[k]`,
     /// U's after.
     row_starts: Vec<usize>,
@@ -128,7 +129,7 @@ impl SparseLu {
                 }
                 for u in pivot_row_upper.clone() {
                     let c = pivot_cols[step_of_slot[u]];
-                    updates.push((slot_of[r * n + c], u));
+                    updates.push(slot_of[r * n + c]);
                 }
                 eliminations.push((l, updates.len()));
             }
@@ -192,11 +193,15 @@ impl SparseLu {
                 return Err(SingularMatrix { column: k });
             }
             let inv = 1.0 / pivot;
+            // the pivot row's U part, final at this step, read by every elimination below it
+            let upper = &v[self.diagonal[k] + 1..self.row_starts[k + 1]];
+            let row = &mut self.work[..upper.len()];
+            row.copy_from_slice(upper);
             for &(l, end) in &self.eliminations[self.step_starts[k]..self.step_starts[k + 1]] {
                 v[l] *= inv;
                 let f = v[l];
-                for &(target, u) in &self.updates[start..end] {
-                    v[target] -= f * v[u];
+                for (&target, &u) in self.updates[start..end].iter().zip(&*row) {
+                    v[target] -= f * u;
                 }
                 start = end;
             }
