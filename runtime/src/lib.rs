@@ -8,8 +8,9 @@
 //! The modules, in dependency order: [`derivatives`] (the generated first derivatives of Eq. 3's
 //! terms and the derivatives of the accelerations from them), [`model`] (the trait, sizes and names), [`state`] (reading a
 //! state: positions, Euler parameters, world points, line lengths, poses), [`forces`] (point
-//! forces, torques, loads and potentials, energy), [`reference`](mod@reference) and
-//! [`generated_model`] (the two models), [`model_choice`] (which of the two a scene runs on),
+//! forces, torques, loads and potentials, energy), [`sparse_solve`] (the generated kernels' method
+//! of solving Eq. 3, at run time), [`reference`](mod@reference) and
+//! [`generated_model`] (the two models), [`model_choice`] (which of them a scene runs on),
 //! [`linalg`], [`statics`] (static actuator forces, assembly,
 //! the controller's feedforward), [`reactions`], [`integrate`] (the integrators), [`constraints`]
 //! (projection, partitioning, Baumgarte), [`control`] (controller, wind, noise) and [`sim`] (the
@@ -30,6 +31,7 @@ pub mod model_choice;
 pub mod reactions;
 pub mod reference;
 pub mod sim;
+pub mod sparse_solve;
 pub mod state;
 pub mod statics;
 #[cfg(test)]

@@ -2,42 +2,52 @@
 //! and were generated from this very scene (the same [`model_spec::fingerprint`](fn@model_spec::fingerprint)), else the
 //! reference assembler, with the reason ([`GeneratedUnavailable`]: the note a program shows, naming
 //! the command that compiles the kernels in). Asking for the generated kernels of a scene that has
-//! none is an error.
+//! none is an error. The reference with the generated kernels' method of solving at run time
+//! ([`ReferenceSolve::Sparse`]) is there when asked for: the generic baseline of the generated
+//! route, never the default.
 
 use std::str::FromStr;
 
 use model_spec::Scene;
 
 use crate::generated_model::GeneratedModel;
-use crate::reference::ReferenceModel;
+use crate::reference::{ReferenceModel, ReferenceSolve};
 use crate::Model;
 
 /// Which implementation of Eq. (3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
-    /// The kernels `codegen` generated for the scene at build time (about 100 times faster).
+    /// The kernels `codegen` generated for the scene at build time.
     Generated,
     /// The run-time reference assembler (Haug's closed forms, dense LU).
     Reference,
+    /// The reference assembler's kernels with the generated kernels' method of solving, at run
+    /// time (per-body elimination, fixed-pattern sparse LU of the Schur complement).
+    ReferenceSparse,
 }
 
 impl ModelKind {
-    /// Both, in the order of their names.
-    pub const ALL: [ModelKind; 2] = [ModelKind::Generated, ModelKind::Reference];
+    /// All, in the order of their names.
+    pub const ALL: [ModelKind; 3] = [
+        ModelKind::Generated,
+        ModelKind::Reference,
+        ModelKind::ReferenceSparse,
+    ];
 
-    /// `generated` or `reference`.
+    /// `generated`, `reference` or `reference-sparse`.
     pub fn name(self) -> &'static str {
         match self {
             ModelKind::Generated => "generated",
             ModelKind::Reference => "reference",
+            ModelKind::ReferenceSparse => "reference-sparse",
         }
     }
 }
 
-/// A model name other than `generated` and `reference`.
+/// A model name other than those of [`ModelKind::ALL`].
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("unknown model {0:?} (generated or reference)")]
+#[error("unknown model {0:?} (generated, reference or reference-sparse)")]
 pub struct UnknownModelKind(pub String);
 
 impl FromStr for ModelKind {
@@ -79,10 +89,11 @@ pub enum GeneratedUnavailable {
     },
 }
 
-/// A scene's two models: the reference assembler, always, and the generated kernels when they are
-/// compiled in and current.
+/// A scene's models: the reference assembler with each solve, always, and the generated kernels
+/// when they are compiled in and current.
 pub struct SceneModels {
     reference: ReferenceModel,
+    reference_sparse: ReferenceModel,
     generated: Result<GeneratedModel, GeneratedUnavailable>,
 }
 
@@ -101,13 +112,19 @@ impl SceneModels {
         };
         SceneModels {
             reference: ReferenceModel::new(scene),
+            reference_sparse: ReferenceModel::with_solve(scene, ReferenceSolve::Sparse),
             generated,
         }
     }
 
-    /// The reference assembler.
+    /// The reference assembler (dense solve).
     pub fn reference(&self) -> &ReferenceModel {
         &self.reference
+    }
+
+    /// The reference assembler with the generated kernels' method of solving at run time.
+    pub fn reference_sparse(&self) -> &ReferenceModel {
+        &self.reference_sparse
     }
 
     /// The generated kernels, or why there are none.
@@ -136,6 +153,9 @@ impl SceneModels {
     ) -> Result<(&dyn Model, ModelKind), GeneratedUnavailable> {
         match (asked, &self.generated) {
             (Some(ModelKind::Reference), _) => Ok((&self.reference, ModelKind::Reference)),
+            (Some(ModelKind::ReferenceSparse), _) => {
+                Ok((&self.reference_sparse, ModelKind::ReferenceSparse))
+            }
             (Some(ModelKind::Generated), Err(why)) => Err(why.clone()),
             _ => Ok(self.fastest()),
         }
@@ -156,8 +176,9 @@ mod tests {
         let models = SceneModels::of(&fast_cabin());
         assert!(models.note().is_none());
         assert_eq!(models.fastest().1, ModelKind::Generated);
-        let asked = models.choose(Some(ModelKind::Reference)).expect("always");
-        assert_eq!(asked.1, ModelKind::Reference);
+        for kind in [ModelKind::Reference, ModelKind::ReferenceSparse] {
+            assert_eq!(models.choose(Some(kind)).expect("always").1, kind);
+        }
     }
 
     /// A joint point moved without a rebuild: the kernels of that name are stale, so the

@@ -17,12 +17,18 @@
 //! | distance | `dᵀd − L²` | `−2 dᵀ [I, B_i(s_i)]`; `2 dᵀ [I, B_j(s_j)]` | `−2 ḋᵀḋ − 2 dᵀ (B(ṗ_j, s_j) ṗ_j − B(ṗ_i, s_i) ṗ_i)` |
 //!
 //! The ground has `A = I`, no coordinates and no velocity. The joints are time-independent, so
-//! `Φ_t = 0` and γ has no time terms.
+//! `Φ_t = 0` and γ has no time terms. Φ, Φ_q and γ are each a pass of their own over the joints that
+//! computes its column of the table alone: the sides' kinematics go only as far as that column
+//! needs (the world vectors for Φ, their Jacobians for Φ_q, their rates and quadratic-velocity
+//! parts for γ).
 //!
 //! [`Model::accelerations`] assembles the dense KKT matrix of Eq. (3), `[[M, Φ_qᵀ], [Φ_q, 0]]` with
 //! `M = blockdiag(m I₃, 4 Gᵀ J′ G)`, equilibrates it symmetrically and solves it by LU with partial
 //! pivoting; a zero row or a pivot below `(n + m) ε` of the equilibrated matrix is reported as
-//! [`ModelError::Singular`] (fast-cabin's smallest pivot is about 2e-3).
+//! [`ModelError::Singular`] (fast-cabin's smallest pivot is about 2e-3). A model made with
+//! [`ReferenceSolve::Sparse`] solves instead by the generated kernels' own method, done at run time
+//! from these kernels' numbers ([`SparseSolve`]): the generic twin the generated route is timed
+//! against.
 
 use model_spec::kinematics::{g_matrix, rotation};
 use model_spec::{BodyRef, Joint, Primitive, Scene};
@@ -30,20 +36,39 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, RowSVector, SMatrix, Vector3,
 
 use crate::forces::{add_point_force, apply_load, spring_tension};
 use crate::model::{Layout, Model, ModelError};
+use crate::sparse_solve::{SharedSolve, SparseSolve};
 use crate::state::{b_matrix, body_parameters, body_position};
 
-/// One side (body i or j) of a joint or force element at a state: ground, or a body's coordinates
-/// and velocities.
+/// How far a [`Side`] computes the kinematics of its vectors and points: each level adds to the
+/// one before it, and what a level leaves out stays zero. Each kernel asks for the least its own
+/// quantity needs (Φ the values, Φ_q the Jacobians, γ the rates and quadratic terms).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Level {
+    /// The world vector only.
+    Value,
+    /// And its Jacobian.
+    Jacobian,
+    /// And its time derivative.
+    Rate,
+    /// And the quadratic-velocity part of its second derivative.
+    Quadratic,
+}
+
+/// One side (body i or j) of a joint or force element at a state: ground, or a body's coordinates,
+/// velocities and rotation matrix, with the [`Level`] its kinematics are computed to.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Side {
     body: Option<usize>,
+    level: Level,
     r: Vector3<f64>,
     p: Vector4<f64>,
+    /// `A(p)`, computed once for all the vectors and points of the side.
+    rotation: Matrix3<f64>,
     rd: Vector3<f64>,
     pd: Vector4<f64>,
 }
 
-/// A world vector attached to a [`Side`] and its derivatives.
+/// A world vector attached to a [`Side`] and its derivatives, as far as the side's [`Level`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Kinematics {
     /// The world vector (`A a′`, or `r + A s′` for a point).
@@ -57,39 +82,51 @@ pub(crate) struct Kinematics {
 }
 
 impl Side {
-    /// The side `body` at `q` with velocities `qd` (`None`: at rest).
-    pub(crate) fn new(body: BodyRef, q: &[f64], qd: Option<&[f64]>) -> Self {
+    /// The side `body` at `q` with velocities `qd` (`None`: at rest), its kinematics computed to
+    /// `level`.
+    pub(crate) fn new(body: BodyRef, q: &[f64], qd: Option<&[f64]>, level: Level) -> Self {
         match body {
             BodyRef::Ground => Side {
                 body: None,
+                level,
                 r: Vector3::zeros(),
                 p: Vector4::new(1.0, 0.0, 0.0, 0.0),
+                rotation: Matrix3::identity(),
                 rd: Vector3::zeros(),
                 pd: Vector4::zeros(),
             },
-            BodyRef::Body(k) => Side {
-                body: Some(k),
-                r: body_position(q, k),
-                p: body_parameters(q, k),
-                rd: qd.map_or(Vector3::zeros(), |v| body_position(v, k)),
-                pd: qd.map_or(Vector4::zeros(), |v| body_parameters(v, k)),
-            },
+            BodyRef::Body(k) => {
+                let p = body_parameters(q, k);
+                Side {
+                    body: Some(k),
+                    level,
+                    r: body_position(q, k),
+                    p,
+                    rotation: rotation(&p),
+                    rd: qd.map_or(Vector3::zeros(), |v| body_position(v, k)),
+                    pd: qd.map_or(Vector4::zeros(), |v| body_parameters(v, k)),
+                }
+            }
         }
     }
 
     /// The body-fixed direction `a′` in the world: `A a′`.
     pub(crate) fn vector(&self, a: &Vector3<f64>) -> Kinematics {
         let mut kin = Kinematics {
-            value: *a,
+            value: self.rotation * a,
             jacobian: SMatrix::zeros(),
             rate: Vector3::zeros(),
             quadratic: Vector3::zeros(),
         };
-        if self.body.is_some() {
-            let b = b_matrix(&self.p, a);
-            kin.value = rotation(&self.p) * a;
-            kin.jacobian.fixed_view_mut::<3, 4>(0, 3).copy_from(&b);
+        if self.body.is_none() || self.level == Level::Value {
+            return kin;
+        }
+        let b = b_matrix(&self.p, a);
+        kin.jacobian.fixed_view_mut::<3, 4>(0, 3).copy_from(&b);
+        if self.level >= Level::Rate {
             kin.rate = b * self.pd;
+        }
+        if self.level >= Level::Quadratic {
             kin.quadratic = b_matrix(&self.pd, a) * self.pd;
         }
         kin
@@ -100,81 +137,177 @@ impl Side {
         let mut kin = self.vector(s);
         if self.body.is_some() {
             kin.value += self.r;
-            kin.jacobian
-                .fixed_view_mut::<3, 3>(0, 0)
-                .copy_from(&Matrix3::identity());
-            kin.rate += self.rd;
+            if self.level >= Level::Jacobian {
+                kin.jacobian
+                    .fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&Matrix3::identity());
+            }
+            if self.level >= Level::Rate {
+                kin.rate += self.rd;
+            }
         }
         kin
     }
 }
 
-/// One scalar constraint row of a primitive: Φ, its Jacobian blocks on the 7 coordinates of body i
-/// and of body j, and γ.
-#[derive(Clone, Copy, Debug)]
-struct Row {
-    value: f64,
-    jac_i: RowSVector<f64, 7>,
-    jac_j: RowSVector<f64, 7>,
-    gamma: f64,
+/// The separation `d = P_j − P_i` of a point on each side, with the two points' kinematics.
+struct Separation {
+    pi: Kinematics,
+    pj: Kinematics,
+    d: Vector3<f64>,
+    rate: Vector3<f64>,
+    quadratic: Vector3<f64>,
 }
 
-/// The rows of one primitive between `side_i` and `side_j`, in row order, given to `emit`.
-fn primitive_rows(prim: &Primitive, side_i: &Side, side_j: &Side, emit: &mut impl FnMut(Row)) {
-    // d = P_j − P_i and its derivatives.
-    let separation = |s_i: &Vector3<f64>, s_j: &Vector3<f64>| {
+impl Separation {
+    fn new(side_i: &Side, s_i: &Vector3<f64>, side_j: &Side, s_j: &Vector3<f64>) -> Self {
         let (pi, pj) = (side_i.point(s_i), side_j.point(s_j));
-        (
+        Separation {
             pi,
             pj,
-            pj.value - pi.value,
-            pj.rate - pi.rate,
-            pj.quadratic - pi.quadratic,
-        )
-    };
+            d: pj.value - pi.value,
+            rate: pj.rate - pi.rate,
+            quadratic: pj.quadratic - pi.quadratic,
+        }
+    }
+}
+
+/// A primitive's rows of one quantity between `side_i` and `side_j`, in row order, given to the
+/// last argument.
+type PrimitiveRows<T> = fn(&Primitive, &Side, &Side, &mut dyn FnMut(T));
+
+/// One quantity of the joint rows: how far its sides' kinematics go and each primitive's formula
+/// for it (a column of the table in the module documentation).
+struct Quantity<T> {
+    level: Level,
+    rows: PrimitiveRows<T>,
+}
+
+/// Φ's joint rows.
+const PHI: Quantity<f64> = Quantity {
+    level: Level::Value,
+    rows: primitive_values,
+};
+
+/// Φ_q's joint rows.
+const PHI_Q: Quantity<JacobianRow> = Quantity {
+    level: Level::Jacobian,
+    rows: primitive_jacobians,
+};
+
+/// γ's joint rows.
+const GAMMA: Quantity<f64> = Quantity {
+    level: Level::Quadratic,
+    rows: primitive_gammas,
+};
+
+/// A joint row of Φ_q: its blocks on the 7 coordinates of body i and on those of body j.
+type JacobianRow = (RowSVector<f64, 7>, RowSVector<f64, 7>);
+
+/// Φ of the rows of `prim`.
+fn primitive_values(prim: &Primitive, side_i: &Side, side_j: &Side, emit: &mut dyn FnMut(f64)) {
     match prim {
         Primitive::Dot1 { a_i, a_j } => {
-            let (ai, aj) = (side_i.vector(a_i), side_j.vector(a_j));
-            emit(Row {
-                value: ai.value.dot(&aj.value),
-                jac_i: aj.value.transpose() * ai.jacobian,
-                jac_j: ai.value.transpose() * aj.jacobian,
-                gamma: -aj.value.dot(&ai.quadratic)
-                    - ai.value.dot(&aj.quadratic)
-                    - 2.0 * ai.rate.dot(&aj.rate),
-            });
+            emit(side_i.vector(a_i).value.dot(&side_j.vector(a_j).value));
         }
         Primitive::Dot2 { a_i, s_i, s_j } => {
-            let ai = side_i.vector(a_i);
-            let (pi, pj, d, d_rate, d_quad) = separation(s_i, s_j);
-            emit(Row {
-                value: ai.value.dot(&d),
-                jac_i: d.transpose() * ai.jacobian - ai.value.transpose() * pi.jacobian,
-                jac_j: ai.value.transpose() * pj.jacobian,
-                gamma: -d.dot(&ai.quadratic) - 2.0 * ai.rate.dot(&d_rate) - ai.value.dot(&d_quad),
-            });
+            let d = Separation::new(side_i, s_i, side_j, s_j).d;
+            emit(side_i.vector(a_i).value.dot(&d));
         }
         Primitive::Spherical { s_i, s_j } => {
-            let (pi, pj, d, _, d_quad) = separation(s_i, s_j);
+            let d = Separation::new(side_i, s_i, side_j, s_j).d;
             for axis in 0..3 {
-                emit(Row {
-                    value: d[axis],
-                    jac_i: -pi.jacobian.row(axis),
-                    jac_j: pj.jacobian.row(axis).into_owned(),
-                    gamma: -d_quad[axis],
-                });
+                emit(d[axis]);
             }
         }
         Primitive::Distance { s_i, s_j, length } => {
-            let (pi, pj, d, d_rate, d_quad) = separation(s_i, s_j);
-            emit(Row {
-                value: d.dot(&d) - length * length,
-                jac_i: -2.0 * d.transpose() * pi.jacobian,
-                jac_j: 2.0 * d.transpose() * pj.jacobian,
-                gamma: -2.0 * d_rate.dot(&d_rate) - 2.0 * d.dot(&d_quad),
-            });
+            let d = Separation::new(side_i, s_i, side_j, s_j).d;
+            emit(d.dot(&d) - length * length);
         }
     }
+}
+
+/// Φ_q of the rows of `prim`.
+fn primitive_jacobians(
+    prim: &Primitive,
+    side_i: &Side,
+    side_j: &Side,
+    emit: &mut dyn FnMut(JacobianRow),
+) {
+    match prim {
+        Primitive::Dot1 { a_i, a_j } => {
+            let (ai, aj) = (side_i.vector(a_i), side_j.vector(a_j));
+            emit((
+                aj.value.transpose() * ai.jacobian,
+                ai.value.transpose() * aj.jacobian,
+            ));
+        }
+        Primitive::Dot2 { a_i, s_i, s_j } => {
+            let ai = side_i.vector(a_i);
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            emit((
+                s.d.transpose() * ai.jacobian - ai.value.transpose() * s.pi.jacobian,
+                ai.value.transpose() * s.pj.jacobian,
+            ));
+        }
+        Primitive::Spherical { s_i, s_j } => {
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            for axis in 0..3 {
+                emit((
+                    -s.pi.jacobian.row(axis),
+                    s.pj.jacobian.row(axis).into_owned(),
+                ));
+            }
+        }
+        Primitive::Distance { s_i, s_j, .. } => {
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            emit((
+                -2.0 * s.d.transpose() * s.pi.jacobian,
+                2.0 * s.d.transpose() * s.pj.jacobian,
+            ));
+        }
+    }
+}
+
+/// γ of the rows of `prim`.
+fn primitive_gammas(prim: &Primitive, side_i: &Side, side_j: &Side, emit: &mut dyn FnMut(f64)) {
+    match prim {
+        Primitive::Dot1 { a_i, a_j } => {
+            let (ai, aj) = (side_i.vector(a_i), side_j.vector(a_j));
+            emit(
+                -aj.value.dot(&ai.quadratic)
+                    - ai.value.dot(&aj.quadratic)
+                    - 2.0 * ai.rate.dot(&aj.rate),
+            );
+        }
+        Primitive::Dot2 { a_i, s_i, s_j } => {
+            let ai = side_i.vector(a_i);
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            emit(-s.d.dot(&ai.quadratic) - 2.0 * ai.rate.dot(&s.rate) - ai.value.dot(&s.quadratic));
+        }
+        Primitive::Spherical { s_i, s_j } => {
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            for axis in 0..3 {
+                emit(-s.quadratic[axis]);
+            }
+        }
+        Primitive::Distance { s_i, s_j, .. } => {
+            let s = Separation::new(side_i, s_i, side_j, s_j);
+            emit(-2.0 * s.rate.dot(&s.rate) - 2.0 * s.d.dot(&s.quadratic));
+        }
+    }
+}
+
+/// How a [`ReferenceModel`] solves Eq. (3) in [`Model::accelerations`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceSolve {
+    /// The dense KKT matrix, equilibrated, by LU with partial pivoting: a method independent of
+    /// the generated kernels', to check them against.
+    Dense,
+    /// The generated kernels' method at run time ([`SparseSolve`]): per-body elimination and a
+    /// fixed-pattern sparse factorization of the Schur complement, the generic baseline the
+    /// generated kernels are timed against.
+    Sparse,
 }
 
 /// The generic assembler of Eq. (3) for one scene (see the module documentation for the formulas).
@@ -183,11 +316,18 @@ pub struct ReferenceModel {
     scene: Scene,
     layout: Layout,
     pattern: Vec<(usize, usize)>,
+    /// The workspace of [`ReferenceSolve::Sparse`] (`None`: [`ReferenceSolve::Dense`]).
+    sparse: Option<SharedSolve>,
 }
 
 impl ReferenceModel {
-    /// The reference model of a resolved (validated) scene.
+    /// The reference model of a resolved (validated) scene, solving by the dense KKT LU.
     pub fn new(scene: &Scene) -> Self {
+        Self::with_solve(scene, ReferenceSolve::Dense)
+    }
+
+    /// The reference model of a resolved (validated) scene with the given solve.
+    pub fn with_solve(scene: &Scene, solve: ReferenceSolve) -> Self {
         let layout = Layout::of_scene(scene);
         let mut pattern = Vec::new();
         let mut row = 0;
@@ -204,10 +344,21 @@ impl ReferenceModel {
         for k in 0..scene.bodies.len() {
             pattern.extend((3..7).map(|c| (row + k, 7 * k + c)));
         }
+        let sparse = (solve == ReferenceSolve::Sparse)
+            .then(|| SharedSolve::new(SparseSolve::new(scene, &layout, &pattern)));
         ReferenceModel {
             scene: scene.clone(),
             layout,
             pattern,
+            sparse,
+        }
+    }
+
+    /// How this model solves Eq. (3).
+    pub fn solve(&self) -> ReferenceSolve {
+        match self.sparse {
+            Some(_) => ReferenceSolve::Sparse,
+            None => ReferenceSolve::Dense,
         }
     }
 
@@ -216,21 +367,22 @@ impl ReferenceModel {
         &self.scene
     }
 
-    /// Every joint row of Φ in row order (the written rows without the redundant ones), with its
-    /// joint, evaluated at `q` and `qd` (`None`: at rest).
-    fn for_each_joint_row(
+    /// Every joint row of one `quantity` in row order (the written rows without the redundant
+    /// ones), with its joint, evaluated at `q` and `qd` (`None`: at rest).
+    fn for_each_joint_row<T>(
         &self,
         q: &[f64],
         qd: Option<&[f64]>,
-        mut visit: impl FnMut(usize, &Joint, Row),
+        quantity: Quantity<T>,
+        mut visit: impl FnMut(usize, &Joint, T),
     ) {
         let mut row = 0;
         for joint in &self.scene.joints {
-            let side_i = Side::new(joint.body_i, q, qd);
-            let side_j = Side::new(joint.body_j, q, qd);
+            let side_i = Side::new(joint.body_i, q, qd, quantity.level);
+            let side_j = Side::new(joint.body_j, q, qd, quantity.level);
             let mut written = 0;
             for prim in &joint.primitives {
-                primitive_rows(prim, &side_i, &side_j, &mut |r| {
+                (quantity.rows)(prim, &side_i, &side_j, &mut |r| {
                     if joint.keeps(written) {
                         visit(row, joint, r);
                         row += 1;
@@ -343,7 +495,7 @@ impl Model for ReferenceModel {
 
     fn constraints(&self, q: &[f64], _t: f64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.layout.constraints());
-        self.for_each_joint_row(q, None, |row, _, r| out[row] = r.value);
+        self.for_each_joint_row(q, None, PHI, |row, _, value| out[row] = value);
         let first = self.layout.joint_constraints();
         for k in 0..self.layout.bodies() {
             let p = body_parameters(q, k);
@@ -358,8 +510,8 @@ impl Model for ReferenceModel {
     fn jacobian_values(&self, q: &[f64], _t: f64, values: &mut [f64]) {
         debug_assert_eq!(values.len(), self.pattern.len());
         let mut next = 0;
-        self.for_each_joint_row(q, None, |_, joint, r| {
-            for (body, block) in [(joint.body_i, &r.jac_i), (joint.body_j, &r.jac_j)] {
+        self.for_each_joint_row(q, None, PHI_Q, |_, joint, (jac_i, jac_j)| {
+            for (body, block) in [(joint.body_i, &jac_i), (joint.body_j, &jac_j)] {
                 if let BodyRef::Body(_) = body {
                     values[next..next + 7].copy_from_slice(block.as_slice());
                     next += 7;
@@ -377,7 +529,7 @@ impl Model for ReferenceModel {
 
     fn gamma(&self, q: &[f64], qd: &[f64], _t: f64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.layout.constraints());
-        self.for_each_joint_row(q, Some(qd), |row, _, r| out[row] = r.gamma);
+        self.for_each_joint_row(q, Some(qd), GAMMA, |row, _, gamma| out[row] = gamma);
         let first = self.layout.joint_constraints();
         for k in 0..self.layout.bodies() {
             let pd = body_parameters(qd, k);
@@ -418,8 +570,8 @@ impl Model for ReferenceModel {
             }
         }
         for spring in &self.scene.springs {
-            let pi = Side::new(spring.body_i, q, Some(qd)).point(&spring.point_i);
-            let pj = Side::new(spring.body_j, q, Some(qd)).point(&spring.point_j);
+            let pi = Side::new(spring.body_i, q, Some(qd), Level::Rate).point(&spring.point_i);
+            let pj = Side::new(spring.body_j, q, Some(qd), Level::Rate).point(&spring.point_j);
             let d = pj.value - pi.value;
             let length = d.norm();
             if length <= 0.0 {
@@ -433,8 +585,8 @@ impl Model for ReferenceModel {
             add_point_force(q, spring.body_j, &spring.point_j, &-on_i, out);
         }
         for (actuator, &force) in self.scene.actuators.iter().zip(u) {
-            let pi = Side::new(actuator.body_i, q, None).point(&actuator.point_i);
-            let pj = Side::new(actuator.body_j, q, None).point(&actuator.point_j);
+            let pi = Side::new(actuator.body_i, q, None, Level::Value).point(&actuator.point_i);
+            let pj = Side::new(actuator.body_j, q, None, Level::Value).point(&actuator.point_j);
             let d = pi.value - pj.value;
             let length = d.norm();
             if length <= 0.0 {
@@ -460,6 +612,9 @@ impl Model for ReferenceModel {
     ) -> Result<(), ModelError> {
         self.layout
             .check_acceleration_arguments(q, qd, forces, qdd, lambda)?;
+        if let Some(sparse) = &self.sparse {
+            return sparse.lock().solve(self, q, qd, t, forces, qdd, lambda);
+        }
         let (n, m) = (self.layout.coordinates(), self.layout.constraints());
         let mut rhs = DVector::zeros(n + m);
         rhs.rows_mut(0, n).copy_from_slice(forces);
@@ -768,8 +923,12 @@ mod tests {
 
     /// Distance between the two element points along the motion `q + h q̇`.
     fn element_length(q: &[f64], bodies: [BodyRef; 2], points: [Vector3<f64>; 2]) -> f64 {
-        let pi = Side::new(bodies[0], q, None).point(&points[0]).value;
-        let pj = Side::new(bodies[1], q, None).point(&points[1]).value;
+        let pi = Side::new(bodies[0], q, None, Level::Value)
+            .point(&points[0])
+            .value;
+        let pj = Side::new(bodies[1], q, None, Level::Value)
+            .point(&points[1])
+            .value;
         (pj - pi).norm()
     }
 
@@ -866,7 +1025,9 @@ mod tests {
         });
         let model = ReferenceModel::new(&s);
         let point_velocity = directional(&q, &qd, 1e-6, |x| {
-            Side::new(BodyRef::Body(1), x, None).point(&point).value
+            Side::new(BodyRef::Body(1), x, None, Level::Value)
+                .point(&point)
+                .value
         });
         let omega = 2.0 * e_matrix(&body_parameters(&q, 1)) * body_parameters(&qd, 1);
         let expected = force.dot(&point_velocity) + torque.dot(&omega);

@@ -242,7 +242,7 @@ pub struct Summary<'a> {
     pub scene: &'a str,
     /// Run name.
     pub run: &'a str,
-    /// Which model evaluated Eq. (3) (`generated` or `reference`).
+    /// Which model evaluated Eq. (3) (`generated`, `reference` or `reference-sparse`).
     pub model: &'a str,
     /// Version of the `runtime` crate.
     pub crate_version: &'static str,

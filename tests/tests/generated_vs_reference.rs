@@ -1,15 +1,17 @@
 //! The generated kernels (symbolic differentiation, structured solve) against the run-time reference
-//! (Haug's closed forms, dense KKT solve): two independent derivations of the same numbers.
+//! (Haug's closed forms, dense KKT solve): two independent derivations of the same numbers; and the
+//! reference's sparse solve (the generated solve's method at run time) against both.
 //!
 //! For every compiled scene, at 1 000 random states near the initial pose (off the constraint
 //! manifold: q perturbed by up to 0.02 in every coordinate; random q̇ and u), every kernel agrees to a
-//! relative 1e-12 of the largest entry of its output, and q̈ and λ to 1e-9 of their largest entries
-//! (observed: kernels ≤ 2e-14, q̈ and λ ≤ 6e-13; run with `--nocapture` to see the worst per scene).
+//! relative 1e-12 of the largest entry of its output, and q̈ and λ to 1e-9 of their largest entries,
+//! those of the sparse solve with the dense and the generated ones alike (run with `--nocapture` to
+//! see the worst per scene).
 
 use generated::Kernels;
 use model_spec::{find_scene, Scene};
 use runtime::control::noise::Rng;
-use runtime::reference::ReferenceModel;
+use runtime::reference::{ReferenceModel, ReferenceSolve};
 use runtime::{GeneratedModel, Model};
 
 /// `len` entries uniform in `[−scale, scale)`.
@@ -70,6 +72,7 @@ fn every_kernel_agrees_with_the_reference_at_random_states() {
         let scene = load(kernels.name);
         let name = kernels.name;
         let reference = ReferenceModel::new(&scene);
+        let sparse = ReferenceModel::with_solve(&scene, ReferenceSolve::Sparse);
         let generated = GeneratedModel::new(kernels);
         assert_eq!(generated.layout(), reference.layout(), "{name}: layouts");
         let layout = reference.layout();
@@ -114,6 +117,11 @@ fn every_kernel_agrees_with_the_reference_at_random_states() {
             let (qdd_r, lambda_r) = solve(&reference);
             worst.check("q̈", name, &qdd_g, &qdd_r, 1e-9);
             worst.check("λ", name, &lambda_g, &lambda_r, 1e-9);
+            let (qdd_s, lambda_s) = solve(&sparse);
+            worst.check("q̈ sparse/dense", name, &qdd_s, &qdd_r, 1e-9);
+            worst.check("λ sparse/dense", name, &lambda_s, &lambda_r, 1e-9);
+            worst.check("q̈ sparse/generated", name, &qdd_s, &qdd_g, 1e-9);
+            worst.check("λ sparse/generated", name, &lambda_s, &lambda_g, 1e-9);
         }
         eprintln!("{name}: worst relative errors {:?}", worst.0);
     }

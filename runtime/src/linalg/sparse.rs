@@ -166,6 +166,12 @@ impl SparseLu {
         self.updates.len()
     }
 
+    /// The row of the pivot taken at elimination step `step` (the step a [`SingularMatrix`] from
+    /// [`SparseLu::factor`] names).
+    pub fn pivot_row(&self, step: usize) -> usize {
+        self.pivot_rows[step]
+    }
+
     /// The slot of entry `(r, c)` in [`SparseLu::values_mut`]; `None` for an entry outside the
     /// analysed pattern (which must stay zero).
     pub fn slot(&self, r: usize, c: usize) -> Option<usize> {

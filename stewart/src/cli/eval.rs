@@ -24,8 +24,10 @@ pub struct Args {
     /// Print the initial state in the `--state` format instead of evaluating.
     #[arg(long)]
     print_state: bool,
-    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
-    /// reference).
+    /// Which implementation of Eq. (3): `generated` (the scene's compiled kernels), `reference`
+    /// (the run-time reference assembler, dense solve) or `reference-sparse` (the reference's
+    /// kernels with the generated kernels' sparse solve, done at run time); default: generated
+    /// when the scene is compiled in, else reference.
     #[arg(long, value_parser = model_arg())]
     model: Option<ModelKind>,
     /// Output is always JSON; accepted for symmetry with the other commands.

@@ -140,7 +140,7 @@ pub enum CliError {
     Input(String),
 }
 
-/// The parser of `--model`: `generated` or `reference`, as [`ModelKind`].
+/// The parser of `--model`: a name of [`ModelKind::ALL`], as [`ModelKind`].
 pub(crate) fn model_arg() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
     use clap::builder::TypedValueParser as _;
     clap::builder::PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name))

@@ -76,8 +76,10 @@ pub struct Args {
     /// (forward differences, one evaluation per state).
     #[arg(long, value_parser = ["generated", "differences"])]
     newton_matrix: Option<String>,
-    /// Which implementation of Eq. (3) (default: generated when the scene is compiled in, else
-    /// reference).
+    /// Which implementation of Eq. (3): `generated` (the scene's compiled kernels), `reference`
+    /// (the run-time reference assembler, dense solve) or `reference-sparse` (the reference's
+    /// kernels with the generated kernels' sparse solve, done at run time); default: generated
+    /// when the scene is compiled in, else reference.
     #[arg(long, value_parser = model_arg())]
     model: Option<ModelKind>,
     /// End time, s (default: the run's).

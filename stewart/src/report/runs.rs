@@ -18,7 +18,7 @@ use crate::output::{failure_tag, Outcome};
 pub struct RunLine {
     /// Run name.
     pub run: String,
-    /// The model it ran on (`generated` or `reference`).
+    /// The model it ran on (`generated`, `reference` or `reference-sparse`).
     pub model: String,
     /// The controller's period, s, when it has one.
     pub period: Option<f64>,
