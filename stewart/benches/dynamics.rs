@@ -1,7 +1,11 @@
-//! Generated kernels against the reference assembler on fast-cabin: each kernel, and the full
-//! evaluation "state → q̈, λ" (applied forces, then the solve of Eq. (3)). A `flop_rate` group times
-//! the mul-add chains of `stewart::bench` so that each kernel's time can be set against its op-count
-//! limit (flops ÷ rate); the limits are printed before the groups run.
+//! Generated kernels against the reference assembler on fast-cabin: each kernel, the solve of
+//! Eq. (3) given the applied forces (`solve`), and the full evaluation "state → q̈, λ" (applied
+//! forces, then the solve). The `reference_sparse` group times the solve and the full evaluation of
+//! the generic sparse route (the reference's kernels with the generated solve's method at run time,
+//! `--model reference-sparse`): the generated group's ratio to it is what code generation itself
+//! buys. A `flop_rate` group times the mul-add chains of `stewart::bench` so that each kernel's time
+//! can be set against its op-count limit (flops ÷ rate); the limits are printed before the groups
+//! run.
 //!
 //! `cargo bench -p stewart --bench dynamics`
 
@@ -40,6 +44,22 @@ fn kernels(c: &mut Criterion) {
     let qd: Vec<f64> = (0..n).map(|i| 0.01 * ((i % 7) as f64 - 3.0)).collect();
     let u = vec![-8_900.0; layout.actuators()];
     let t = 0.0;
+    let solves = |group: &mut criterion::BenchmarkGroup<'_, _>, model: &dyn Model| {
+        let mut forces = vec![0.0; n];
+        let mut qdd = vec![0.0; n];
+        let mut lambda = vec![0.0; m];
+        model.applied_forces(&q, &qd, t, &u, &mut forces);
+        let applied = forces.clone();
+        group.bench_function("solve", |b| {
+            b.iter(|| model.accelerations(black_box(&q), &qd, t, &applied, &mut qdd, &mut lambda))
+        });
+        group.bench_function("state_to_qdd_lambda", |b| {
+            b.iter(|| {
+                model.applied_forces(black_box(&q), &qd, t, &u, &mut forces);
+                model.accelerations(&q, &qd, t, &forces, &mut qdd, &mut lambda)
+            })
+        });
+    };
     for (label, model) in [
         ("generated", generated as &dyn Model),
         ("reference", reference),
@@ -50,8 +70,6 @@ fn kernels(c: &mut Criterion) {
         let mut blocks = vec![0.0; 16 * nb];
         let mut terms = vec![0.0; 4 * nb];
         let mut forces = vec![0.0; n];
-        let mut qdd = vec![0.0; n];
-        let mut lambda = vec![0.0; m];
         group.bench_function("constraints", |b| {
             b.iter(|| model.constraints(black_box(&q), t, &mut out))
         });
@@ -70,14 +88,12 @@ fn kernels(c: &mut Criterion) {
         group.bench_function("applied_forces", |b| {
             b.iter(|| model.applied_forces(black_box(&q), &qd, t, &u, &mut forces))
         });
-        group.bench_function("state_to_qdd_lambda", |b| {
-            b.iter(|| {
-                model.applied_forces(black_box(&q), &qd, t, &u, &mut forces);
-                model.accelerations(&q, &qd, t, &forces, &mut qdd, &mut lambda)
-            })
-        });
+        solves(&mut group, model);
         group.finish();
     }
+    let mut group = c.benchmark_group("reference_sparse");
+    solves(&mut group, models.reference_sparse());
+    group.finish();
 }
 
 fn rate(c: &mut Criterion) {

@@ -1,9 +1,14 @@
 //! A quick timing of a generated model against the reference without criterion (what
 //! `stewart bench` prints): per kernel the generator's operation count, the time per call of each
 //! model, their ratio, and the op-count limit, the time the kernel's flops take at this machine's
-//! measured scalar floating-point rate. The full evaluation "state → q̈, λ" (applied forces, then
-//! the solve of Eq. (3)) is reported as `accelerations`. A scene without current generated
-//! kernels ([`SceneModels::note`]) has its reference model timed alone.
+//! measured scalar floating-point rate. The solve of Eq. (3) given the applied forces is reported
+//! as `solve`, the full evaluation "state → q̈, λ" (applied forces, then the solve) as
+//! `accelerations`. Each reference kernel computes its own quantity alone. The solve and the full
+//! evaluation are also timed on the generic sparse route ([`ModelKind::ReferenceSparse`]: the
+//! reference's kernels with the generated solve's method done at run time), so that the generated
+//! route's ratio to it is what code generation itself buys, beside its ratio to the dense
+//! reference. A scene without current generated kernels ([`SceneModels::note`]) has its reference
+//! models timed alone.
 //!
 //! Times are medians of several batches, each long enough to make the clock's resolution
 //! negligible; they vary with the machine's load, so they are a report, never a test. The report
@@ -19,6 +24,8 @@ use serde::Serialize;
 
 use crate::conditions::Conditions;
 use runtime::model::Model;
+#[cfg(doc)]
+use runtime::model_choice::ModelKind;
 use runtime::model_choice::SceneModels;
 
 /// The target for the full evaluation "state → q̈, λ": at least this many times faster than the
@@ -30,17 +37,23 @@ pub const LIMIT_TARGET: f64 = 3.0;
 /// One kernel's timing.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct KernelTiming {
-    /// Kernel name; `accelerations` is the full evaluation (applied forces + solve).
+    /// Kernel name; `solve` is the solve of Eq. (3) given the applied forces, `accelerations` the
+    /// full evaluation (applied forces + solve).
     pub kernel: String,
     /// Floating-point operations of the generated kernel (adds, muls, divs, sqrts); this and the
-    /// fields below are `None` without generated kernels.
+    /// fields below but `reference_sparse_ns` are `None` without generated kernels.
     pub flops: Option<usize>,
     /// Generated model, ns per call.
     pub generated_ns: Option<f64>,
-    /// Reference model, ns per call.
+    /// Reference model (dense solve), ns per call.
     pub reference_ns: f64,
     /// `reference_ns / generated_ns`.
     pub speedup: Option<f64>,
+    /// The generic sparse route (the reference's kernels, the generated solve's method at run
+    /// time), ns per call; `None` for the kernels it shares with the reference.
+    pub reference_sparse_ns: Option<f64>,
+    /// `reference_sparse_ns / generated_ns`: what code generation itself buys.
+    pub speedup_over_sparse: Option<f64>,
     /// The op-count limit `flops / flop_rate`, ns.
     pub limit_ns: Option<f64>,
     /// `generated_ns / limit_ns` (1 would be the machine's peak scalar rate).
@@ -65,7 +78,7 @@ pub struct BenchReport {
     pub scene: String,
     /// Measured scalar floating-point rate, flops per ns (see [`flop_rate`]).
     pub flop_rate: f64,
-    /// Per kernel, in the order of the `Model` trait, then `accelerations`.
+    /// Per kernel, in the order of the `Model` trait, then `solve` and `accelerations`.
     pub kernels: Vec<KernelTiming>,
     /// The generated derivative kernels (none without generated kernels).
     pub derivatives: Vec<DerivativeTiming>,
@@ -153,7 +166,8 @@ impl BenchState {
     }
 }
 
-/// Times one model's kernels at `state`: `(kernel, ns per call)` in report order.
+/// Times one model's kernels at `state`: `(kernel, ns per call)` in report order, the solves
+/// ([`time_solves`]) last.
 fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&'static str, f64)> {
     let layout = model.layout();
     let (n, m, nb) = (layout.coordinates(), layout.constraints(), layout.bodies());
@@ -163,10 +177,8 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
     let mut blocks = vec![0.0; 16 * nb];
     let mut terms = vec![0.0; 4 * nb];
     let mut forces = vec![0.0; n];
-    let mut qdd = vec![0.0; n];
-    let mut lambda = vec![0.0; m];
-    let budget = budget / 7;
-    vec![
+    let budget = budget / 8;
+    let mut times = vec![
         (
             "constraints",
             time_per_call(budget, || model.constraints(black_box(q), t, &mut out_m)),
@@ -197,9 +209,45 @@ fn time_model(model: &dyn Model, state: &BenchState, budget: Duration) -> Vec<(&
                 model.applied_forces(black_box(q), qd, t, u, &mut forces)
             }),
         ),
+    ];
+    times.extend(time_solves(model, state, budget * 2));
+    times
+}
+
+/// Times one model's `solve` (Eq. (3) given the applied forces at `state`) and `accelerations`
+/// (the full evaluation), in about `budget` together.
+fn time_solves(
+    model: &dyn Model,
+    state: &BenchState,
+    budget: Duration,
+) -> [(&'static str, f64); 2] {
+    let layout = model.layout();
+    let (n, m) = (layout.coordinates(), layout.constraints());
+    let (q, qd, u) = (&state.q[..], &state.qd[..], &state.u[..]);
+    let mut forces = vec![0.0; n];
+    let mut qdd = vec![0.0; n];
+    let mut lambda = vec![0.0; m];
+    model.applied_forces(q, qd, 0.0, u, &mut forces);
+    let applied = forces.clone();
+    [
+        (
+            "solve",
+            time_per_call(budget / 2, || {
+                // a singular state only changes what is timed, never the report's validity
+                black_box(model.accelerations(
+                    black_box(q),
+                    qd,
+                    0.0,
+                    &applied,
+                    &mut qdd,
+                    &mut lambda,
+                ))
+                .ok();
+            }),
+        ),
         (
             "accelerations",
-            time_per_call(budget, || {
+            time_per_call(budget / 2, || {
                 full_evaluation(model, state, &mut forces, &mut qdd, &mut lambda)
             }),
         ),
@@ -313,12 +361,17 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
     let derivatives = generated.map_or_else(Vec::new, |g| {
         time_derivatives(g.kernels(), &state, budget / 20)
     });
-    let reference_budget = if generated.is_some() { 7 } else { 9 };
+    let sparse_times = time_solves(models.reference_sparse(), &state, budget / 10);
+    let reference_budget = if generated.is_some() { 6 } else { 8 };
     let reference_times = time_model(reference, &state, budget * reference_budget / 10);
     let kernels = reference_times
         .iter()
         .enumerate()
         .map(|(k, &(kernel, reference_ns))| {
+            let reference_sparse_ns = sparse_times
+                .iter()
+                .find(|(name, _)| *name == kernel)
+                .map(|&(_, ns)| ns);
             let Some((g, times)) = &generated_times else {
                 return KernelTiming {
                     kernel: kernel.to_string(),
@@ -326,6 +379,8 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
                     generated_ns: None,
                     reference_ns,
                     speedup: None,
+                    reference_sparse_ns,
+                    speedup_over_sparse: None,
                     limit_ns: None,
                     over_limit: None,
                 };
@@ -337,6 +392,7 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
                     .map_or(0, OpCount::flops)
             };
             let flops = match kernel {
+                "solve" => count("accelerations"),
                 "accelerations" => count("applied_forces") + count("accelerations"),
                 _ => count(kernel),
             };
@@ -348,6 +404,8 @@ pub fn compare(models: &SceneModels, q: &[f64], budget: Duration) -> BenchReport
                 generated_ns: Some(generated_ns),
                 reference_ns,
                 speedup: Some(reference_ns / generated_ns),
+                reference_sparse_ns,
+                speedup_over_sparse: reference_sparse_ns.map(|ns| ns / generated_ns),
                 limit_ns: Some(limit_ns),
                 over_limit: Some(generated_ns / limit_ns),
             }
@@ -381,31 +439,46 @@ impl BenchReport {
     /// not, and the conditions.
     pub fn markdown(&self) -> String {
         let mut out = format!(
-            "Kernels of `{}`, generated against the reference assembler: median ns per call over \
-             batches. {}\n\n\
-             | kernel | flops | generated | reference | speedup | × op-count limit |\n\
-             |---|---|---|---|---|---|\n",
+            "Kernels of `{}`, generated against the reference assembler (dense solve) and against \
+             the generic sparse route: median ns per call over batches. {}\n\n\
+             | kernel | flops | generated | reference | speedup | generic sparse | speedup over \
+             generic sparse | × op-count limit |\n\
+             |---|---|---|---|---|---|---|---|\n",
             self.scene,
             self.conditions.sentence()
         );
         let cell = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
         for k in &self.kernels {
-            let name = if k.kernel == "accelerations" {
-                "state → q̈, λ"
-            } else {
-                &k.kernel
+            let name = match k.kernel.as_str() {
+                "solve" => "solve (given Q)",
+                "accelerations" => "state → q̈, λ",
+                name => name,
             };
             out += &format!(
-                "| {name} | {} | {} | {} | {} | {} |\n",
+                "| {name} | {} | {} | {} | {} | {} | {} | {} |\n",
                 cell(k.flops.map(|v| v.to_string())),
                 cell(k.generated_ns.map(duration)),
                 duration(k.reference_ns),
                 cell(k.speedup.map(|v| format!("{v:.1}×"))),
+                cell(k.reference_sparse_ns.map(duration)),
+                cell(k.speedup_over_sparse.map(|v| format!("{v:.1}×"))),
                 cell(k.over_limit.map(|v| format!("{v:.2}")))
             );
         }
+        out +=
+            "\nEach reference kernel computes its own quantity alone. The generic sparse route is \
+                the reference's kernels with the generated solve's method done at run time: \
+                per-body elimination, then the joint rows' Schur complement factored by a sparse \
+                LU whose order and fill are analysed once; it shares the reference's other \
+                kernels.";
+        if let Some(over_sparse) = self.full_evaluation().and_then(|k| k.speedup_over_sparse) {
+            out += &format!(
+                " Against it the full evaluation is {over_sparse:.1}× faster: what code generation \
+                 itself buys."
+            );
+        }
         out += &format!(
-            "\nThe op-count limit is a kernel's flops at this machine's scalar rate, {:.2} flops/ns \
+            " The op-count limit is a kernel's flops at this machine's scalar rate, {:.2} flops/ns \
              (independent mul-add chains).",
             self.flop_rate
         );
@@ -460,19 +533,29 @@ impl std::fmt::Display for BenchReport {
         writeln!(f, "{}", self.conditions.sentence())?;
         writeln!(
             f,
-            "{:<15} {:>7} {:>12} {:>12} {:>9} {:>10} {:>9}",
-            "kernel", "flops", "generated ns", "reference ns", "speedup", "limit ns", "× limit"
+            "{:<15} {:>7} {:>12} {:>12} {:>9} {:>9} {:>9} {:>10} {:>9}",
+            "kernel",
+            "flops",
+            "generated ns",
+            "reference ns",
+            "speedup",
+            "sparse ns",
+            "× sparse",
+            "limit ns",
+            "× limit"
         )?;
         let cell = |v: Option<String>| v.unwrap_or_else(|| "–".to_string());
         for k in &self.kernels {
             writeln!(
                 f,
-                "{:<15} {:>7} {:>12} {:>12.0} {:>9} {:>10} {:>9}",
+                "{:<15} {:>7} {:>12} {:>12.0} {:>9} {:>9} {:>9} {:>10} {:>9}",
                 k.kernel,
                 cell(k.flops.map(|v| v.to_string())),
                 cell(k.generated_ns.map(|v| format!("{v:.0}"))),
                 k.reference_ns,
                 cell(k.speedup.map(|v| format!("{v:.1}"))),
+                cell(k.reference_sparse_ns.map(|v| format!("{v:.0}"))),
+                cell(k.speedup_over_sparse.map(|v| format!("{v:.1}"))),
                 cell(k.limit_ns.map(|v| format!("{v:.0}"))),
                 cell(k.over_limit.map(|v| format!("{v:.2}")))
             )?;
@@ -513,18 +596,29 @@ mod tests {
                 "mass_blocks",
                 "velocity_terms",
                 "applied_forces",
+                "solve",
                 "accelerations"
             ]
         );
         let flops = |k: &str| ops.iter().find(|c| c.kernel == k).map_or(0, OpCount::flops);
+        assert_eq!(report.kernels[6].flops, Some(flops("accelerations")));
         assert_eq!(
-            report.kernels[6].flops,
+            report.kernels[7].flops,
             Some(flops("applied_forces") + flops("accelerations"))
         );
         assert!(report
             .kernels
             .iter()
             .all(|k| k.generated_ns.is_some_and(|ns| ns > 0.0) && k.reference_ns > 0.0));
+        // the generic sparse route where it differs from the reference: the solves
+        for k in &report.kernels {
+            let solves = k.kernel == "solve" || k.kernel == "accelerations";
+            assert_eq!(k.reference_sparse_ns.is_some(), solves, "{k:?}");
+            assert_eq!(k.speedup_over_sparse.is_some(), solves, "{k:?}");
+        }
+        assert!(report
+            .markdown()
+            .contains("what code generation itself buys"));
         assert!(report.flop_rate > 0.0);
         assert_eq!(report.derivatives.len(), 6);
         assert!(report.derivatives.iter().all(|k| k.generated_ns > 0.0));
@@ -547,12 +641,15 @@ mod tests {
             &scene.initial_coordinates(),
             Duration::from_millis(20),
         );
-        assert_eq!(report.kernels.len(), 7);
+        assert_eq!(report.kernels.len(), 8);
         assert!(report.derivatives.is_empty());
-        assert!(report
-            .kernels
+        assert!(report.kernels.iter().all(|k| k.generated_ns.is_none()
+            && k.flops.is_none()
+            && k.speedup_over_sparse.is_none()
+            && k.reference_ns > 0.0));
+        assert!(report.kernels[6..]
             .iter()
-            .all(|k| k.generated_ns.is_none() && k.flops.is_none() && k.reference_ns > 0.0));
+            .all(|k| k.reference_sparse_ns.is_some_and(|ns| ns > 0.0)));
         assert!(report.to_string().contains("–"));
     }
 }

@@ -141,7 +141,7 @@ fn bench_notes_stale_kernels_and_times_the_reference_alone() {
     assert_stale_note(&output);
     let report = json_of(&output);
     let kernels = report["kernels"].as_array().expect("kernels");
-    assert_eq!(kernels.len(), 7);
+    assert_eq!(kernels.len(), 8);
     for k in kernels {
         assert!(k["generated_ns"].is_null() && k["flops"].is_null(), "{k}");
         assert!(k["reference_ns"].as_f64().expect("number") > 0.0, "{k}");
