@@ -561,40 +561,79 @@ impl Integrator for Radau5 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{Matrix3, Vector3};
 
-    /// The Butcher coefficients of Radau IIA (s = 3).
-    const A: [[f64; 3]; 3] = [
-        [
-            (88.0 - 7.0 * SQ6) / 360.0,
-            (296.0 - 169.0 * SQ6) / 1800.0,
-            (-2.0 + 3.0 * SQ6) / 225.0,
-        ],
-        [
-            (296.0 + 169.0 * SQ6) / 1800.0,
-            (88.0 + 7.0 * SQ6) / 360.0,
-            (-2.0 - 3.0 * SQ6) / 225.0,
-        ],
-        [(16.0 - SQ6) / 36.0, (16.0 + SQ6) / 36.0, 1.0 / 9.0],
-    ];
+    /// `V[k][j] = c_j^(k+1)`, `k = 0, 1, 2`: the moments of the nodes.
+    fn moments() -> Matrix3<f64> {
+        Matrix3::from_fn(|k, j| C[j].powi(k as i32 + 1))
+    }
 
-    /// `T⁻¹ A⁻¹ T = diag(γ, [α −β; β α])`, equivalently `A T Λ = T`, with `T⁻¹` the inverse of `T`.
+    /// The Butcher matrix of 3-stage collocation at the nodes `C`, from the collocation conditions
+    /// `Σ_j a_ij c_j^(k−1) = c_i^k / k` (`k = 1, 2, 3`): nothing typed in but the nodes.
+    fn collocation_matrix() -> Matrix3<f64> {
+        let powers = Matrix3::from_fn(|k, j| C[j].powi(k as i32));
+        let integrals = Matrix3::from_fn(|k, i| C[i].powi(k as i32 + 1) / (k as f64 + 1.0));
+        let transposed = powers.lu().solve(&integrals).expect("distinct nodes");
+        transposed.transpose()
+    }
+
+    /// The nodes are Radau IIA's: the zeros of `10 x² − 8 x + 1` and 1.
     #[test]
-    fn the_transformation_diagonalizes_the_coefficients() {
+    fn the_nodes_are_radaus() {
+        for c in &C[..2] {
+            assert!((10.0 * c * c - 8.0 * c + 1.0).abs() < 1e-15, "{c}");
+        }
+        assert_eq!(C[2], 1.0);
+    }
+
+    /// RADAU5's `T`, `T⁻¹`, `γ`, `α`, `β` against the eigen-decomposition of `A⁻¹` computed here:
+    /// the eigenvalues of `A` (nalgebra's Schur form) are `1/γ` and `1/(α ± iβ)`, and
+    /// `A⁻¹ T = T diag(γ, [α −β; β α])` (so `T⁻¹ A⁻¹ T` is that block diagonal, column 1 of `T` the
+    /// real eigenvector, `t₂ − i t₃` the complex one for `α + iβ`), `T⁻¹ T = I`.
+    #[test]
+    fn the_transformation_is_the_eigen_decomposition_of_the_coefficients() {
+        let a = collocation_matrix();
         let (gamma, alpha, beta) = eigenvalues();
-        let lambda = [[gamma, 0.0, 0.0], [0.0, alpha, -beta], [0.0, beta, alpha]];
-        let product = |x: &[[f64; 3]; 3], y: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
-            std::array::from_fn(|i| {
-                std::array::from_fn(|j| (0..3).map(|k| x[i][k] * y[k][j]).sum())
-            })
-        };
-        let a_t_lambda = product(&product(&A, &T), &lambda);
-        let ti_t = product(&TI, &T);
-        for i in 0..3 {
-            for j in 0..3 {
-                assert!((a_t_lambda[i][j] - T[i][j]).abs() < 1e-14, "{a_t_lambda:?}");
-                let id = if i == j { 1.0 } else { 0.0 };
-                assert!((ti_t[i][j] - id).abs() < 1e-14, "{ti_t:?}");
+        let mut real = Vec::new();
+        let mut complex = Vec::new();
+        for mu in a.complex_eigenvalues().iter() {
+            let lambda = mu.inv();
+            if lambda.im.abs() < 1e-12 {
+                real.push(lambda.re);
+            } else if lambda.im > 0.0 {
+                complex.push(lambda);
             }
+        }
+        assert_eq!((real.len(), complex.len()), (1, 1), "{real:?} {complex:?}");
+        assert!(
+            (real[0] - gamma).abs() < 1e-12 * gamma,
+            "γ {} vs {gamma}",
+            real[0]
+        );
+        assert!(
+            (complex[0].re - alpha).abs() < 1e-12 * alpha,
+            "α {complex:?}"
+        );
+        assert!((complex[0].im - beta).abs() < 1e-12 * beta, "β {complex:?}");
+        let t = Matrix3::from_fn(|i, j| T[i][j]);
+        let ti = Matrix3::from_fn(|i, j| TI[i][j]);
+        let lambda = Matrix3::new(gamma, 0.0, 0.0, 0.0, alpha, -beta, 0.0, beta, alpha);
+        let a_inv = a.try_inverse().expect("regular");
+        let residual = a_inv * t - t * lambda;
+        assert!(residual.amax() < 1e-13, "A⁻¹ T − T Λ = {residual}");
+        let identity = ti * t - Matrix3::identity();
+        assert!(identity.amax() < 1e-14, "T⁻¹ T − I = {identity}");
+    }
+
+    /// The error estimate `f_0 + Σ d_j z_j / h` vanishes for solutions that are polynomials of
+    /// degree ≤ 3 (`z_j = y(c_j h) − y(0)`): `Σ_j d_j c_j^k = −δ_k1`, `k = 1, 2, 3`, which fixes
+    /// RADAU5's `DD1 … DD3`.
+    #[test]
+    fn the_error_estimate_is_exact_for_cubics() {
+        let d = moments().lu().solve(&Vector3::new(-1.0, 0.0, 0.0));
+        let d = d.expect("distinct nodes");
+        for j in 0..3 {
+            assert!((d[j] - DD[j]).abs() < 1e-13 * DD[j].abs(), "{d} vs {DD:?}");
         }
     }
 }
