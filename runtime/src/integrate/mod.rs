@@ -47,6 +47,14 @@ pub trait OdeSystem {
         Ok(false)
     }
 
+    /// Whether the system is a second-order one in first-order form: `y = (x, v)` in two halves
+    /// and `f(t, y) = (v, g(t, y))`, the first half of the derivative exactly the second half of
+    /// the state (a mechanism's `(q, q̇)` or `(v, v̇)`). Radau IIA then eliminates the first half
+    /// of its Newton systems and factors them at half the size. The default is `false`.
+    fn second_order(&self) -> bool {
+        false
+    }
+
     /// Writes `∂f/∂y` at `(t, y)` into `jac` (row-major `dim × dim`), given `f0 = f(t, y)`, with
     /// `work` (`2 dim`) as scratch; returns the evaluations of `f` it made. The default is
     /// [`forward_differences`] (`dim` evaluations); a system that knows its derivatives (a scene's

@@ -7,8 +7,9 @@
 //! iteration contracts by at least [`JACOBIAN_REUSE`] per iteration. As in RADAU5, the iteration
 //! runs in the eigenbasis of `A⁻¹` (`W = (T⁻¹ ⊗ I) Z`, `T⁻¹ A⁻¹ T = diag(γ, [α −β; β α])`), where
 //! the `3 dim` system splits into a real `dim × dim` one, `(γ/h − J)`, and a complex one,
-//! `((α + iβ)/h − J)`: `(4/3 + 1/3) dim³` flops per factorization instead of `9 dim³`. The error
-//! estimate is Hairer's
+//! `((α + iβ)/h − J)`: `(4/3 + 1/3) dim³` flops per factorization instead of `9 dim³`. A
+//! second-order system (a mechanism, [`OdeSystem::second_order`]) has both solved at half the size,
+//! an eighth of that again. The error estimate is Hairer's
 //! `(γ₀/h I − J)⁻¹ (f(y_0) + (d_1 z_1 + d_2 z_2 + d_3 z_3)/h)`, which stays bounded for stiff
 //! components; the step follows Gustafsson's predictive controller as in RADAU5. Dense output: the
 //! collocation polynomial.
@@ -18,7 +19,7 @@ use super::{
     StepSettings,
 };
 use crate::linalg::{DenseLu, SingularMatrix};
-use nalgebra::Complex;
+use nalgebra::{Complex, ComplexField};
 
 const SQ6: f64 = 2.449_489_742_783_178;
 const C: [f64; 3] = [(4.0 - SQ6) / 10.0, (4.0 + SQ6) / 10.0, 1.0];
@@ -88,7 +89,8 @@ fn times(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
 
 /// Radau IIA, order 5, L-stable. Per step: 3 evaluations of `f` per Newton iteration, one at the
 /// new point, those of [`OdeSystem::jacobian`] when the Jacobian is refreshed; one real and one
-/// complex `dim` LU when `h` or the Jacobian changes (the real one also serves the error estimate).
+/// complex `dim` LU (`dim/2` for a second-order system) when `h` or the Jacobian changes (the
+/// real one also serves the error estimate).
 #[derive(Clone, Debug)]
 pub struct Radau5 {
     settings: StepSettings,
@@ -108,9 +110,9 @@ pub struct Radau5 {
     f0: Vec<f64>,
     jac: Vec<f64>,
     /// `γ/h − J`, the real block of the transformed Newton matrix and the error estimate's matrix.
-    real_lu: DenseLu,
+    real: ShiftedSystem<f64>,
     /// `(α + iβ)/h − J`, the complex block.
-    complex_lu: DenseLu<Complex<f64>>,
+    complex: ShiftedSystem<Complex<f64>>,
     complex_rhs: Vec<Complex<f64>>,
     jacobian_work: Vec<f64>,
     z: Vec<f64>,
@@ -124,7 +126,6 @@ pub struct Radau5 {
 }
 
 impl Radau5 {
-    /// Workspace for systems of dimension `dim`.
     /// Workspace for systems of dimension `dim`. As RADAU5 does, the tolerances are mapped to
     /// `rtol' = 0.1 rtol^(2/3)` (and `atol'` in the same ratio) for the internal, third-order error
     /// estimate, so that the global error comes out near the requested tolerance.
@@ -152,8 +153,8 @@ impl Radau5 {
             y_prev: v(dim),
             f0: v(dim),
             jac: v(dim * dim),
-            real_lu: DenseLu::new(dim),
-            complex_lu: DenseLu::new(dim),
+            real: ShiftedSystem::new(dim, false),
+            complex: ShiftedSystem::new(dim, false),
             complex_rhs: vec![Complex::new(0.0, 0.0); dim],
             jacobian_work: v(2 * dim),
             z: v(3 * dim),
@@ -190,28 +191,15 @@ impl Radau5 {
 
     /// Factors the two blocks of the transformed Newton matrix for the step `h`.
     fn factor(&mut self, h: f64) -> Result<(), StepError> {
-        let n = self.dim();
         let (gamma, alpha, beta) = eigenvalues();
-        let real = self.real_lu.matrix_mut();
-        let complex = self.complex_lu.matrix_mut();
-        for i in 0..n {
-            for j in 0..n {
-                let minus_j = -self.jac[i * n + j];
-                let (re, im) = if i == j {
-                    (alpha / h, beta / h)
-                } else {
-                    (0.0, 0.0)
-                };
-                real[i * n + j] = minus_j + if i == j { gamma / h } else { 0.0 };
-                complex[i * n + j] = Complex::new(minus_j + re, im);
-            }
-        }
         let singular = |c: SingularMatrix| StepError::SingularJacobian {
             t: self.t,
             column: c.column,
         };
-        self.real_lu.factor().map_err(singular)?;
-        self.complex_lu.factor().map_err(singular)?;
+        self.real.factor(&self.jac, gamma / h).map_err(singular)?;
+        self.complex
+            .factor(&self.jac, Complex::new(alpha / h, beta / h))
+            .map_err(singular)?;
         self.stats.factorizations += 2;
         self.h_factored = h;
         Ok(())
@@ -280,8 +268,8 @@ impl Radau5 {
                     f[2] - beta * w[1] - alpha * w[2],
                 );
             }
-            self.real_lu.solve(&mut self.rhs[..n]);
-            self.complex_lu.solve(&mut self.complex_rhs);
+            self.real.solve(&self.jac, &mut self.rhs[..n]);
+            self.complex.solve(&self.jac, &mut self.complex_rhs);
             for i in 0..n {
                 let dw = [self.rhs[i], self.complex_rhs[i].re, self.complex_rhs[i].im];
                 let dz = times(&T, dw);
@@ -324,7 +312,7 @@ impl Radau5 {
             self.scratch[i] = f2;
             self.err[i] = f2 + self.f0[i];
         }
-        self.real_lu.solve(&mut self.err);
+        self.real.solve(&self.jac, &mut self.err);
         for i in 0..n {
             self.stage_y[i] = self.y[i] + self.z[2 * n + i];
         }
@@ -339,7 +327,7 @@ impl Radau5 {
             for i in 0..n {
                 f[i] += self.scratch[i];
             }
-            self.real_lu.solve(&mut f);
+            self.real.solve(&self.jac, &mut f);
             self.err = f;
             for i in 0..n {
                 self.stage_y[i] = self.y[i] + self.z[2 * n + i];
@@ -347,6 +335,91 @@ impl Radau5 {
             err = error_norm(&self.err, &self.y, &self.stage_y, &self.settings);
         }
         Ok(err)
+    }
+}
+
+/// One block of the transformed Newton matrix, `μ I − J`, factored for the step: `μ = γ/h`
+/// (real) or `(α + iβ)/h` (complex). For a second-order system ([`OdeSystem::second_order`]:
+/// `J = [0 I; J_x J_v]` in two halves of `m`), the first row gives `x₁ = (x₂ + r₁)/μ`, and what is
+/// factored is the half-size `μ I − J_v − J_x/μ` (RADAU5's `M1 = M2`): an eighth of the flops.
+#[derive(Clone, Debug)]
+struct ShiftedSystem<T> {
+    lu: DenseLu<T>,
+    mu: T,
+    /// The size of the eliminated first half (0: the whole system is factored).
+    half: usize,
+}
+
+impl<T: ComplexField<RealField = f64> + Copy> ShiftedSystem<T> {
+    /// Workspace for systems of dimension `dim`, halved when `second_order`.
+    fn new(dim: usize, second_order: bool) -> Self {
+        let half = Self::half(dim, second_order);
+        ShiftedSystem {
+            lu: DenseLu::new(dim - half),
+            mu: T::zero(),
+            half,
+        }
+    }
+
+    fn half(dim: usize, second_order: bool) -> usize {
+        if second_order {
+            dim / 2
+        } else {
+            0
+        }
+    }
+
+    /// Whether this workspace is the one for systems of that structure.
+    fn is_for(&self, dim: usize, second_order: bool) -> bool {
+        self.half == Self::half(dim, second_order)
+    }
+
+    /// Factors `μ I − J` (`jac` row-major `dim × dim`), or its half-size reduction.
+    fn factor(&mut self, jac: &[f64], mu: T) -> Result<(), SingularMatrix> {
+        let m = self.half;
+        let k = self.lu.order();
+        let dim = m + k;
+        let inv = T::one() / mu;
+        let a = self.lu.matrix_mut();
+        for i in 0..k {
+            let row = &jac[(m + i) * dim..(m + i + 1) * dim];
+            for j in 0..k {
+                let mut v = -T::from_real(row[m + j]);
+                if m > 0 {
+                    v -= T::from_real(row[j]) * inv;
+                }
+                if i == j {
+                    v += mu;
+                }
+                a[i * k + j] = v;
+            }
+        }
+        self.mu = mu;
+        self.lu.factor()
+    }
+
+    /// Solves `(μ I − J) x = r` in place with the factored `μ` (`jac` as factored).
+    fn solve(&self, jac: &[f64], r: &mut [T]) {
+        let m = self.half;
+        if m == 0 {
+            self.lu.solve(r);
+            return;
+        }
+        let dim = r.len();
+        let inv = T::one() / self.mu;
+        let (first, second) = r.split_at_mut(m);
+        for (i, x) in second.iter_mut().enumerate() {
+            let row = &jac[(m + i) * dim..(m + i) * dim + m];
+            let product = row
+                .iter()
+                .zip(first.iter())
+                .fold(T::zero(), |acc, (a, y)| acc + T::from_real(*a) * *y);
+            *x += product * inv;
+        }
+        self.lu.solve(second);
+        for (x1, x2) in first.iter_mut().zip(second.iter()) {
+            *x1 = (*x1 + *x2) * inv;
+        }
     }
 }
 
@@ -374,6 +447,13 @@ impl Integrator for Radau5 {
     }
 
     fn start(&mut self, sys: &mut dyn OdeSystem, t: f64, y: &[f64]) -> Result<(), StepError> {
+        let (dim, second_order) = (self.dim(), sys.second_order());
+        if !self.real.is_for(dim, second_order) {
+            // a system of another structure than the last one: new workspaces, nothing factored
+            self.real = ShiftedSystem::new(dim, second_order);
+            self.complex = ShiftedSystem::new(dim, second_order);
+            self.h_factored = f64::NAN;
+        }
         self.t = t;
         self.t_prev = t;
         self.y.copy_from_slice(y);
@@ -560,6 +640,7 @@ impl Integrator for Radau5 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_problems::VanDerPol;
     use super::*;
     use nalgebra::{Matrix3, Vector3};
 
@@ -634,6 +715,95 @@ mod tests {
         let d = d.expect("distinct nodes");
         for j in 0..3 {
             assert!((d[j] - DD[j]).abs() < 1e-13 * DD[j].abs(), "{d} vs {DD:?}");
+        }
+    }
+
+    /// The half-size solve of a second-order system is the full solve, for the real and the
+    /// complex shift: `J = [0 I; J_x J_v]` with arbitrary `J_x`, `J_v`.
+    #[test]
+    fn the_half_size_solve_is_the_full_one() {
+        let (m, dim) = (3, 6);
+        let mut jac = vec![0.0; dim * dim];
+        for i in 0..m {
+            jac[i * dim + m + i] = 1.0;
+            for j in 0..dim {
+                jac[(m + i) * dim + j] = ((7 * i + 3 * j) as f64 * 0.37).sin() * 4.0;
+            }
+        }
+        fn both<T: ComplexField<RealField = f64> + Copy>(jac: &[f64], mu: T, r: &[T]) -> f64 {
+            let dim = r.len();
+            let mut full = ShiftedSystem::new(dim, false);
+            let mut half = ShiftedSystem::new(dim, true);
+            full.factor(jac, mu).expect("regular");
+            half.factor(jac, mu).expect("regular");
+            assert_eq!((full.lu.order(), half.lu.order()), (dim, dim / 2));
+            let (mut x_full, mut x_half) = (r.to_vec(), r.to_vec());
+            full.solve(jac, &mut x_full);
+            half.solve(jac, &mut x_half);
+            x_full
+                .iter()
+                .zip(&x_half)
+                .map(|(a, b)| (*a - *b).modulus() / a.modulus().max(1.0))
+                .fold(0.0, f64::max)
+        }
+        let r: Vec<f64> = (0..dim).map(|i| (i as f64 * 1.3).cos()).collect();
+        let rc: Vec<Complex<f64>> = r.iter().map(|&x| Complex::new(x, 0.5 - x)).collect();
+        let (gamma, alpha, beta) = eigenvalues();
+        for h in [1e-3, 0.1, 10.0] {
+            let real = both(&jac, gamma / h, &r);
+            let complex = both(&jac, Complex::new(alpha / h, beta / h), &rc);
+            assert!(
+                real < 1e-13 && complex < 1e-13,
+                "h {h}: {real:e} {complex:e}"
+            );
+        }
+    }
+
+    /// Van der Pol's oscillator, declaring what it is: `y = (x, ẋ)`.
+    struct SecondOrderVanDerPol(VanDerPol);
+
+    impl OdeSystem for SecondOrderVanDerPol {
+        fn dim(&self) -> usize {
+            self.0.dim()
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), StepError> {
+            self.0.rhs(t, y, dy)
+        }
+        fn second_order(&self) -> bool {
+            true
+        }
+    }
+
+    /// A stiff second-order system solved with the half-size Newton systems takes the steps it
+    /// takes with the full ones, to the same solution.
+    #[test]
+    fn a_second_order_system_runs_as_with_the_full_systems() {
+        let run = |sys: &mut dyn OdeSystem| {
+            let settings = StepSettings {
+                rtol: 1e-6,
+                atol: 1e-6,
+                max_step: 1.0,
+                ..StepSettings::default()
+            };
+            let mut integ = Radau5::new(2, settings);
+            integ.start(sys, 0.0, &[2.0, -0.66]).expect("start");
+            while integ.t() < 2.0 {
+                integ.step(sys, 2.0).expect("step");
+            }
+            (integ.y().to_vec(), *integ.stats())
+        };
+        let (y_full, full) = run(&mut VanDerPol { epsilon: 1e-3 });
+        let (y_half, half) = run(&mut SecondOrderVanDerPol(VanDerPol { epsilon: 1e-3 }));
+        eprintln!("full {full:?}\nhalf {half:?}\n{y_full:?} {y_half:?}");
+        assert_eq!(
+            (full.accepted, full.rejected, full.factorizations),
+            (half.accepted, half.rejected, half.factorizations)
+        );
+        for (a, b) in y_full.iter().zip(&y_half) {
+            assert!(
+                (a - b).abs() < 1e-9 * a.abs().max(1.0),
+                "{y_full:?} {y_half:?}"
+            );
         }
     }
 }

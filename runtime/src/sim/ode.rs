@@ -230,6 +230,11 @@ impl<M: Model + ?Sized, I: Inputs + ?Sized> OdeSystem for MechanismOde<'_, M, I>
         Ok(())
     }
 
+    /// `y` is `(q, q̇)` (or `(v, v̇)` under partitioning) and `f` starts with its second half.
+    fn second_order(&self) -> bool {
+        true
+    }
+
     /// From the generated derivatives when asked ([`NewtonMatrix::Generated`]), the model has
     /// them and the constraints are projected, partitioned or not handled (see the `jacobian` module);
     /// else forward differences.
