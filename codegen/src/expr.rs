@@ -138,6 +138,12 @@ pub struct OpCounts {
     pub sqrts: usize,
     /// Negations, maxima and steps (sign flips and selects, not arithmetic).
     pub others: usize,
+    /// The longest chain of dependent operations from the inputs to an output, weighted by
+    /// [`latency`]: cycles that no schedule of the kernel can go below.
+    pub critical_path: u32,
+    /// Cycles of the kernel's operations in the order the emitter writes them, in the model of
+    /// `emit::timing` (a window of `emit::timing::WINDOW` operations on two units).
+    pub modelled_cycles: u32,
 }
 
 impl OpCounts {
@@ -167,13 +173,35 @@ impl fmt::Display for OpCounts {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} adds, {} muls, {} divs, {} sqrts ({} flops)",
+            "{} adds, {} muls, {} divs, {} sqrts ({} flops), critical path {} cycles, {} cycles in \
+             the emitted order",
             self.adds,
             self.muls,
             self.divs,
             self.sqrts,
-            self.flops()
+            self.flops(),
+            self.critical_path,
+            self.modelled_cycles
         )
+    }
+}
+
+/// Cycles from an operation's operands to its result on a current x86-64 core in scalar `f64`
+/// (Agner Fog's instruction tables, rounded): 4 for an add, a multiplication or a maximum, 14 for a
+/// division or reciprocal, 18 for a square root, 1 for a negation (a sign flip), 2 for a step (a
+/// compare and a select), and a `powi` its chain of multiplications.
+pub fn latency(op: &Op) -> u32 {
+    match *op {
+        Op::Const(_) | Op::Var(_) => 0,
+        Op::Add(..) | Op::Sub(..) | Op::Mul(..) | Op::Max(..) => 4,
+        Op::Div(..) | Op::Recip(_) => 14,
+        Op::Sqrt(_) => 18,
+        Op::Neg(_) => 1,
+        Op::Step(_) => 2,
+        Op::Powi(_, n) => {
+            let n = n.unsigned_abs();
+            4 * (n.ilog2() + u32::from(n.count_ones() > 1))
+        }
     }
 }
 
@@ -429,6 +457,19 @@ impl Graph {
             Some(x) => self.constant(if x > 0.0 { 1.0 } else { 0.0 }),
             None => self.intern(Op::Step(a)),
         }
+    }
+
+    /// The [`latency`]-weighted longest path from the inputs to any of `roots`, in cycles.
+    pub fn critical_path(&self, roots: &[Node]) -> u32 {
+        let len = roots.iter().map(|n| n.index() + 1).max().unwrap_or(0);
+        // children come before parents, so one pass in arena order finishes every node
+        let mut finish = vec![0u32; len];
+        for i in 0..len {
+            let op = self.nodes[i];
+            let ready = op.children().map(|c| finish[c.index()]).max().unwrap_or(0);
+            finish[i] = ready + latency(&op);
+        }
+        roots.iter().map(|n| finish[n.index()]).max().unwrap_or(0)
     }
 
     /// `Σ aₖ bₖ`, skipping the terms that fold to zero.
@@ -800,8 +841,27 @@ mod tests {
                 muls: 3,
                 divs: 2,
                 sqrts: 1,
-                others: 1
+                others: 1,
+                critical_path: 0,
+                modelled_cycles: 0
             }
         );
+    }
+
+    #[test]
+    fn the_critical_path_is_the_slowest_chain() {
+        let mut g = Graph::new();
+        let a = g.var(Arg::Q, 0);
+        let b = g.var(Arg::Q, 1);
+        let s = g.add(a, b); // 4
+        let r = g.sqrt(s); // 4 + 18
+        let p = g.mul(a, b); // 4
+        let d = g.div(p, r); // 22 + 14
+        let n = g.neg(p); // 5
+        assert_eq!(g.critical_path(&[n]), 5);
+        assert_eq!(g.critical_path(&[n, d]), 36);
+        assert_eq!(g.critical_path(&[a]), 0);
+        let cube = g.powi(a, 3); // a·a, then ·a
+        assert_eq!(g.critical_path(&[cube]), 8);
     }
 }

@@ -1,6 +1,8 @@
 //! `cargo run -p codegen -- SCENE`: prints the generated source of a scene (a path, or the name of a
-//! shipped scene) on standard output and its operation counts per kernel on standard error, with the
-//! sharing of repeated groups that `STEWART_SHARE_GROUPS` chooses (as in a build).
+//! shipped scene) on standard output and, per kernel on standard error, its operation counts, the
+//! latency-weighted critical path and the cycles of the emitted order in the model of
+//! `codegen::emit::timing`, with the sharing of repeated groups that `STEWART_SHARE_GROUPS` chooses
+//! (as in a build).
 
 use std::process::ExitCode;
 

@@ -19,6 +19,7 @@ use crate::expr::{Arg, Graph, Node, Op, OpCounts};
 
 mod annotate;
 mod shared;
+pub mod timing;
 
 use annotate::annotate;
 use shared::Shared;
@@ -101,6 +102,7 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel, sharing: Sharing) -> (String,
     for node in plan.reachable() {
         counts.count(&graph.op(node));
     }
+    counts.critical_path = graph.critical_path(&roots);
 
     let lets: Vec<Node> = plan.lets().collect();
     let mut outputs_read = Refs::default();
@@ -122,6 +124,20 @@ pub fn emit_kernel(graph: &Graph, kernel: &Kernel, sharing: Sharing) -> (String,
             None => stmts.push(Stmt::Let(node)),
         }
     }
+    let emitted: Vec<Node> = stmts
+        .iter()
+        .flat_map(|&stmt| match stmt {
+            Stmt::Let(node) => vec![node],
+            Stmt::Call(g) => shared.groups[g].lets.clone(),
+        })
+        .collect();
+    let outputs: Vec<Node> = kernel
+        .outputs
+        .iter()
+        .flat_map(|output| output.values.iter().copied())
+        .collect();
+    let order = timing::program_order(graph, &plan, &emitted, &outputs);
+    counts.modelled_cycles = timing::cycles(graph, &order, timing::WINDOW);
     let names = KernelNames;
     let function = Function {
         graph,
