@@ -647,7 +647,7 @@ mod tests {
     use super::*;
     use crate::test_scenes::TestJoint;
     use crate::test_scenes::{
-        body, chain_scene, joint, pendulum, random_state, scene, solve, Draws,
+        aligned_dot1_scene, body, chain_scene, joint, pendulum, random_state, scene, solve, Draws,
     };
     use crate::test_scenes::{local_point, ALL_JOINTS};
     use model_spec::kinematics::e_matrix;
@@ -845,26 +845,7 @@ mod tests {
 
     #[test]
     fn aligned_dot1_axes_are_a_singular_configuration() {
-        // dot-1 between the ground z axis and the body z axis with the two aligned: the row is
-        // parallel to the normalization row.
-        let bodies = vec![body(
-            "b",
-            1.0,
-            Vector3::zeros(),
-            Vector4::new(1.0, 0.0, 0.0, 0.0),
-        )];
-        let joint = Joint {
-            name: "aligned".to_string(),
-            kind: JointKind::Universal,
-            body_i: BodyRef::Ground,
-            body_j: BodyRef::Body(0),
-            primitives: vec![Primitive::Dot1 {
-                a_i: Vector3::z(),
-                a_j: Vector3::z(),
-            }],
-            redundant: Vec::new(),
-        };
-        let model = ReferenceModel::new(&scene(bodies, vec![joint]));
+        let model = ReferenceModel::new(&aligned_dot1_scene());
         let q = model.scene().initial_coordinates();
         let (mut qdd, mut lambda) = (vec![0.0; 7], vec![0.0; 2]);
         let result = model.accelerations(&q, &[0.0; 7], 1.5, &[0.0; 7], &mut qdd, &mut lambda);

@@ -354,11 +354,8 @@ impl Clone for SharedSolve {
 
 #[cfg(test)]
 mod tests {
-    use model_spec::{BodyRef, Joint, JointKind, Primitive};
-    use nalgebra::Vector3;
-
     use crate::reference::{ReferenceModel, ReferenceSolve};
-    use crate::test_scenes::{body, chain_scene, random_state, scene, Draws, ALL_JOINTS};
+    use crate::test_scenes::{aligned_dot1_scene, chain_scene, random_state, Draws, ALL_JOINTS};
     use crate::{Model, ModelError};
 
     /// `max |a − b| / max |a|`.
@@ -428,24 +425,7 @@ mod tests {
     /// elimination leaves it nothing: a zero Schur complement, reported as singular at its time.
     #[test]
     fn a_singular_configuration_is_an_error() {
-        let bodies = vec![body(
-            "b",
-            1.0,
-            Vector3::zeros(),
-            nalgebra::Vector4::new(1.0, 0.0, 0.0, 0.0),
-        )];
-        let joint = Joint {
-            name: "aligned".to_string(),
-            kind: JointKind::Universal,
-            body_i: BodyRef::Ground,
-            body_j: BodyRef::Body(0),
-            primitives: vec![Primitive::Dot1 {
-                a_i: Vector3::z(),
-                a_j: Vector3::z(),
-            }],
-            redundant: Vec::new(),
-        };
-        let model = ReferenceModel::with_solve(&scene(bodies, vec![joint]), ReferenceSolve::Sparse);
+        let model = ReferenceModel::with_solve(&aligned_dot1_scene(), ReferenceSolve::Sparse);
         let q = model.scene().initial_coordinates();
         let (mut qdd, mut lambda) = (vec![0.0; 7], vec![0.0; 2]);
         let result = model.accelerations(&q, &[0.0; 7], 2.5, &[0.0; 7], &mut qdd, &mut lambda);

@@ -69,6 +69,24 @@ pub fn scene(bodies: Vec<Body>, joints: Vec<Joint>) -> Scene {
     }
 }
 
+/// One body on the ground held by a single dot-1 row between the ground's z axis and the body's,
+/// the two aligned: the row is parallel to the normalization row, so the configuration is singular.
+pub fn aligned_dot1_scene() -> Scene {
+    let b = body("b", 1.0, Vector3::zeros(), Vector4::new(1.0, 0.0, 0.0, 0.0));
+    let joint = Joint {
+        name: "aligned".to_string(),
+        kind: JointKind::Universal,
+        body_i: BodyRef::Ground,
+        body_j: BodyRef::Body(0),
+        primitives: vec![Primitive::Dot1 {
+            a_i: Vector3::z(),
+            a_j: Vector3::z(),
+        }],
+        redundant: Vec::new(),
+    };
+    scene(vec![b], vec![joint])
+}
+
 /// The world point `w` in the frame of `body` at its initial pose.
 pub fn local_point(bodies: &[Body], body: BodyRef, w: &Vector3<f64>) -> Vector3<f64> {
     match body {
